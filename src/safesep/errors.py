@@ -1,0 +1,53 @@
+"""Errors raised by safesep.
+
+Batched numerics never raise: they return NaN and a status code (:mod:`safesep.status`).
+User input is checked up front and raises one of these, with a one-line message that names
+the field, its unit and the allowed range.
+
+>>> str(InputError("carrier.altitude_m", -5.0, "m", "> 0"))
+'carrier.altitude_m = -5 m: must be > 0'
+"""
+
+__all__ = ["SafesepError", "InputError", "InfeasibleDesignError"]
+
+
+class SafesepError(Exception):
+    """Base class of every error safesep raises on purpose."""
+
+
+class InputError(SafesepError, ValueError):
+    """A user input outside its allowed range.
+
+    ``field`` is the dotted name of the input, ``unit`` its unit (``"-"`` if none) and
+    ``allowed`` a short description of the allowed values.
+    """
+
+    def __init__(self, field, value, unit, allowed):
+        self.field = field
+        self.value = value
+        self.unit = unit
+        self.allowed = allowed
+        unit_txt = "" if unit in ("", "-", None) else f" {unit}"
+        super().__init__(f"{field} = {_fmt(value)}{unit_txt}: must be {allowed}")
+
+
+class InfeasibleDesignError(SafesepError):
+    """The mission's constraints admit no separation design.
+
+    ``constraint`` names the failing constraint (Table 1 identifier or equation) and
+    ``shortfall`` says by how much it fails, in ``unit``.
+    """
+
+    def __init__(self, constraint, message, shortfall=None, unit=""):
+        self.constraint = constraint
+        self.shortfall = shortfall
+        self.unit = unit
+        super().__init__(f"infeasible design, {constraint}: {message}")
+
+
+def _fmt(value):
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        return repr(value)
+    return f"{v:.6g}"
