@@ -1,0 +1,138 @@
+"""Statistics merged from chunks: binomial probabilities with confidence intervals, and
+mergeable summaries (count, mean, standard deviation, extremes) of continuous outcomes, so
+that memory stays bounded for any sample count.
+
+>>> p = Probability.from_counts(36, 1000)
+>>> p.estimate, [round(x, 4) for x in p.ci95]
+(0.036, [0.0261, 0.0494])
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+import math
+
+import numpy as np
+from scipy import stats as _sps
+
+__all__ = ["Probability", "wilson_interval", "clopper_pearson_interval", "Summary", "PERCENTILES"]
+
+_Z95 = float(_sps.norm.ppf(0.975))
+
+
+def wilson_interval(count, samples, z=_Z95):
+    """Wilson score interval [lo, hi] of a binomial proportion (default 95 %).
+
+    >>> [round(x, 5) for x in wilson_interval(0, 100000)]
+    [0.0, 4e-05]
+    """
+    if samples <= 0:
+        return [float("nan"), float("nan")]
+    phat = count / samples
+    z2 = z * z
+    den = 1.0 + z2 / samples
+    centre = (phat + z2 / (2.0 * samples)) / den
+    half = z * math.sqrt(phat * (1.0 - phat) / samples + z2 / (4.0 * samples * samples)) / den
+    return [max(0.0, centre - half), min(1.0, centre + half)]
+
+
+def clopper_pearson_interval(count, samples, level=0.95):
+    """Exact (Clopper-Pearson) interval [lo, hi] of a binomial proportion.
+
+    >>> [round(x, 6) for x in clopper_pearson_interval(0, 100000)]
+    [0.0, 3.7e-05]
+    """
+    alpha = 1.0 - level
+    lo = 0.0 if count == 0 else float(_sps.beta.ppf(alpha / 2, count, samples - count + 1))
+    hi = 1.0 if count == samples else float(_sps.beta.ppf(1 - alpha / 2, count + 1, samples - count))
+    return [lo, hi]
+
+
+@dataclass(frozen=True)
+class Probability:
+    """A probability estimated as count / samples, with its 95 % Wilson interval."""
+
+    count: int
+    samples: int
+    estimate: float
+    ci95: list
+
+    @classmethod
+    def from_counts(cls, count, samples):
+        count, samples = int(count), int(samples)
+        return cls(count, samples, count / samples if samples else float("nan"),
+                   wilson_interval(count, samples))
+
+    def to_dict(self):
+        return {"estimate": self.estimate, "count": self.count, "samples": self.samples,
+                "ci95": list(self.ci95), "interval": "Wilson score, 95 %"}
+
+
+PERCENTILES = (0.001, 0.01, 0.05, 0.5, 0.95, 0.99, 0.999)
+
+
+class Summary:
+    """Mergeable summary of one continuous outcome: count, NaN count, sum, sum of squares,
+    min and max over all samples. Percentiles come from a subsample (see :meth:`to_dict`).
+
+    >>> s = Summary.of(np.array([1.0, 2.0, np.nan])).merge(Summary.of(np.array([3.0])))
+    >>> s.n, s.nan, s.min, s.max, s.to_dict()["mean"]
+    (3, 1, 1.0, 3.0, 2.0)
+    """
+
+    def __init__(self):
+        self.n = 0
+        self.nan = 0
+        self.total = 0.0
+        self.total_sq = 0.0
+        self.min = math.inf
+        self.max = -math.inf
+
+    @classmethod
+    def of(cls, x):
+        s = cls()
+        x = np.asarray(x, dtype=np.float64)
+        xf = x[np.isfinite(x)]
+        s.n = int(xf.size)
+        s.nan = int(x.size - xf.size)
+        if s.n:
+            s.total = float(np.sum(xf))
+            s.total_sq = float(np.dot(xf, xf))
+            s.min = float(xf.min())
+            s.max = float(xf.max())
+        return s
+
+    def merge(self, other):
+        self.n += other.n
+        self.nan += other.nan
+        self.total += other.total
+        self.total_sq += other.total_sq
+        self.min = min(self.min, other.min)
+        self.max = max(self.max, other.max)
+        return self
+
+    def state(self):
+        """(n, nan, sum, sum of squares, min, max) as a float array."""
+        return np.array([self.n, self.nan, self.total, self.total_sq, self.min, self.max], dtype=float)
+
+    @classmethod
+    def from_state(cls, head):
+        s = cls()
+        s.n, s.nan = int(head[0]), int(head[1])
+        s.total, s.total_sq, s.min, s.max = (float(v) for v in head[2:6])
+        return s
+
+    def to_dict(self, subsample=None):
+        """Mean, standard deviation, extremes over all samples; percentiles of ``subsample``
+        (the run's deterministic subsample of this outcome) when given."""
+        mean = self.total / self.n if self.n else float("nan")
+        var = max(0.0, self.total_sq / self.n - mean * mean) if self.n else float("nan")
+        d = {"count": self.n, "nan_count": self.nan, "mean": mean, "std": math.sqrt(var),
+             "min": self.min if self.n else float("nan"), "max": self.max if self.n else float("nan")}
+        if subsample is not None:
+            x = np.asarray(subsample, dtype=float)
+            x = x[np.isfinite(x)]
+            for q in PERCENTILES:
+                d[f"p{q * 100:g}"] = float(np.percentile(x, q * 100)) if x.size else float("nan")
+            d["percentile_samples"] = int(x.size)
+        return d
