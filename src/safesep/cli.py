@@ -14,6 +14,7 @@ import sys
 from .design import design_separation, Design
 from .errors import SafesepError, InputError
 from .mission import load_mission
+from .jsonout import dumps
 
 __all__ = ["main"]
 
@@ -55,6 +56,13 @@ def _fmt_vec(v, digits=6):
     return "(" + ", ".join(f"{x:+.{digits}f}" for x in v) + ")"
 
 
+def _crossing_line(d):
+    if d.nearest_tn_crossing_m is None:
+        return "nearest T-N crossing (Figure 9): none before the second maneuver"
+    return (f"nearest T-N crossing (Figure 9): {d.nearest_tn_crossing_m:.1f} m nominal, "
+            f"{d.nearest_tn_crossing_3sigma_m:.1f} m at 3 sigma under-performance")
+
+
 def design_text(d: Design, mission) -> str:
     b = d.bounds_m
     lines = [
@@ -79,8 +87,7 @@ def design_text(d: Design, mission) -> str:
         f"p range (Eq. 22): {d.p_range_m_s[0]:.7f} <= |p| < {d.p_range_m_s[1]:.7f} m/s; "
         f"3 sigma p = {d.p_3sigma_m_s:.7f} m/s",
         f"dB = {d.delta_b_m2_kg:.4f} m^2/kg, drag scale dB rho v^2/n^2 = {d.drag_scale_m:.4f} m",
-        f"nearest T-N crossing (Figure 9): {d.nearest_tn_crossing_m:.1f} m nominal, "
-        f"{d.nearest_tn_crossing_3sigma_m:.1f} m at 3 sigma under-performance",
+        _crossing_line(d),
         "",
         "Table 1 checks (p = {:g} m/s):".format(mission.montecarlo.p_m_s),
     ]
@@ -94,8 +101,7 @@ def cmd_design(args):
     mission = load_mission(args.mission)
     d = design_separation(mission)
     if args.json:
-        json.dump(d.to_dict(), sys.stdout, indent=2)
-        sys.stdout.write("\n")
+        print(dumps(d.to_dict(), indent=2))
     else:
         print(design_text(d, mission))
     return 0

@@ -73,8 +73,8 @@ class Design:
     p_3sigma_m_s: float
     delta_b_m2_kg: float
     drag_scale_m: float
-    nearest_tn_crossing_m: float
-    nearest_tn_crossing_3sigma_m: float
+    nearest_tn_crossing_m: float | None
+    nearest_tn_crossing_3sigma_m: float | None
     checks: list = field(default_factory=list)
 
     def to_dict(self):
@@ -92,10 +92,12 @@ class Design:
 
     def aroe_final_m(self, p_m_s=0.0):
         """Nominal dimensional ROE [m] right after the second maneuver (no drag), with the
-        commanded tangential component reduced by |p| (Eq. 19)."""
+        commanded tangential component reduced in magnitude by |p| (Eq. 19; for the leading
+        configuration dv_T2 > 0 and this is dv_T2 - |p|)."""
         d1 = self.aroe_after_first_m()
         d1 = propagate_keplerian(d1, self.u1_rad, self.u2_rad)
-        dv2 = np.array(self.dv2_relative_rtn_m_s) - np.array([0.0, abs(p_m_s), 0.0])
+        dv_t2 = self.dv2_relative_rtn_m_s[1]
+        dv2 = np.array(self.dv2_relative_rtn_m_s) - np.array([0.0, math.copysign(abs(p_m_s), dv_t2), 0.0])
         return d1 + impulse_roe_change(dv2, self.u2_rad, self.n_rad_s)
 
 
@@ -204,8 +206,9 @@ def design_separation(mission: Mission | None = None) -> Design:
     c_drag = float(drag_scale_m(db, mission.drag.density_kg_m3, v, n)) if mission.drag.enabled else 0.0
     d1 = impulse_roe_change(np.array(dv1), u1, n)
     d1_low = impulse_roe_change(np.array(dv1) * (1.0 - err.p_sigma_level * err.sigma_f1), u1, n)
-    cross = float(nearest_tn_crossing(d1, u1, u2)["rt_m"])
-    cross_low = float(nearest_tn_crossing(d1_low, u1, u2)["rt_m"])
+    # None where the T-N plane is not crossed before the second maneuver (k = 1).
+    cross = _or_none(float(nearest_tn_crossing(d1, u1, u2)["rt_m"]))
+    cross_low = _or_none(float(nearest_tn_crossing(d1_low, u1, u2)["rt_m"]))
 
     design = Design(
         a_m=a, n_rad_s=n, v_m_s=v, u1_rad=u1, configuration=con.configuration, eta_rad=eta,
@@ -218,6 +221,10 @@ def design_separation(mission: Mission | None = None) -> Design:
     )
     object.__setattr__(design, "checks", _checks(design, mission))
     return design
+
+
+def _or_none(x):
+    return x if math.isfinite(x) else None
 
 
 def _check(identifier, description, value, limit, kind, unit):
@@ -237,8 +244,11 @@ def _checks(d: Design, mission: Mission):
         _check("safety 1", "radar tracking: |a dlambda_F| >= min", adl, con.adlambda_min_m, ">=", "m"),
         _check("safety 3", "differential drag increases the separation (dB sign x direction)",
                drag_sign, 0.0, ">=", "-"),
-        _check("safety 4", f"nearest T-N crossing at {mission.errors.p_sigma_level:g} sigma deployer "
-               "under-performance >= min R-N distance", d.nearest_tn_crossing_3sigma_m, con.min_rn_distance_m, ">=", "m"),
+        (_check("safety 4", f"nearest T-N crossing at {mission.errors.p_sigma_level:g} sigma deployer "
+                "under-performance >= min R-N distance", d.nearest_tn_crossing_3sigma_m, con.min_rn_distance_m, ">=", "m")
+         if d.nearest_tn_crossing_3sigma_m is not None else
+         Check("safety 4", "no crossing of the T-N plane before the second maneuver", True, math.inf,
+               con.min_rn_distance_m, math.inf, "m")),
         _check("safety 5", "passive safety: min R-N distance (Eq. 26) of the final orbit with p",
                float(min_rn_distance(final)), con.min_rn_distance_m, ">=", "m"),
         _check("safety 5", "passive safety: a de_F* with p (Eq. 20) >= min R-N distance", ade_star,

@@ -108,7 +108,8 @@ def double_impulse_chi(delta_u_rad):
     """
     du = np.asarray(delta_u_rad, dtype=float)
     two_pi = 2.0 * np.pi
-    off = np.abs((du + np.pi) % two_pi - np.pi)  # distance to the nearest multiple of 2 pi
+    with np.errstate(invalid="ignore"):  # non-finite du is reported below, not as a warning
+        off = np.abs((du + np.pi) % two_pi - np.pi)  # distance to the nearest multiple of 2 pi
     if np.any(~np.isfinite(du)) or np.any(off < 1e-9):
         bad = du[np.isfinite(du) & (off < 1e-9)] if du.ndim else du
         raise InputError("delta_u_rad", np.ravel(bad)[0] if np.size(bad) else float("nan"), "rad",

@@ -86,7 +86,7 @@ def cartesian_to_keplerian(r_m, v_m_s, mu_m3_s2=MU_EARTH_M3_S2):
     v2 = np.sum(v * v, axis=0)
     h = np.cross(r, v, axis=0)
     hn = np.sqrt(np.sum(h * h, axis=0))
-    inc = np.arccos(np.clip(h[2] / hn, -1.0, 1.0))
+    inc = np.arctan2(np.hypot(h[0], h[1]), h[2])  # arccos(h_z/h) loses digits near i = 0, pi
     a = 1.0 / (2.0 / rn - v2 / mu_m3_s2)
     rv = np.sum(r * v, axis=0)
     e_vec = ((v2 - mu_m3_s2 / rn) * r - rv * v) / mu_m3_s2

@@ -26,7 +26,7 @@ DEFAULT_MISSION_TOML = "biros_avanti.toml"
 
 
 class _Section(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
 
 
 class Carrier(_Section):

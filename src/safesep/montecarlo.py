@@ -620,7 +620,7 @@ class SweepResult:
 def parse_p_grid(text):
     """``START:STOP:COUNT`` [m/s] -> ascending grid of COUNT values (inclusive).
 
-    >>> parse_p_grid("0:0.1:5").tolist()
+    >>> parse_p_grid("0:0.1:5").round(12).tolist()
     [0.0, 0.025, 0.05, 0.075, 0.1]
     """
     parts = str(text).split(":")

@@ -65,6 +65,9 @@ def nearest_tn_crossing(aroe1_m, u1_rad, u2_rad, drag_scale_m=0.0, u0_rad=None, 
     c = np.asarray(drag_scale_m, dtype=float)
     shape = np.broadcast_shapes(da.shape, c.shape)
     da, dl, dex, dey, dix, diy, c = (np.broadcast_to(x, shape) for x in (da, dl, dex, dey, dix, diy, c))
+    finite = np.all(np.isfinite([da, dl, dex, dey, dix, diy, c]), axis=0)
+    # Non-finite samples are computed as null states (no crossing) and flagged NON_FINITE below.
+    da, dl, dex, dey, dix, diy, c = (np.where(finite, x, 0.0) for x in (da, dl, dex, dey, dix, diy, c))
     amp = np.hypot(dex, dey)
     phi = np.arctan2(dey, dex)
     # Drag-free crossings: amp cos(u - phi) = da.
@@ -101,7 +104,7 @@ def nearest_tn_crossing(aroe1_m, u1_rad, u2_rad, drag_scale_m=0.0, u0_rad=None, 
             best_rn = np.where(valid, rn, best_rn)
             best_u = np.where(valid, u, best_u)
     st = np.where(np.isfinite(best_rt), status.OK, status.NO_CROSSING).astype(np.uint8)
-    st = np.where(np.all(np.isfinite(aroe), axis=0) & np.isfinite(c), st, status.NON_FINITE).astype(np.uint8)
+    st = np.where(finite, st, status.NON_FINITE).astype(np.uint8)
     return {"rt_m": best_rt[()], "rn_m": best_rn[()], "u_rad": best_u[()], "status": st[()]}
 
 

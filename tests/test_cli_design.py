@@ -1,0 +1,164 @@
+"""The `safesep design` command: JSON and text output of the paper's baseline, and one-line
+errors with exit status 2."""
+
+import json
+
+import pytest
+
+from safesep.cli import main
+
+half_a_centimetre = 0.5e-2
+half_a_decimetre = 0.5e-1
+half_a_micrometre_per_second = 0.5e-6
+half_a_tenth_of_a_micrometre_per_second = 0.5e-7
+half_a_unit_of_the_7th_digit_of_n = 0.5e-9  # rad/s
+half_a_unit_of_1e_4_m2_kg = 0.5e-4  # m^2/kg
+
+JSON_KEYS = {"a_m", "n_rad_s", "ade_min_m", "adi_margin_m", "bounds_m", "dv1_rtn_m_s", "dv2_relative_rtn_m_s",
+             "dv2_carrier_burn_rtn_m_s", "k_admissible", "adlambda_f_m", "p_range_m_s", "p_3sigma_m_s",
+             "delta_b_m2_kg", "nearest_tn_crossing_m"}
+
+
+def strict_json(text):
+    """One JSON object, no NaN/Infinity (not JSON)."""
+    def reject(name):
+        raise ValueError(f"not JSON: {name}")
+    return json.loads(text, parse_constant=reject)
+
+
+def run_json(capsys, *extra):
+    code = main(["design", *extra, "--json"])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_design_json(capsys):
+    code, out, err = run_json(capsys)
+    assert code == 0 and err == ""
+    d = strict_json(out)
+    assert isinstance(d, dict)
+    assert JSON_KEYS <= d.keys()
+    # SPEC, Conventions: n = 1.103173e-3 rad/s at a = R_E + 515 km
+    assert d["a_m"] == pytest.approx(6378137.0 + 515e3)
+    assert d["n_rad_s"] == pytest.approx(1.103173e-3, abs=half_a_unit_of_the_7th_digit_of_n)
+    # Eq. (11) and the text after it: 511.25 m and 127.81 m
+    assert d["ade_min_m"] == pytest.approx(511.25, abs=half_a_centimetre)
+    assert d["adi_margin_m"] == pytest.approx(127.81, abs=half_a_centimetre)
+    # Table 2 of the paper (exact bounds, SPEC)
+    b = d["bounds_m"]
+    assert set(b) == {"adlambda", "ade", "adi"} and all(len(v) == 2 for v in b.values())
+    assert b["adlambda"] == [5000.0, 10000.0]
+    for (lo, hi), (want_lo, want_hi) in ((b["ade"], (511.25, 596.21)), (b["adi"], (277.81, 805.35))):
+        assert lo == pytest.approx(want_lo, abs=half_a_centimetre)
+        assert hi == pytest.approx(want_hi, abs=half_a_centimetre)
+    # Eq. (17) of the paper, and the carrier's burn -dv2
+    for key, want in (("dv1_rtn_m_s", (-1.329250, -0.162718, 0.441269)),
+                      ("dv2_relative_rtn_m_s", (-1.329250, +0.162718, 0.0)),
+                      ("dv2_carrier_burn_rtn_m_s", (+1.329250, -0.162718, 0.0))):
+        assert len(d[key]) == 3
+        for got, w in zip(d[key], want):
+            assert got == pytest.approx(w, abs=half_a_micrometre_per_second)
+    # Eq. (15): k in [1, 3], a dlambda_F by k (Eq. 14), inside Table 1's window
+    assert d["k_admissible"] == [1, 3]
+    assert set(d["adlambda_f_m"]) == {"1", "3"}
+    assert all(5000.0 <= v <= 10000.0 for v in d["adlambda_f_m"].values())
+    # Monte Carlo section: p = 0.0732231 m/s, dB = 0.0151 m^2/kg; Figure 9: 2780.3 m
+    assert len(d["p_range_m_s"]) == 2 and d["p_range_m_s"][0] < d["p_range_m_s"][1]
+    assert d["p_3sigma_m_s"] == pytest.approx(0.0732231, abs=half_a_tenth_of_a_micrometre_per_second)
+    assert d["delta_b_m2_kg"] == pytest.approx(0.0151, abs=half_a_unit_of_1e_4_m2_kg)
+    assert d["nearest_tn_crossing_m"] == pytest.approx(2780.3, abs=half_a_decimetre)
+
+
+def test_design_json_of_a_mission_file_equals_the_default(capsys, tmp_path):
+    path = tmp_path / "same.toml"
+    path.write_text("[aim]\nade_m = 590.0\nadi_m = 400.0\nk = 3\n", encoding="utf-8")
+    _, default_out, _ = run_json(capsys)
+    code, out, err = run_json(capsys, str(path))
+    assert code == 0 and err == ""
+    a, b = strict_json(default_out), strict_json(out)
+    a.pop("checks"), b.pop("checks")
+    assert a == b
+
+
+def test_design_json_of_a_following_mission(capsys, tmp_path):
+    path = tmp_path / "following.toml"
+    path.write_text('[constraints]\nconfiguration = "following"\n', encoding="utf-8")
+    code, out, _ = run_json(capsys, str(path))
+    assert code == 0
+    d = strict_json(out)
+    # Table 1 logic for the complementary case: dv_R1 > 0, dv_T1 > 0, a dlambda_F < 0
+    assert d["dv1_rtn_m_s"][0] > 0 and d["dv1_rtn_m_s"][1] > 0
+    assert all(v < 0 for v in d["adlambda_f_m"].values())
+
+
+def test_design_text(capsys):
+    code = main(["design"])
+    out, err = capsys.readouterr()
+    assert code == 0 and err == ""
+    for text in ("n = 1.103173e-03 rad/s", "v = 7604.32 m/s",  # SPEC, Conventions
+                 "a de_min = 511.25 m", "e~/n = 127.81 m",  # Eq. (11)
+                 "511.25 ..     596.21", "277.81 ..     805.35", "5000.00 ..   10000.00",  # Table 2
+                 "(-1.329250, -0.162718, +0.441269)", "(-1.329250, +0.162718, +0.000000)",  # Eq. (17)
+                 "(+1.329250, -0.162718, +0.000000)",  # the carrier's burn, -dv2
+                 "3 sigma p = 0.0732231 m/s", "dB = 0.0151 m^2/kg",  # Monte Carlo section
+                 "2780.3 m nominal, 1946.2 m at 3 sigma"):  # Figure 9
+        assert text in out, text
+    assert "k = 1:" in out and "k = 3:" in out and "chosen k = 3" in out
+    assert "deployer" in out and "carrier burn" in out  # SPEC: both labelled
+    checks = [line for line in out.splitlines() if line.strip().startswith(("PASS", "FAIL"))]
+    assert len(checks) >= 9 and all(line.strip().startswith("PASS") for line in checks)
+
+
+def assert_one_line_error(capsys, argv, *needles):
+    code = main(argv)
+    out, err = capsys.readouterr()
+    assert code == 2
+    assert out == ""
+    assert err.endswith("\n") and err.count("\n") == 1, err
+    assert err.startswith("safesep: error: ")
+    for needle in needles:
+        assert needle in err, (needle, err)
+    return err
+
+
+@pytest.mark.parametrize("json_flag", [[], ["--json"]])
+def test_bad_mission_file(capsys, tmp_path, json_flag):
+    path = tmp_path / "bad.toml"
+    path.write_text("[aim]\nk = 2\n", encoding="utf-8")
+    assert_one_line_error(capsys, ["design", str(path), *json_flag], "bad.toml", "aim.k = 2", "odd")
+
+
+def test_mission_file_with_an_unknown_key(capsys, tmp_path):
+    path = tmp_path / "typo.toml"
+    path.write_text("[carrier]\naltitude = 515000.0\n", encoding="utf-8")
+    assert_one_line_error(capsys, ["design", str(path)], "unknown key carrier.altitude")
+
+
+def test_mission_file_with_a_negative_altitude(capsys, tmp_path):
+    path = tmp_path / "low.toml"
+    path.write_text("[carrier]\naltitude_m = -5000.0\n", encoding="utf-8")
+    assert_one_line_error(capsys, ["design", str(path), "--json"], "carrier.altitude_m = -5000.0 m")
+
+
+def test_mission_file_that_is_not_toml(capsys, tmp_path):
+    path = tmp_path / "garbage.toml"
+    path.write_text("this is = = not toml\n", encoding="utf-8")
+    assert_one_line_error(capsys, ["design", str(path)], "not valid TOML")
+
+
+def test_infeasible_mission_file(capsys, tmp_path):
+    path = tmp_path / "weak_pod.toml"
+    path.write_text("[deployer]\ndv_m_s = 0.3\n", encoding="utf-8")
+    assert_one_line_error(capsys, ["design", str(path), "--json"], "Eq. (13)", "0.170314 m/s more")
+
+
+def test_missing_mission_file(capsys, tmp_path):
+    assert_one_line_error(capsys, ["design", str(tmp_path / "absent.toml")], "absent.toml", "no such mission file")
+
+
+def test_unknown_option_exits_2(capsys):
+    with pytest.raises(SystemExit) as e:
+        main(["design", "--no-such-option"])
+    assert e.value.code == 2
+    _, err = capsys.readouterr()
+    assert err.startswith("safesep: error:") and err.count("\n") == 1

@@ -1,0 +1,203 @@
+"""Shape rule of safesep (components first, any trailing shape broadcasts): every public
+array function of safesep.api takes a single state, a batch of 10^6 and a 2-D batch, and the
+batch result of each sample is the single-state result."""
+
+import numpy as np
+import pytest
+
+import safesep.api as api
+
+MILLION = 1_000_000
+N = 1.103173e-3
+#: absolute round-off allowed between a batch and a single call (m, m/s or rad)
+round_off = 1e-9
+
+
+def kep(rng, shape):
+    return np.stack([rng.uniform(6.7e6, 7.5e6, shape), rng.uniform(0.0, 0.009, shape),
+                     rng.uniform(0.1, 3.0, shape), rng.uniform(0, 2 * np.pi, shape),
+                     rng.uniform(0, 2 * np.pi, shape), rng.uniform(0, 2 * np.pi, shape)])
+
+
+def aroe(rng, shape):
+    scale = np.array([300.0, 10000.0, 600.0, 600.0, 800.0, 800.0]).reshape((6,) + (1,) * len(shape))
+    return rng.uniform(-1, 1, (6,) + shape) * scale
+
+
+def vec3(rng, shape, scale=1.0):
+    return rng.normal(0.0, scale, (3,) + shape)
+
+
+def release(rng, shape):
+    """ROE right after a release impulse at u1 = 88 deg (nearest_tn_crossing's input)."""
+    dv = np.stack([rng.uniform(-1.5, -1.0, shape), rng.uniform(-0.25, -0.1, shape), rng.uniform(0.3, 0.5, shape)])
+    return api.impulse_roe_change(dv, np.radians(88.0), N)
+
+
+def double_impulse_args(rng, shape):
+    u1 = rng.uniform(0, 2 * np.pi, shape)
+    u2 = u1 + rng.uniform(0.1, 2 * np.pi - 0.1, shape)
+    return (rng.uniform(-300, 300, shape), rng.uniform(-1e4, 1e4, shape), rng.uniform(0, 800, shape),
+            rng.uniform(-np.pi, np.pi, shape), u1, u2, N)
+
+
+# name: (make (args, kwargs) for trailing shape S, expected output structure for S)
+CASES = {
+    "keplerian_to_cartesian": (lambda g, s: ((kep(g, s),), {}), lambda s: ((3,) + s, (3,) + s)),
+    "cartesian_to_keplerian": (lambda g, s: (api.keplerian_to_cartesian(kep(g, s)), {}), lambda s: (6,) + s),
+    "solve_kepler": (lambda g, s: ((g.uniform(0, 7, s), g.uniform(0, 0.5, s)), {}), lambda s: s),
+    "wrap_pi": (lambda g, s: ((g.uniform(-20, 20, s),), {}), lambda s: s),
+    "roe_from_keplerian": (lambda g, s: ((kep(g, s), kep(g, s)), {}), lambda s: (6,) + s),
+    "roe_from_cartesian": (lambda g, s: (api.keplerian_to_cartesian(kep(g, s)) + api.keplerian_to_cartesian(kep(g, s)), {}),
+                           lambda s: (6,) + s),
+    "roe_to_rtn": (lambda g, s: ((aroe(g, s), g.uniform(0, 20, s), N), {}), lambda s: ((3,) + s, (3,) + s)),
+    "rtn_to_roe": (lambda g, s: ((vec3(g, s, 1e3), vec3(g, s), g.uniform(0, 20, s), N), {}), lambda s: (6,) + s),
+    "propagate_keplerian": (lambda g, s: ((aroe(g, s), 1.0, g.uniform(1, 20, s)), {}), lambda s: (6,) + s),
+    "rtn_basis": (lambda g, s: (api.keplerian_to_cartesian(kep(g, s)), {}), lambda s: ((3,) + s,) * 3),
+    "impulse_roe_change": (lambda g, s: ((vec3(g, s), g.uniform(0, 20, s), N), {}), lambda s: (6,) + s),
+    "impulse_from_roe_change": (lambda g, s: ((aroe(g, s), g.uniform(0, 20, s), N), {}), lambda s: (3,) + s),
+    "single_impulse_relations": (lambda g, s: ((vec3(g, s), g.uniform(0, 20, s), N), {}),
+                                 lambda s: {k: s for k in ("ada_m", "adlambda_m", "ade_m", "xi_rad", "adi_m", "theta_rad")}),
+    "double_impulse_chi": (lambda g, s: ((g.uniform(0.1, 6.0, s),), {}), lambda s: s),
+    "double_impulse_general": (lambda g, s: (double_impulse_args(g, s), {}), lambda s: (4,) + s),
+    "double_impulse_kpi": (lambda g, s: ((g.uniform(-1e4, 1e4, s), g.uniform(0, 800, s), N), {}), lambda s: (4,) + s),
+    "ballistic_drag_coefficient": (lambda g, s: ((g.uniform(2, 2.5, s), g.uniform(0.01, 1, s), g.uniform(1, 200, s)), {}),
+                                   lambda s: s),
+    "drag_scale_m": (lambda g, s: ((g.uniform(0.01, 0.02, s), 1e-12, 7604.32, N), {}), lambda s: s),
+    "drag_roe_m": (lambda g, s: ((g.uniform(0.5, 1.0, s), g.uniform(1.5, 12, s), 1.5), {}), lambda s: (2,) + s),
+    "min_rn_distance": (lambda g, s: ((aroe(g, s),), {}), lambda s: s),
+    "nearest_tn_crossing": (lambda g, s: ((release(g, s), np.radians(88.0), np.radians(88.0) + 3 * np.pi),
+                                          {"drag_scale_m": g.uniform(0.5, 1.0, s)}),
+                            lambda s: {"rt_m": s, "rn_m": s, "u_rad": s, "status": s}),
+    "within_camera_fov": (lambda g, s: ((aroe(g, s), np.radians(6.8), np.radians(9.15)), {}), lambda s: s),
+    "radar_separable": (lambda g, s: ((aroe(g, s), 5000.0), {}), lambda s: s),
+}
+
+#: Public names of safesep.api that are not array functions (scalars, mission, design, types).
+NOT_ARRAY_FUNCTIONS = {
+    "MU_EARTH_M3_S2", "R_EARTH_M", "J2_EARTH", "ARCSEC_RAD", "DEG_RAD", "SECONDS_PER_DAY",
+    "SafesepError", "InputError", "InfeasibleDesignError", "CarrierOrbit",
+    "Mission", "default_mission", "load_mission", "mission_from_dict",
+    "Design", "Check", "design_separation", "carrier_orbit", "delta_b_m2_kg", "status",
+}
+
+
+def shapes_of(out):
+    if isinstance(out, dict):
+        return {k: shapes_of(v) for k, v in out.items()}
+    if isinstance(out, tuple):
+        return tuple(shapes_of(v) for v in out)
+    return np.shape(out)
+
+
+def take(x, j):
+    """Sample j of a 1-D batch (inputs and outputs); scalars are shared."""
+    if isinstance(x, dict):
+        return {k: take(v, j) for k, v in x.items()}
+    if isinstance(x, tuple):
+        return tuple(take(v, j) for v in x)
+    return x[..., j] if isinstance(x, np.ndarray) and x.ndim >= 1 else x
+
+
+def assert_same(batch_sample, single):
+    if isinstance(single, dict):
+        assert batch_sample.keys() == single.keys()
+        for k in single:
+            assert_same(batch_sample[k], single[k])
+    elif isinstance(single, tuple):
+        for b, s in zip(batch_sample, single):
+            assert_same(b, s)
+    else:
+        np.testing.assert_allclose(np.asarray(batch_sample, dtype=float), np.asarray(single, dtype=float),
+                                   rtol=1e-12, atol=round_off, equal_nan=True)
+
+
+def test_every_public_name_is_classified():
+    array_functions = set(CASES)
+    assert array_functions.isdisjoint(NOT_ARRAY_FUNCTIONS)
+    assert set(api.__all__) == array_functions | NOT_ARRAY_FUNCTIONS
+    for name in array_functions:
+        assert callable(getattr(api, name))
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_single_state(name, rng):
+    make, expected = CASES[name]
+    args, kwargs = make(rng, ())
+    out = getattr(api, name)(*args, **kwargs)
+    assert shapes_of(out) == expected(())
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_million_sample_batch_matches_single_states(name, rng):
+    make, expected = CASES[name]
+    args, kwargs = make(rng, (MILLION,))
+    func = getattr(api, name)
+    out = func(*args, **kwargs)
+    assert shapes_of(out) == expected((MILLION,))
+    for j in (0, 123_456, MILLION - 1):
+        assert_same(take(out, j), func(*take(args, j), **take(kwargs, j)))
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_two_dimensional_batch(name, rng):
+    make, expected = CASES[name]
+    args, kwargs = make(rng, (10, 20))
+    out = getattr(api, name)(*args, **kwargs)
+    assert shapes_of(out) == expected((10, 20))
+
+
+# --- broadcasting across the trailing shape ---------------------------------------------------------
+
+def test_roe_to_rtn_broadcasts_u_against_the_batch(rng):
+    a = aroe(rng, (10, 20))
+    u = rng.uniform(0, 2 * np.pi, 20)
+    r, v = api.roe_to_rtn(a, u, N)
+    assert r.shape == v.shape == (3, 10, 20)
+    r_one, _ = api.roe_to_rtn(a[:, 3, 7], u[7], N)
+    np.testing.assert_allclose(r[:, 3, 7], r_one, rtol=1e-14)
+    # one state at many u
+    r, v = api.roe_to_rtn(a[:, 0, 0], rng.uniform(0, 6, (10, 20)), N)
+    assert r.shape == v.shape == (3, 10, 20)
+
+
+def test_impulse_roe_change_broadcasts_u_columns(rng):
+    dv = vec3(rng, (10, 20))
+    u = rng.uniform(0, 2 * np.pi, (10, 1))
+    d = api.impulse_roe_change(dv, u, N)
+    assert d.shape == (6, 10, 20)
+    np.testing.assert_allclose(d[:, 4, 9], api.impulse_roe_change(dv[:, 4, 9], u[4, 0], N), rtol=1e-14)
+    assert api.impulse_roe_change(np.array([0.0, -0.16, 0.44]), rng.uniform(0, 6, (10, 20)), N).shape == (6, 10, 20)
+
+
+def test_propagate_keplerian_broadcasts_one_state_over_a_grid_of_u(rng):
+    a = aroe(rng, ())
+    u = rng.uniform(0, 20, (10, 20))
+    out = api.propagate_keplerian(a, 0.0, u)
+    assert out.shape == (6, 10, 20)
+    np.testing.assert_allclose(out[1], a[1] - 1.5 * u * a[0], rtol=1e-14)
+    out = api.propagate_keplerian(aroe(rng, (20,)), 0.0, u)  # batch of 20 against (10, 20)
+    assert out.shape == (6, 10, 20)
+    out = api.propagate_keplerian(aroe(rng, (10, 20)), 0.0, u[0])  # (20,) against (10, 20)
+    assert out.shape == (6, 10, 20)
+
+
+def test_roe_from_keplerian_broadcasts_one_carrier(rng):
+    carrier = kep(rng, ())
+    out = api.roe_from_keplerian(kep(rng, (10, 20)), carrier)
+    assert out.shape == (6, 10, 20)
+
+
+def test_nearest_tn_crossing_broadcasts_one_state_over_drag_scales(rng):
+    out = api.nearest_tn_crossing(release(rng, ()), np.radians(88.0), np.radians(88.0) + 3 * np.pi,
+                                  drag_scale_m=rng.uniform(0.5, 1.0, (10, 20)))
+    assert {k: np.shape(v) for k, v in out.items()} == dict.fromkeys(("rt_m", "rn_m", "u_rad", "status"), (10, 20))
+    assert out["status"].dtype == np.uint8
+
+
+def test_single_state_results_are_scalars_not_arrays():
+    one = np.array([0.0, 8000.0, -500.0, 300.0, 300.0, 200.0])
+    assert np.ndim(api.min_rn_distance(one)) == 0
+    out = api.nearest_tn_crossing(release(np.random.default_rng(1), ()), 1.5, 1.5 + 3 * np.pi)
+    assert all(np.ndim(v) == 0 for v in out.values())
+    assert float(api.radar_separable(one, 5000.0)) == 1.0
