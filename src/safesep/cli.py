@@ -19,7 +19,15 @@ from .jsonout import dumps
 __all__ = ["main"]
 
 EXAMPLES = {
-    "design": "examples:\n  safesep design\n  safesep design examples/cubesat_iss.toml --json",
+    "design": "examples:\n  safesep design\n  safesep design examples/cubesat_sso.toml --json",
+    "montecarlo": "examples:\n  safesep montecarlo --samples 100000 --seed 2015 --p 0.055\n"
+                  "  safesep montecarlo examples/cubesat_sso.toml --samples 1000000 --workers 2 --json\n"
+                  "  safesep montecarlo --samples 100000000 --checkpoint ckpt/   # resumable\n"
+                  "  safesep montecarlo --scheduler tcp://127.0.0.1:8786       # on a Dask cluster",
+    "sweep": "examples:\n  safesep sweep --p-grid 0:0.12:121\n  safesep sweep examples/cubesat_sso.toml --json",
+    "run": "examples:\n  safesep run                       # default mission into ./safesep-report\n"
+           "  safesep run examples/cubesat_sso.toml -o cubesat-report --samples 200000",
+    "schema": "examples:\n  safesep schema > mission.schema.json",
 }
 
 
@@ -49,6 +57,48 @@ def build_parser():
                        help="the separation design: bounds, impulses, k, p range, checks",
                        epilog=EXAMPLES["design"], formatter_class=argparse.RawDescriptionHelpFormatter)
     d.set_defaults(func=cmd_design)
+
+    def runner_options(p, samples_default_text):
+        p.add_argument("--samples", type=int, default=None, metavar="N",
+                       help=f"number of samples (default: {samples_default_text})")
+        p.add_argument("--seed", type=int, default=None, metavar="S", help="random seed (default: the mission's)")
+        p.add_argument("--workers", type=int, default=1, metavar="W", help="local worker processes (default 1)")
+        p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                       help="Dask scheduler address (needs the 'distributed' extra)")
+
+    m = sub.add_parser("montecarlo", parents=[_mission_parent(), _json_parent()],
+                       help="Monte Carlo dispersion run at one p: probabilities with 95 %% intervals",
+                       epilog=EXAMPLES["montecarlo"], formatter_class=argparse.RawDescriptionHelpFormatter)
+    runner_options(m, "the mission's")
+    m.add_argument("--p", type=float, default=None, metavar="P", help="drift reduction |p| [m/s] (default: the mission's)")
+    m.add_argument("--no-drag", action="store_true", help="switch differential drag off (as in the paper's Figure 4)")
+    m.add_argument("--chunk-size", type=int, default=None, metavar="C", help="samples per chunk (default: the mission's)")
+    m.add_argument("--checkpoint", default=None, metavar="DIR", help="keep finished chunks in DIR; a rerun resumes")
+    m.add_argument("--samples-out", default=None, metavar="FILE.npy",
+                   help="write every sample's outcomes to FILE.npy (structured array)")
+    m.set_defaults(func=cmd_montecarlo)
+
+    s = sub.add_parser("sweep", parents=[_mission_parent(), _json_parent()],
+                       help="exact risk curves over a grid of p (Table 3) and the p minimising the risk",
+                       epilog=EXAMPLES["sweep"], formatter_class=argparse.RawDescriptionHelpFormatter)
+    runner_options(s, "the mission's")
+    s.add_argument("--p-grid", default=None, metavar="START:STOP:COUNT", help="grid of |p| [m/s] (default: the mission's)")
+    s.add_argument("--no-drag", action="store_true", help="switch differential drag off")
+    s.set_defaults(func=cmd_sweep)
+
+    r = sub.add_parser("run", parents=[_mission_parent()],
+                       help="design, Monte Carlo, p sweep and the report (HTML + summary.json) in one go",
+                       epilog=EXAMPLES["run"], formatter_class=argparse.RawDescriptionHelpFormatter)
+    runner_options(r, "the mission's")
+    r.add_argument("-o", "--output", default="safesep-report", metavar="DIR",
+                   help="report folder (default: ./safesep-report); must be new or empty")
+    r.add_argument("--force", action="store_true", help="replace a non-empty report folder")
+    r.add_argument("--parquet", action="store_true", help="also write every sample's outcomes as samples.parquet")
+    r.set_defaults(func=cmd_run)
+
+    sc = sub.add_parser("schema", help="print the JSON Schema of mission files", epilog=EXAMPLES["schema"],
+                        formatter_class=argparse.RawDescriptionHelpFormatter)
+    sc.set_defaults(func=cmd_schema)
     return parser
 
 
@@ -104,6 +154,130 @@ def cmd_design(args):
         print(dumps(d.to_dict(), indent=2))
     else:
         print(design_text(d, mission))
+    return 0
+
+
+def _mission_for_run(args):
+    mission = load_mission(args.mission)
+    if getattr(args, "no_drag", False):
+        mission = mission.replace(drag={"enabled": False})
+    return mission
+
+
+def _check_counts(args):
+    for name, value, lo, hi in (("--samples", args.samples, 1, 10 ** 10), ("--workers", args.workers, 1, 256)):
+        if value is not None and not lo <= value <= hi:
+            raise InputError(name, value, "-", f"in [{lo}, {hi:g}]")
+
+
+def cmd_montecarlo(args):
+    from .montecarlo import run_montecarlo
+
+    _check_counts(args)
+    mission = _mission_for_run(args)
+    result = run_montecarlo(mission, samples=args.samples, seed=args.seed, p_m_s=args.p,
+                            chunk_size=args.chunk_size, workers=args.workers, scheduler=args.scheduler,
+                            checkpoint_dir=args.checkpoint, samples_path=_new_file(args.samples_out),
+                            progress=True)
+    if args.json:
+        print(dumps(result.to_dict(), indent=2))
+    else:
+        print(montecarlo_text(result))
+    return 0
+
+
+def _new_file(path):
+    """A path for a new output file: refuses to overwrite what a user produced."""
+    if path is None:
+        return None
+    import os
+    if os.path.exists(path):
+        raise InputError("--samples-out", path, "-", "a file that does not exist yet (refusing to overwrite)")
+    return path
+
+
+def montecarlo_text(r) -> str:
+    lines = [f"mission: {r.mission_name}",
+             f"samples: {r.samples}, seed: {r.seed}, |p| = {r.p_m_s:g} m/s", "",
+             f"{'event':<26} {'count':>9} {'probability':>12}   95 % interval (Wilson)"]
+    for name, pr in r.probabilities.items():
+        lines.append(f"{name:<26} {pr.count:>9d} {100 * pr.estimate:>11.4f}%   "
+                     f"[{100 * pr.ci95[0]:.4f}, {100 * pr.ci95[1]:.4f}] %")
+    lines += ["", f"{'outcome [m]':<26} {'mean':>10} {'std':>10} {'min':>10} {'p50':>10} {'max':>10}"]
+    for q, s in r.summaries.items():
+        lines.append(f"{q:<26} {s['mean']:>10.2f} {s['std']:>10.2f} {s['min']:>10.2f} "
+                     f"{s.get('p50', float('nan')):>10.2f} {s['max']:>10.2f}")
+    return "\n".join(lines)
+
+
+def cmd_sweep(args):
+    from .montecarlo import parse_p_grid, run_montecarlo
+
+    _check_counts(args)
+    mission = _mission_for_run(args)
+    mc = mission.montecarlo
+    grid = parse_p_grid(args.p_grid or f"{mc.p_grid_start_m_s}:{mc.p_grid_stop_m_s}:{mc.p_grid_count}")
+    result = run_montecarlo(mission, samples=args.samples, seed=args.seed, workers=args.workers,
+                            scheduler=args.scheduler, p_grid=grid, progress=True)
+    sw = result.sweep
+    if args.json:
+        print(dumps({"mission": result.mission_name, "samples": result.samples, "seed": result.seed,
+                     **sw.to_dict()}, indent=2))
+        return 0
+    lines = [f"mission: {result.mission_name}", f"samples: {result.samples}, seed: {result.seed}", "",
+             "Table 3: probability of approach (E2) and of evaporation (E24), 95 % Wilson intervals",
+             f"{'|p| [m/s]':>10} {'approach':>24} {'evaporation':>24} {'risk':>9}"]
+    for row in sw.rows():
+        a, e = row["approach_e2"], row["evaporation_e24"]
+        lines.append(f"{row['p_m_s']:>10.4f} {100 * a.estimate:>7.3f}% [{100 * a.ci95[0]:.3f},{100 * a.ci95[1]:.3f}]"
+                     f" {100 * e.estimate:>7.3f}% [{100 * e.ci95[0]:.3f},{100 * e.ci95[1]:.3f}] {100 * row['risk']:>8.3f}%")
+    lines.append(f"\nminimum risk ({sw.to_dict()['risk_definition']}): {100 * sw.risk[sw.best_index]:.4f} % "
+                 f"at |p| = {sw.best_p_m_s:.4f} m/s")
+    print("\n".join(lines))
+    return 0
+
+
+def cmd_schema(args):
+    from .mission import Mission
+
+    print(dumps(Mission.model_json_schema(), indent=2))
+    return 0
+
+
+def cmd_run(args):
+    import os
+    import shutil
+    import tempfile
+    from pathlib import Path
+
+    from .pipeline import run_all
+    from .report import write_report
+
+    _check_counts(args)
+    mission = load_mission(args.mission)
+    out = Path(args.output)
+    if out.exists() and not out.is_dir():
+        raise InputError("--output", str(out), "-", "a folder (a file of that name exists)")
+    if out.is_dir() and any(out.iterdir()) and not args.force:
+        raise InputError("--output", str(out), "-", "a new or empty folder (use --force to replace it)")
+    design_separation(mission)  # an infeasible design fails before any folder is made
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".partial", dir=out.parent))
+    try:
+        bundle = run_all(mission, samples=args.samples, seed=args.seed, workers=args.workers,
+                         scheduler=args.scheduler, progress=True)
+        write_report(bundle, tmp, parquet=args.parquet)
+        if out.exists():
+            old = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".old", dir=out.parent))
+            os.replace(out, old / out.name)
+            os.replace(tmp, out)
+            shutil.rmtree(old)
+        else:
+            os.replace(tmp, out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    print(f"report written to {out / 'report.html'} (numbers in {out / 'summary.json'})")
     return 0
 
 

@@ -33,7 +33,9 @@ def wilson_interval(count, samples, z=_Z95):
     den = 1.0 + z2 / samples
     centre = (phat + z2 / (2.0 * samples)) / den
     half = z * math.sqrt(phat * (1.0 - phat) / samples + z2 / (4.0 * samples * samples)) / den
-    return [max(0.0, centre - half), min(1.0, centre + half)]
+    lo = 0.0 if count == 0 else max(0.0, centre - half)
+    hi = 1.0 if count == samples else min(1.0, centre + half)
+    return [lo, hi]
 
 
 def clopper_pearson_interval(count, samples, level=0.95):

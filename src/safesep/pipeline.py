@@ -1,0 +1,60 @@
+"""The whole verification of one mission: design, the three Monte Carlo runs that mirror the
+paper's Figures 4-9, and the p sweep of Table 3.
+
+- ``design_check``: |p| = the 3 sigma value of Eq. (22), no drag (Figure 4);
+- ``no_reduction``: p = 0 with drag (Figure 5);
+- ``nominal``: the mission's p with drag, with the p sweep (Figures 6-9, Table 3).
+
+>>> b = run_all(samples=2000, seed=3)
+>>> sorted(b.runs), b.runs["design_check"].probabilities["approach_e2"].count
+(['design_check', 'no_reduction', 'nominal'], 0)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .design import Design, design_separation
+from .mission import Mission, default_mission
+from .montecarlo import MonteCarloResult, SweepResult, parse_p_grid, run_montecarlo
+
+__all__ = ["RunBundle", "run_all", "RUN_TITLES"]
+
+RUN_TITLES = {
+    "design_check": "3-sigma drift reduction, no differential drag (paper's Figure 4)",
+    "no_reduction": "no drift reduction (p = 0), differential drag (paper's Figure 5)",
+    "nominal": "mission's p, differential drag (paper's Figures 6-9)",
+}
+
+
+@dataclass
+class RunBundle:
+    """Everything a report needs: inputs, design, runs and the sweep."""
+
+    mission: Mission
+    design: Design
+    runs: dict
+    sweep: SweepResult
+
+    @property
+    def nominal(self) -> MonteCarloResult:
+        return self.runs["nominal"]
+
+
+def run_all(mission: Mission | None = None, *, samples=None, seed=None, workers=1, scheduler=None,
+            p_grid=None, progress=False) -> RunBundle:
+    """Design ``mission`` and run its three Monte Carlo cases and the p sweep (same seed and
+    therefore the same dispersion samples in every case)."""
+    mission = default_mission() if mission is None else mission
+    design = design_separation(mission)
+    mc = mission.montecarlo
+    if p_grid is None:
+        p_grid = parse_p_grid(f"{mc.p_grid_start_m_s}:{mc.p_grid_stop_m_s}:{mc.p_grid_count}")
+    common = dict(samples=samples, seed=seed, workers=workers, scheduler=scheduler, progress=progress)
+    no_drag = mission.replace(drag={"enabled": False})
+    runs = {
+        "design_check": run_montecarlo(no_drag, p_m_s=design.p_3sigma_m_s, design=design_separation(no_drag), **common),
+        "no_reduction": run_montecarlo(mission, p_m_s=0.0, design=design, **common),
+        "nominal": run_montecarlo(mission, p_m_s=mc.p_m_s, design=design, p_grid=p_grid, **common),
+    }
+    return RunBundle(mission, design, runs, runs["nominal"].sweep)
