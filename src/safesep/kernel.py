@@ -10,7 +10,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["mc_kernel", "sweep_bins", "crossing", "P_FIELDS", "N_OUT", "N_EVENTS", "N_QUANT"]
+__all__ = ["mc_kernel", "sweep_bins", "crossing", "crossing_scan", "P_FIELDS", "N_OUT", "N_EVENTS", "N_QUANT"]
 
 #: Order of the model parameters packed into the kernel's ``prm`` vector.
 P_FIELDS = ("n", "u1", "u2", "ue", "dv1r", "dv1t", "dv1n", "dv2r", "dv2t", "dv2n", "sign_t2", "want",
@@ -91,23 +91,24 @@ def _series(delta):
 
 @njit(cache=True, nogil=True, inline="always")
 def _candidate(b, da, c, nn, w0, s0, c0):
-    """Crossing near the drag-free root w0 (sin s0, cos c0): returns (w, r_T, r_N) or w = NaN.
+    """Crossing near the drag-free root w0 (sin s0, cos c0): (w, r_T, r_N, reliable).
 
     The drag shift of the root solves the local quadratic of r_R; where it exceeds
-    NEWTON_FROM rad, two Newton steps on the exact r_R follow.
+    NEWTON_FROM rad, two Newton steps on the exact r_R follow. Where the quadratic has no
+    root or the shift exceeds SCAN_FROM rad, ``reliable`` is False and the caller scans.
     """
     r0 = da * (1.0 - c0) + b * s0 - c * w0
     r1 = da * s0 + b * c0 - c
     r2 = da * c0 - b * s0
     disc = r1 * r1 - 2.0 * r2 * r0
     if disc < 0.0:
-        return np.nan, np.nan, np.nan
+        return np.nan, np.nan, np.nan, False
     den = r1 + math.copysign(math.sqrt(disc), r1)
     if den == 0.0:
-        return np.nan, np.nan, np.nan
+        return np.nan, np.nan, np.nan, False
     delta = -2.0 * r0 / den
-    if abs(delta) > 0.3:
-        return np.nan, np.nan, np.nan
+    if abs(delta) > SCAN_FROM:
+        return np.nan, np.nan, np.nan, False
     if abs(delta) > NEWTON_FROM:
         for _ in range(2):
             sd, cd = _series(delta)
@@ -121,11 +122,52 @@ def _candidate(b, da, c, nn, w0, s0, c0):
     co = c0 * cd - s0 * sd
     w = w0 + delta
     rt = -2.0 * b * (1.0 - co) + 2.0 * da * s - 1.5 * da * w + 0.75 * c * w * w
-    return w, rt, nn * s
+    return w, rt, nn * s, True
 
 
 #: Drag shift of a crossing [rad] above which the quadratic estimate is refined by Newton.
 NEWTON_FROM = 1e-2
+#: Drag shift [rad] above which the local expansion is not trusted: r_R is scanned instead.
+SCAN_FROM = 0.05
+#: Step [rad] of the scan for sign changes of r_R.
+SCAN_STEP = 0.01
+
+
+@njit(cache=True, nogil=True)
+def crossing_scan(b, da, c, nn, span):
+    """Nearest T-N crossing by scanning r_R(w) for sign changes on (0, span] in steps of
+    SCAN_STEP and bisecting each; slow, used where the local expansion is not trusted."""
+    steps = max(1, int(math.ceil(span / SCAN_STEP)))
+    h = span / steps
+    best_d = np.inf
+    best = np.nan
+    w_prev = 0.5 * h  # r_R(0) = 0 is the release itself
+    f_prev = da * (1.0 - math.cos(w_prev)) + b * math.sin(w_prev) - c * w_prev
+    for k in range(1, steps + 1):
+        w_k = k * h
+        f_k = da * (1.0 - math.cos(w_k)) + b * math.sin(w_k) - c * w_k
+        if f_prev == 0.0 or f_prev * f_k < 0.0:
+            lo, hi, flo = w_prev, w_k, f_prev
+            if f_prev != 0.0:
+                for _ in range(60):
+                    mid = 0.5 * (lo + hi)
+                    fm = da * (1.0 - math.cos(mid)) + b * math.sin(mid) - c * mid
+                    if fm == 0.0:
+                        lo = hi = mid
+                        break
+                    if (fm < 0.0) == (flo < 0.0):
+                        lo, flo = mid, fm
+                    else:
+                        hi = mid
+            w = 0.5 * (lo + hi)
+            rt = -2.0 * b * (1.0 - math.cos(w)) + 2.0 * da * math.sin(w) - 1.5 * da * w + 0.75 * c * w * w
+            rn = nn * math.sin(w)
+            dist = math.sqrt(rt * rt + rn * rn)
+            if dist < best_d:
+                best_d = dist
+                best = abs(rt)
+        w_prev, f_prev = w_k, f_k
+    return best
 
 
 @njit(cache=True, nogil=True)
@@ -138,7 +180,9 @@ def crossing(b, da, c, nn, span):
     + 0.75 c w^2,  r_N = nn sin w. Drag-free roots are w = 2 pi m (branch A, where r_T =
     -3 pi m da) and tan(w/2) = -b/da (branch B, where r_T = -4b - 1.5 da w); each is moved by
     drag (see :func:`_candidate`). A branch-B root is skipped when a bound shows it cannot be
-    nearer than the best so far. NaN where no crossing lies in (0, span].
+    nearer than the best so far. Where drag moves a root too far for the local expansion,
+    the whole interval is scanned (:func:`crossing_scan`). NaN where no crossing lies in
+    (0, span].
     """
     h = b * b + da * da
     if not h > 0.0:
@@ -147,7 +191,9 @@ def crossing(b, da, c, nn, span):
     best_d = np.inf
     best = np.nan
     for m in range(1, revs + 1):
-        w, rt, rn = _candidate(b, da, c, nn, _TWO_PI * m, 0.0, 1.0)
+        w, rt, rn, reliable = _candidate(b, da, c, nn, _TWO_PI * m, 0.0, 1.0)
+        if not reliable:
+            return crossing_scan(b, da, c, nn, span)
         if w > 1e-6 and w <= span:
             dist = math.sqrt(rt * rt + rn * rn)
             if dist < best_d:
@@ -177,7 +223,9 @@ def crossing(b, da, c, nn, span):
             wb = math.atan2(sb, cb)
             if wb <= 0.0:
                 wb += _TWO_PI
-        w, rt, rn = _candidate(b, da, c, nn, wb + lo_w, sb, cb)
+        w, rt, rn, reliable = _candidate(b, da, c, nn, wb + lo_w, sb, cb)
+        if not reliable:
+            return crossing_scan(b, da, c, nn, span)
         if w > 1e-6 and w <= span:
             dist = math.sqrt(rt * rt + rn * rn)
             if dist < best_d:

@@ -37,14 +37,16 @@ def min_rn_distance(aroe_m):
     return np.divide(np.sqrt(2.0) * np.abs(dot), den, out=np.full(np.shape(den), np.nan), where=ok)[()]
 
 
-def nearest_tn_crossing(aroe1_m, u1_rad, u2_rad, drag_scale_m=0.0, u0_rad=None, newton_steps=4):
+def nearest_tn_crossing(aroe1_m, u1_rad, u2_rad, drag_scale_m=0.0, u0_rad=None, newton_steps=8):
     """Along-track distance at the nearest crossing of the T-N plane (r_R = 0) between the
     separation ``u1_rad`` and the second maneuver ``u2_rad`` (Figure 9).
 
     ``aroe1_m`` are the ROE [m] right after the separation impulse at u1 (position zero).
     Differential drag from ``u0_rad`` (default u1) with scale ``drag_scale_m`` (Eqs. 24-25)
     is included. Every crossing r_R(u) = 0 in (u1, u2] is found (analytically without drag,
-    refined by Newton with it) and the one nearest the carrier in the T-N plane is kept.
+    refined by Newton with it; a root that does not converge is dropped: near a grazing
+    return drag can lift the orbit off the plane) and the one nearest the carrier in the T-N
+    plane is kept.
 
     Returns a dict of arrays: ``rt_m`` (|r_T| there [m]), ``rn_m`` (r_N there [m]),
     ``u_rad`` (where) and ``status`` (:data:`status.NO_CROSSING` if none).
@@ -94,11 +96,13 @@ def nearest_tn_crossing(aroe1_m, u1_rad, u2_rad, drag_scale_m=0.0, u0_rad=None, 
                 step = np.divide(f, fp, out=np.zeros(shape), where=fp != 0.0)
                 u = u - np.clip(step, -0.5, 0.5)
             du = u - u0
+            resid = da - c * du - dex * np.cos(u) - dey * np.sin(u)
+            converged = np.abs(resid) <= 1e-9 * (np.abs(da) + amp) + 1e-9
             rt = (dl - 1.5 * (u - u1) * da + 0.75 * c * du * du
                   + 2.0 * (dex * np.sin(u) - dey * np.cos(u)))
             rn = dix * np.sin(u) - diy * np.cos(u)
             d = np.hypot(rt, rn)
-            valid = has & (u > u1 + 1e-6) & (u <= float(u2_rad) + 1e-12) & (d < best_d)
+            valid = has & converged & (u > u1 + 1e-6) & (u <= float(u2_rad) + 1e-12) & (d < best_d)
             best_d = np.where(valid, d, best_d)
             best_rt = np.where(valid, np.abs(rt), best_rt)
             best_rn = np.where(valid, rn, best_rn)
