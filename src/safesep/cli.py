@@ -62,7 +62,8 @@ def build_parser():
         p.add_argument("--samples", type=int, default=None, metavar="N",
                        help=f"number of samples (default: {samples_default_text})")
         p.add_argument("--seed", type=int, default=None, metavar="S", help="random seed (default: the mission's)")
-        p.add_argument("--workers", type=int, default=1, metavar="W", help="local worker processes (default 1)")
+        p.add_argument("--workers", type=int, default=None, metavar="W",
+                       help="local worker processes (default: one per core from 2e6 samples on, else 1)")
         p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                        help="Dask scheduler address (needs the 'distributed' extra)")
 

@@ -131,6 +131,9 @@ class Model:
         return [s for s in SOURCES if on[s]]
 
 
+#: Runs of at least this many samples use one local process per core by default.
+AUTO_WORKERS_FROM = 2_000_000
+
 #: Largest deterministic subsample kept for percentiles and figures.
 MAX_SUBSAMPLE = 200_000
 
@@ -153,18 +156,16 @@ def draw_normals(seed, source, start, stop):
     True
     """
     stream, dims = SOURCES[source]
-    count = stop - start
-    out = np.empty((count, dims))
-    pos = 0
     key = int(seed) * 256 + stream
+    parts = []
     for block in range(start // RNG_BLOCK, (stop - 1) // RNG_BLOCK + 1):
         base = block * RNG_BLOCK
         lo = max(start, base) - base
         hi = min(stop, base + RNG_BLOCK) - base
         gen = np.random.Generator(np.random.Philox(key=key, counter=block << 128))
         z = gen.standard_normal(hi * dims)
-        out[pos:pos + hi - lo] = z[lo * dims:].reshape(hi - lo, dims)
-        pos += hi - lo
+        parts.append(z[lo * dims:].reshape(hi - lo, dims))
+    out = parts[0] if len(parts) == 1 else np.concatenate(parts)
     return out.T
 
 
@@ -362,7 +363,16 @@ class ChunkStats:
     sweep: dict | None = None
     sub: np.ndarray = field(default_factory=lambda: np.zeros((len(SAMPLE_FIELDS), 0)))
 
-    def merge(self, other: "ChunkStats"):
+    @classmethod
+    def combine(cls, parts):
+        """Statistics of consecutive chunks ``parts`` (in sample order), merged."""
+        total = cls()
+        for st in parts:
+            total.merge(st, with_subsample=False)
+        total.sub = np.concatenate([total.sub] + [st.sub for st in parts], axis=1)
+        return total
+
+    def merge(self, other: "ChunkStats", with_subsample=True):
         """Add the statistics of the chunk that follows this one."""
         self.samples += other.samples
         for e in EVENTS:
@@ -374,7 +384,8 @@ class ChunkStats:
                 self.sweep = {e: np.zeros_like(v) for e, v in other.sweep.items()}
             for e, v in other.sweep.items():
                 self.sweep[e] += v
-        self.sub = np.concatenate([self.sub, other.sub], axis=1)
+        if with_subsample:
+            self.sub = np.concatenate([self.sub, other.sub], axis=1)
         return self
 
     def to_arrays(self):
@@ -518,12 +529,7 @@ def run_chunk(model: Model, seed, start, stop, p_m_s, grid=None, keep_samples=Fa
             if keep_samples:
                 samples.append(out)
             b = e
-    subs = [st.sub for st in pieces]
-    total = pieces[0]
-    for st in pieces[1:]:
-        st.sub = total.sub[:, :0]
-        total.merge(st)
-    total.sub = np.concatenate(subs, axis=1)
+    total = ChunkStats.combine(pieces)
     if keep_samples:
         samples = dict(zip(SAMPLE_FIELDS, np.concatenate(samples, axis=1)))
     return total, samples
@@ -653,14 +659,15 @@ def _progress(total, enabled):
 
 
 def run_montecarlo(mission: Mission | None = None, *, samples=None, seed=None, p_m_s=None,
-                   chunk_size=None, workers=1, scheduler=None, p_grid=None, checkpoint_dir=None,
+                   chunk_size=None, workers=None, scheduler=None, p_grid=None, checkpoint_dir=None,
                    samples_path=None, progress=False, design: Design | None = None,
                    max_subsample=MAX_SUBSAMPLE, engine="compiled"):
     """Run the Monte Carlo of ``mission`` (default: BIROS/AVANTI); settings default to the
     mission's ``[montecarlo]`` section.
 
-    ``workers`` local processes (1: in this process), or a Dask ``scheduler`` address
-    (``distributed`` extra). ``p_grid`` (ascending, m/s) adds the exact p sweep.
+    ``workers`` local processes (1: in this process; ``None``: one per core for runs of
+    at least :data:`AUTO_WORKERS_FROM` samples, else 1), or a Dask ``scheduler`` address or
+    ``distributed.Client`` (``distributed`` extra). ``p_grid`` (ascending, m/s) adds the exact p sweep.
     ``checkpoint_dir`` keeps finished chunks so that a rerun resumes; ``samples_path`` (.npy)
     receives the per-sample outputs as a structured array. Every sample whose index is a
     multiple of ceil(samples / max_subsample) forms the deterministic subsample that gives
@@ -681,6 +688,8 @@ def run_montecarlo(mission: Mission | None = None, *, samples=None, seed=None, p
         raise InputError("--p", p, "m/s", "in [0, 10]")
     if not 1 <= chunk <= 2 ** 24:
         raise InputError("--chunk-size", chunk, "-", "in [1, 16777216]")
+    if workers is None:
+        workers = (os.cpu_count() or 1) if samples >= AUTO_WORKERS_FROM else 1
     if not 1 <= int(workers) <= 256:
         raise InputError("--workers", workers, "-", "in [1, 256]")
     grid = None
@@ -758,9 +767,7 @@ def run_montecarlo(mission: Mission | None = None, *, samples=None, seed=None, p
             writer.flush()
             del writer
 
-    total = ChunkStats()
-    for i in range(len(ranges)):
-        total.merge(done[i])
+    total = ChunkStats.combine([done[i] for i in range(len(ranges))])
     probs = {e: Probability.from_counts(total.counts[e], total.samples) for e in EVENTS}
     sub = dict(zip(SAMPLE_FIELDS, total.sub))
     near = np.abs(sub["ada_e2"]) <= model.ada_band

@@ -41,7 +41,7 @@ class RunBundle:
         return self.runs["nominal"]
 
 
-def run_all(mission: Mission | None = None, *, samples=None, seed=None, workers=1, scheduler=None,
+def run_all(mission: Mission | None = None, *, samples=None, seed=None, workers=None, scheduler=None,
             p_grid=None, progress=False) -> RunBundle:
     """Design ``mission`` and run its three Monte Carlo cases and the p sweep (same seed and
     therefore the same dispersion samples in every case)."""

@@ -134,7 +134,8 @@ class Summary:
         if subsample is not None:
             x = np.asarray(subsample, dtype=float)
             x = x[np.isfinite(x)]
-            for q in PERCENTILES:
-                d[f"p{q * 100:g}"] = float(np.percentile(x, q * 100)) if x.size else float("nan")
+            values = np.percentile(x, [q * 100 for q in PERCENTILES]) if x.size else [float("nan")] * len(PERCENTILES)
+            for q, v in zip(PERCENTILES, values):
+                d[f"p{q * 100:g}"] = float(v)
             d["percentile_samples"] = int(x.size)
         return d

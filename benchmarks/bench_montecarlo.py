@@ -1,0 +1,161 @@
+"""Monte Carlo benchmark on the default (BIROS/AVANTI) mission, one core.
+
+Prints, all measured in this run:
+- samples per second of safesep's engine (compiled kernel, one process);
+- the time numpy alone takes to draw the same standard normals from the same generator
+  (Philox, 9 per sample: the floor for this model) and the engine's ratio to it;
+- the same for a plain vectorized numpy transcription of the model (below), and its ratio;
+- the cost of a 200-value p sweep relative to one run;
+- the peak memory (max RSS) of a 10^8-sample run in a child process.
+
+Run: ``make bench`` or ``.venv/bin/python benchmarks/bench_montecarlo.py [--quick]``.
+"""
+
+import argparse
+import json
+import os
+import resource
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+from safesep.constants import ARCSEC_RAD
+from safesep.design import design_separation
+from safesep.drag import drag_roe_m
+from safesep.impulses import impulse_roe_change
+from safesep.mission import default_mission
+from safesep.montecarlo import Model, parse_p_grid, run_montecarlo
+from safesep.roe import propagate_keplerian
+from safesep.safety import min_rn_distance, nearest_tn_crossing
+
+NORMALS_PER_SAMPLE = 9  # f1, f2, 3 + 3 attitude angles, dB
+
+
+def best_of(fn, repeats):
+    times = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t)
+    return min(times)
+
+
+def floor_draws(samples, chunk=65536):
+    """numpy alone: the same number of standard normals from Philox, in chunks."""
+    gen = np.random.Generator(np.random.Philox(12345))
+    left = samples
+    while left > 0:
+        m = min(chunk, left)
+        gen.standard_normal(NORMALS_PER_SAMPLE * m)
+        left -= m
+
+
+def plain_numpy(mission, samples, p_m_s, chunk=65536, seed=1):
+    """A plain vectorized numpy transcription of the model (SPEC "Monte Carlo"), written
+    with the library's public array functions: rotation matrices for Eq. (23), Eq. (3) for
+    both impulses, Eq. (2), Eqs. (24)-(25), Eq. (26) and the general T-N crossing search."""
+    d = design_separation(mission)
+    err = mission.errors
+    gen = np.random.Generator(np.random.Philox(seed))
+    n, u1, u2 = d.n_rad_s, d.u1_rad, d.u2_rad
+    ue = u2 + n * mission.montecarlo.e24_hours * 3600.0
+    c_per_db = mission.drag.density_kg_m3 * d.v_m_s ** 2 / n ** 2
+    dv1 = np.array(d.dv1_rtn_m_s)
+    dv2 = np.array(d.dv2_relative_rtn_m_s) - np.array([0.0, np.copysign(p_m_s, d.dv2_relative_rtn_m_s[1]), 0.0])
+    counts = np.zeros(4, dtype=np.int64)
+    left = samples
+    while left > 0:
+        m = min(chunk, left)
+        z = gen.standard_normal((NORMALS_PER_SAMPLE, m))
+        f1 = 1 + err.sigma_f1 * z[0]
+        f2 = 1 + err.sigma_f2 * z[1]
+        eps = err.attitude_sigma_arcsec * ARCSEC_RAD * z[2:8].reshape(2, 3, m)
+        db = d.delta_b_m2_kg * (1 + err.delta_b_sigma_fraction * z[8])
+        executed = []
+        for f, e, v in ((f1, eps[0], dv1), (f2, eps[1], dv2)):
+            ex, ey, ez = e
+            one, zero = np.ones(m), np.zeros(m)
+            rot = np.array([[one, ez, -ey], [-ez, one, ex], [ey, -ex, one]])  # Eq. (23)
+            executed.append(f * np.einsum("ijk,j->ik", rot, v))
+        roe1 = impulse_roe_change(executed[0], u1, n)
+        roe2 = propagate_keplerian(roe1, u1, u2) + impulse_roe_change(executed[1], u2, n)
+        c = c_per_db * db
+        drag2 = drag_roe_m(c, u2, u1)
+        e2 = roe2.copy()
+        e2[0] += drag2[0]
+        e2[1] += drag2[1]
+        e24 = propagate_keplerian(roe2, u2, ue)
+        drag24 = drag_roe_m(c, ue, u1)
+        e24[0] += drag24[0]
+        e24[1] += drag24[1]
+        min_rn_distance(e2)
+        nearest_tn_crossing(roe1, u1, u2, drag_scale_m=c)
+        counts += [np.count_nonzero(e2[0] > 0), np.count_nonzero(e24[1] > 50e3),
+                   np.count_nonzero(e24[1] < 5e3), np.count_nonzero(e24[1] < 0)]
+        left -= m
+    return counts
+
+
+def peak_memory_of_run(samples):
+    """Max RSS [MiB] of a child process running ``samples`` samples (one worker)."""
+    code = ("from safesep.montecarlo import run_montecarlo; "
+            f"r = run_montecarlo(samples={samples}, seed=1); print(r.probabilities['approach_e2'].count)")
+    t = time.perf_counter()
+    subprocess.run([sys.executable, "-c", code], check=True, stdout=subprocess.DEVNULL)
+    elapsed = time.perf_counter() - t
+    return resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0, elapsed
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--samples", type=int, default=2_000_000, help="samples of the timed runs")
+    ap.add_argument("--memory-samples", type=int, default=100_000_000, help="samples of the memory run")
+    ap.add_argument("--quick", action="store_true", help="small sizes (a smoke run, not a measurement)")
+    ap.add_argument("--json", action="store_true", help="also print the figures as one JSON line")
+    args = ap.parse_args()
+    if args.quick:
+        args.samples, args.memory_samples = 200_000, 1_000_000
+    n = args.samples
+    mission = default_mission()
+    p = mission.montecarlo.p_m_s
+    grid = parse_p_grid("0:0.12:200")
+    run_montecarlo(mission, samples=70_000, p_grid=grid)  # compile and warm up
+    repeats = 3
+
+    t_engine = best_of(lambda: run_montecarlo(mission, samples=n, p_m_s=p), repeats)
+    t_sweep = best_of(lambda: run_montecarlo(mission, samples=n, p_m_s=p, p_grid=grid), repeats)
+    t_floor = best_of(lambda: floor_draws(n), repeats)
+    n_plain = max(100_000, n // 10)
+    t_plain = best_of(lambda: plain_numpy(mission, n_plain, p), 1) * (n / n_plain)
+    mem_mib, t_mem = peak_memory_of_run(args.memory_samples)
+
+    figures = {
+        "samples": n,
+        "engine_samples_per_s": n / t_engine,
+        "floor_samples_per_s": n / t_floor,
+        "engine_over_floor": t_engine / t_floor,
+        "plain_numpy_samples_per_s": n / t_plain,
+        "plain_numpy_over_floor": t_plain / t_floor,
+        "sweep_200_over_one_run": t_sweep / t_engine,
+        "memory_run_samples": args.memory_samples,
+        "memory_run_peak_mib": mem_mib,
+        "memory_run_seconds": t_mem,
+    }
+    print(f"default mission, one core, {n:,} samples (best of {repeats})")
+    print(f"  safesep engine          {figures['engine_samples_per_s'] / 1e6:8.2f} M samples/s")
+    print(f"  numpy normals alone     {figures['floor_samples_per_s'] / 1e6:8.2f} M samples/s "
+          f"({NORMALS_PER_SAMPLE} Philox normals per sample: the floor)")
+    print(f"  engine / floor          {figures['engine_over_floor']:8.2f} x   (target <= 2)")
+    print(f"  plain numpy model       {figures['plain_numpy_samples_per_s'] / 1e6:8.2f} M samples/s "
+          f"(measured on {n_plain:,} samples)")
+    print(f"  plain numpy / floor     {figures['plain_numpy_over_floor']:8.2f} x")
+    print(f"  200-value p sweep / one run {figures['sweep_200_over_one_run']:6.2f} x   (target <= 2)")
+    print(f"  peak memory, {args.memory_samples:,} samples: {mem_mib:.0f} MiB in {t_mem:.1f} s   (target < 1024 MiB)")
+    if args.json:
+        print(json.dumps(figures))
+
+
+if __name__ == "__main__":
+    main()
