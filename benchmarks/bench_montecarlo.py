@@ -13,7 +13,6 @@ Run: ``make bench`` or ``.venv/bin/python benchmarks/bench_montecarlo.py [--quic
 
 import argparse
 import json
-import os
 import resource
 import subprocess
 import sys
@@ -26,7 +25,7 @@ from safesep.design import design_separation
 from safesep.drag import drag_roe_m
 from safesep.impulses import impulse_roe_change
 from safesep.mission import default_mission
-from safesep.montecarlo import Model, parse_p_grid, run_montecarlo
+from safesep.montecarlo import parse_p_grid, run_montecarlo
 from safesep.roe import propagate_keplerian
 from safesep.safety import min_rn_distance, nearest_tn_crossing
 
@@ -76,7 +75,7 @@ def plain_numpy(mission, samples, p_m_s, chunk=65536, seed=1):
         executed = []
         for f, e, v in ((f1, eps[0], dv1), (f2, eps[1], dv2)):
             ex, ey, ez = e
-            one, zero = np.ones(m), np.zeros(m)
+            one = np.ones(m)
             rot = np.array([[one, ez, -ey], [-ez, one, ex], [ey, -ex, one]])  # Eq. (23)
             executed.append(f * np.einsum("ijk,j->ik", rot, v))
         roe1 = impulse_roe_change(executed[0], u1, n)

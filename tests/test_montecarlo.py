@@ -6,11 +6,10 @@ import json
 import numpy as np
 import pytest
 
-from safesep.design import design_separation
 from safesep.errors import InputError
 from safesep.mission import default_mission
 from safesep import montecarlo as mc
-from safesep.montecarlo import (EVENTS, SAMPLE_FIELDS, SWEEP_EVENTS, Model, draw_normals, parse_p_grid,
+from safesep.montecarlo import (SAMPLE_FIELDS, SWEEP_EVENTS, Model, draw_normals, parse_p_grid,
                                 run_chunk, run_montecarlo)
 from safesep.safety import nearest_tn_crossing
 from safesep.impulses import impulse_roe_change
@@ -319,3 +318,19 @@ def test_bad_run_arguments_are_rejected_up_front(mission, kwargs, message):
 def test_bad_p_grid(text, message):
     with pytest.raises(InputError, match=message):
         parse_p_grid(text)
+
+
+def test_interrupted_per_sample_output_leaves_no_file(mission, tmp_path, monkeypatch):
+    calls = {"n": 0}
+    real_task = mc._task
+
+    def interrupted(args):
+        calls["n"] += 1
+        if calls["n"] > 1:
+            raise KeyboardInterrupt
+        return real_task(args)
+
+    monkeypatch.setattr(mc, "_task", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        run_montecarlo(mission, samples=30_000, chunk_size=10_000, samples_path=tmp_path / "s.npy")
+    assert list(tmp_path.iterdir()) == []

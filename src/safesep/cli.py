@@ -7,7 +7,6 @@ omitted). Bad input gives one line on stderr and exit status 2.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 

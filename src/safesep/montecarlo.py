@@ -34,12 +34,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .constants import ARCSEC_RAD, SECONDS_PER_DAY
-from .design import Design, design_separation, delta_b_m2_kg
+from .constants import ARCSEC_RAD
+from .design import Design, design_separation
 from .errors import InputError
 from .mission import Mission, default_mission
 from .stats import Probability, Summary
-from . import status
 
 __all__ = [
     "RNG_BLOCK", "SOURCES", "EVENTS", "SWEEP_EVENTS", "QUANTITIES", "Model", "draw_normals",
@@ -704,8 +703,8 @@ def run_montecarlo(mission: Mission | None = None, *, samples=None, seed=None, p
     ranges = [(s, min(samples, s + chunk)) for s in range(0, samples, chunk)]
     keep = samples_path is not None
 
-    done = {}
     ckpt = None
+    resumable = set()
     if checkpoint_dir is not None:
         ckpt = Path(checkpoint_dir)
         ckpt.mkdir(parents=True, exist_ok=True)
@@ -719,27 +718,29 @@ def run_montecarlo(mission: Mission | None = None, *, samples=None, seed=None, p
         else:
             manifest.write_text(json.dumps({"fingerprint": fp, "samples": samples, "seed": seed,
                                             "chunk_size": chunk, "p_m_s": p}, indent=1))
-        if not keep:
-            for i in range(len(ranges)):
-                f = ckpt / f"chunk_{i:08d}.npz"
-                if f.exists():
-                    with np.load(f) as z:
-                        done[i] = ChunkStats.from_arrays(dict(z))
+        if not keep:  # per-sample output needs every chunk computed again
+            resumable = {i for i in range(len(ranges)) if (ckpt / f"chunk_{i:08d}.npz").exists()}
 
+    def load(i):
+        with np.load(ckpt / f"chunk_{i:08d}.npz") as z:
+            return ChunkStats.from_arrays(dict(z))
+
+    merger = _OrderedMerge(resumable, load)
     writer = None
+    partial = None
     if keep:
         dtype = np.dtype([(f, "<f8") for f in SAMPLE_FIELDS])
-        writer = np.lib.format.open_memmap(samples_path, mode="w+", dtype=dtype, shape=(samples,))
+        partial = Path(str(samples_path) + ".partial")
+        writer = np.lib.format.open_memmap(partial, mode="w+", dtype=dtype, shape=(samples,))
 
     bar = _progress(samples, progress)
-    if bar is not None and done:
-        bar.update(sum(ranges[i][1] - ranges[i][0] for i in done))
-    todo = [i for i in range(len(ranges)) if i not in done]
+    if bar is not None and resumable:
+        bar.update(sum(ranges[i][1] - ranges[i][0] for i in resumable))
+    todo = [i for i in range(len(ranges)) if i not in resumable]
     tasks = {i: (model, seed, ranges[i][0], ranges[i][1], p, grid, keep, stride, engine) for i in todo}
 
     def finish(i, result):
         st, smp = result
-        done[i] = st
         if ckpt is not None:
             tmp = ckpt / f"chunk_{i:08d}.tmp.npz"
             np.savez(tmp, **st.to_arrays())
@@ -748,10 +749,11 @@ def run_montecarlo(mission: Mission | None = None, *, samples=None, seed=None, p
             a, b = ranges[i]
             for f in SAMPLE_FIELDS:
                 writer[f][a:b] = smp[f]
-            writer.flush()
+        merger.add(i, st)
         if bar is not None:
             bar.update(ranges[i][1] - ranges[i][0])
 
+    complete = False
     try:
         if scheduler is not None:
             _run_dask(scheduler, tasks, finish)
@@ -760,14 +762,19 @@ def run_montecarlo(mission: Mission | None = None, *, samples=None, seed=None, p
                 finish(i, _task(tasks[i]))
         else:
             _run_processes(int(workers), tasks, finish)
+        complete = True
     finally:
         if bar is not None:
             bar.close()
         if writer is not None:
             writer.flush()
             del writer
+            if complete:
+                os.replace(partial, samples_path)
+            else:
+                partial.unlink(missing_ok=True)
 
-    total = ChunkStats.combine([done[i] for i in range(len(ranges))])
+    total = merger.result(len(ranges))
     probs = {e: Probability.from_counts(total.counts[e], total.samples) for e in EVENTS}
     sub = dict(zip(SAMPLE_FIELDS, total.sub))
     near = np.abs(sub["ada_e2"]) <= model.ada_band
@@ -778,6 +785,43 @@ def run_montecarlo(mission: Mission | None = None, *, samples=None, seed=None, p
         sweep = SweepResult(grid, total.samples, total.sweep, mc.evaporation_weight)
     return MonteCarloResult(mission.name, total.samples, seed, p, chunk, probs, summaries, sweep,
                             subsample=sub, subsample_stride=stride)
+
+
+class _OrderedMerge:
+    """Merges chunk statistics in chunk order as they arrive, so that memory holds only the
+    chunks that finished ahead of an earlier one; chunks in ``resumable`` are read back from
+    the checkpoint (``load``) when their turn comes."""
+
+    def __init__(self, resumable, load):
+        self.total = ChunkStats()
+        self.subs = []
+        self.next = 0
+        self.pending = {}
+        self.resumable = resumable
+        self.load = load
+
+    def _drain(self):
+        while True:
+            if self.next in self.pending:
+                st = self.pending.pop(self.next)
+            elif self.next in self.resumable:
+                st = self.load(self.next)
+            else:
+                return
+            self.total.merge(st, with_subsample=False)
+            self.subs.append(st.sub)
+            self.next += 1
+
+    def add(self, i, st):
+        self.pending[i] = st
+        self._drain()
+
+    def result(self, count):
+        self._drain()
+        if self.next != count:
+            raise RuntimeError(f"chunk {self.next} of {count} is missing")
+        self.total.sub = np.concatenate([self.total.sub] + self.subs, axis=1)
+        return self.total
 
 
 def _run_processes(workers, tasks, finish):
