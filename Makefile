@@ -14,8 +14,9 @@ $(STAMP): $(BIN)/python pyproject.toml
 	$(BIN)/python -m pip install --quiet -e '.[test]'
 	touch $(STAMP)
 
+# The demo's own report folder is replaced on each run (--force says so on stderr).
 demo: $(STAMP)
-	$(BIN)/safesep design
+	$(BIN)/safesep run -o safesep-report --force
 
 test: $(STAMP)
 	$(BIN)/python -m pytest

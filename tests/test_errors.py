@@ -100,16 +100,16 @@ def test_negative_altitude_in_a_mission():
     ({"orbit": {}}, "orbit"),
 ])
 def test_unknown_key(data, field):
-    with pytest.raises(InputError, match=rf"^mission: unknown key {field}$") as e:
+    with pytest.raises(InputError, match=rf"^mission: unknown key {field} \(allowed (at the top level|in \[\w+\]): ") as e:
         mission_from_dict(data)
     one_line(e)
 
 
 @pytest.mark.parametrize("data, pattern", [
-    ({"carrier": {"altitude_m": "high"}}, r"carrier\.altitude_m = 'high': input should be a valid number"),
-    ({"aim": {"k": 2.5}}, r"aim\.k = 2\.5: input should be a valid integer"),
-    ({"carrier": 5}, r"carrier = 5: input should be a valid dictionary"),
-    ({"drag": {"enabled": "sometimes"}}, r"drag\.enabled = 'sometimes': input should be a valid boolean"),
+    ({"carrier": {"altitude_m": "high"}}, r"carrier\.altitude_m = 'high': must be a number in \[150000, 4e\+07\] m$"),
+    ({"aim": {"k": 2.5}}, r"aim\.k = 2\.5: must be a whole number in \[1, 999\]$"),
+    ({"carrier": 5}, r"carrier = 5: must be a table \(a \[carrier\] section\)$"),
+    ({"drag": {"enabled": "sometimes"}}, r"drag\.enabled = 'sometimes': must be true or false$"),
 ])
 def test_wrong_type(data, pattern):
     with pytest.raises(InputError, match=pattern) as e:
@@ -170,7 +170,7 @@ def test_a_directory_is_not_a_mission_file(tmp_path):
 def test_deployer_impulse_too_small_eq_13(mission):
     # Eq. (13): dv_R1^2 = dv^2 - dv_T1^2 - dv_N1^2 must be positive; the aimed 590/400 m need
     # hypot(n 590/4, n 400) = 0.4703 m/s from the POD alone
-    with pytest.raises(InfeasibleDesignError, match=r"^infeasible design, Eq\. \(13\): deployer impulse 0\.3 m/s "
+    with pytest.raises(InfeasibleDesignError, match=r"^infeasible design, Eq\. \(13\): deployer\.dv_m_s = 0\.3 m/s "
                                                     r"is too small .*0\.170314 m/s more") as e:
         design_separation(mission.replace(deployer={"dv_m_s": 0.3}))
     need = math.hypot(N_PUBLISHED * 590.0 / 4, N_PUBLISHED * 400.0)

@@ -11,7 +11,7 @@ import math
 import sys
 
 from .design import design_separation, Design
-from .errors import SafesepError, InputError
+from .errors import SafesepError, InputError, InfeasibleDesignError
 from .mission import load_mission
 from .jsonout import dumps
 
@@ -251,9 +251,11 @@ def cmd_run(args):
     from pathlib import Path
 
     from .pipeline import run_all
-    from .report import write_report
+    from .report import require_parquet, write_report
 
     _check_counts(args)
+    if args.parquet:
+        require_parquet()
     mission = load_mission(args.mission)
     out = Path(args.output)
     if out.exists() and not out.is_dir():
@@ -272,6 +274,8 @@ def cmd_run(args):
             os.replace(out, old / out.name)
             os.replace(tmp, out)
             shutil.rmtree(old)
+            if args.force:
+                print(f"safesep: replaced the previous contents of {out} (--force)", file=sys.stderr)
         else:
             os.replace(tmp, out)
     except BaseException:
@@ -287,7 +291,9 @@ def main(argv=None):
     try:
         return args.func(args)
     except (InputError, SafesepError) as exc:
-        print(f"safesep: error: {exc}", file=sys.stderr)
+        where = getattr(args, "mission", None)
+        prefix = f"{where}: " if isinstance(exc, InfeasibleDesignError) and where else ""
+        print(f"safesep: error: {prefix}{exc}", file=sys.stderr)
         return 2
     except BrokenPipeError:  # output piped into a pager or head that closed early
         import os

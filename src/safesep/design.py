@@ -164,8 +164,9 @@ def design_separation(mission: Mission | None = None) -> Design:
     if rest <= 0.0:
         need = math.hypot(dv_t1, dv_n1)
         raise InfeasibleDesignError(
-            "Eq. (13)", f"deployer impulse {dv:g} m/s is too small for aim.ade_m and aim.adi_m: their "
-            f"tangential and normal components alone need {need:.6f} m/s ({need - dv:.6f} m/s more)",
+            "Eq. (13)", f"deployer.dv_m_s = {dv:g} m/s is too small for aim.ade_m = {aim.ade_m:g} m and "
+            f"aim.adi_m = {aim.adi_m:g} m: their tangential and normal components alone need {need:.6f} m/s "
+            f"({need - dv:.6f} m/s more)",
             need - dv, "m/s")
     dv_r1 = sign * math.sqrt(rest)
     adl_star = -4.0 * dv_r1 / n  # first of Eq. (10)

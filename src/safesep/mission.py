@@ -37,8 +37,8 @@ class Carrier(_Section):
     inclination_deg: float = Field(97.4, ge=0.0, le=180.0, description="inclination [deg]")
     eccentricity: float = Field(0.0, ge=0.0, lt=0.01, description="eccentricity [-] (near-circular model)")
     raan_deg: float = Field(0.0, ge=0.0, lt=360.0, description="right ascension of the ascending node [deg]")
-    mass_kg: float = Field(140.0, gt=0.0, le=1e6, description="mass [kg]")
-    area_m2: float = Field(0.48, gt=0.0, le=1e3, description="drag cross-section [m^2] (0.8 m x 0.6 m)")
+    mass_kg: float = Field(140.0, ge=1e-3, le=1e6, description="mass [kg]")
+    area_m2: float = Field(0.48, ge=1e-6, le=1e3, description="drag cross-section [m^2] (0.8 m x 0.6 m)")
     drag_coefficient: float = Field(2.3, gt=0.0, le=10.0, description="drag coefficient c_D [-]")
 
 
@@ -46,8 +46,8 @@ class Deployed(_Section):
     """The released satellite (no orbit control)."""
 
     name: str = "picosatellite"
-    mass_kg: float = Field(1.0, gt=0.0, le=1e4, description="mass [kg]")
-    area_m2: float = Field(0.01, gt=0.0, le=1e2, description="drag cross-section [m^2] (0.1 m x 0.1 m)")
+    mass_kg: float = Field(1.0, ge=1e-3, le=1e4, description="mass [kg]")
+    area_m2: float = Field(0.01, ge=1e-6, le=1e2, description="drag cross-section [m^2] (0.1 m x 0.1 m)")
     drag_coefficient: float = Field(2.3, gt=0.0, le=10.0, description="drag coefficient c_D [-]")
 
 
@@ -159,6 +159,29 @@ def _units_of(loc):
     return "-"
 
 
+#: What a wrong-typed value must be, by pydantic error type.
+_TYPE_TEXT = {"float_type": "a number", "float_parsing": "a number", "int_type": "a whole number",
+              "int_parsing": "a whole number", "int_from_float": "a whole number", "bool_type": "true or false",
+              "bool_parsing": "true or false", "string_type": "a string (in quotes)"}
+
+
+def _show(value, limit=60):
+    """Short one-line repr of an offending value."""
+    text = repr(value)
+    return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
+def _model_at(loc):
+    """The section model at ``loc`` (a tuple of keys), or None."""
+    model = Mission
+    for part in loc:
+        try:
+            model = model.model_fields[part].annotation
+        except (KeyError, AttributeError):
+            return None
+    return model if isinstance(model, type) and issubclass(model, BaseModel) else None
+
+
 def _one_line(exc: ValidationError, source: str) -> str:
     err = exc.errors()[0]
     loc = tuple(str(p) for p in err["loc"])
@@ -167,13 +190,18 @@ def _one_line(exc: ValidationError, source: str) -> str:
     ctx = err.get("ctx") or {}
     unit = _units_of(loc)
     unit_txt = "" if unit == "-" else f" {unit}"
-    value = err.get("input")
+    value = _show(err.get("input"))
     if kind == "extra_forbidden":
-        return f"{source}: unknown key {field}"
+        parent = _model_at(loc[:-1])
+        where = "at the top level" if len(loc) == 1 else f"in [{'.'.join(loc[:-1])}]"
+        allowed = f" (allowed {where}: {', '.join(parent.model_fields)})" if parent is not None else ""
+        return f"{source}: unknown key {field}{allowed}"
     if kind == "missing":
         return f"{source}: missing key {field}"
     if kind == "value_error":
         return f"{source}: {str(ctx.get('error', err['msg']))}"
+    if kind in ("model_type", "model_attributes_type", "dict_type"):
+        return f"{source}: {field} = {value}: must be a table (a [{field}] section)"
     bounds = {"greater_than": "> {gt}", "greater_than_equal": ">= {ge}", "less_than": "< {lt}",
               "less_than_equal": "<= {le}"}
     if kind in bounds:
@@ -181,10 +209,13 @@ def _one_line(exc: ValidationError, source: str) -> str:
         lim = _bounds_of(loc)
         if lim:
             allowed = lim
-        return f"{source}: {field} = {value!r}{unit_txt}: must be {allowed}{unit_txt}"
+        return f"{source}: {field} = {value}{unit_txt}: must be {allowed}{unit_txt}"
     if kind == "literal_error":
-        return f"{source}: {field} = {value!r}: must be one of {ctx.get('expected')}"
-    return f"{source}: {field} = {value!r}: {err['msg'].lower()}" + (f" (unit {unit})" if unit != "-" else "")
+        return f"{source}: {field} = {value}: must be one of {ctx.get('expected')}"
+    if kind in _TYPE_TEXT:
+        lim = _bounds_of(loc)
+        return f"{source}: {field} = {value}: must be {_TYPE_TEXT[kind]}" + (f" {lim}{unit_txt}" if lim else unit_txt)
+    return f"{source}: {field} = {value}: {err['msg'].lower()}" + (f" (unit {unit})" if unit != "-" else "")
 
 
 def _bounds_of(loc):

@@ -1,0 +1,399 @@
+"""The report's figures, counterparts of the paper's Figures 3-9 and of its Table 3, drawn
+headless with matplotlib's object-oriented API (no pyplot state). Every function returns a
+:class:`matplotlib.figure.Figure`; lengths are dimensional ROE or RTN positions in metres.
+
+Scatter plots use a run's deterministic subsample (``result.subsample``); from
+:data:`DENSITY_FROM` points on they are drawn as hexagonal-bin density with a logarithmic
+colour scale (every occupied cell is drawn, so isolated outliers stay visible), below as
+points. Each figure says in its title which, and of how many samples.
+
+>>> from safesep.design import design_separation
+>>> from safesep.mission import default_mission
+>>> fig = figure_trajectory(design_separation(default_mission()), default_mission())
+>>> [ax.get_title().split(" (")[0] for ax in fig.axes]
+['R-N view', 'R-T view', 'N-T view']
+"""
+
+from __future__ import annotations
+
+import math
+
+import matplotlib
+import numpy as np
+from matplotlib.colors import LogNorm
+from matplotlib.figure import Figure
+
+from .design import Design
+from .impulses import impulse_roe_change
+from .mission import Mission
+from .roe import propagate_keplerian, roe_to_rtn
+
+__all__ = [
+    "DENSITY_FROM", "STYLE", "nominal_trajectory", "figure_trajectory", "figure_ada_adlambda",
+    "figure_ade_adi", "figure_min_rn", "figure_tn_crossing", "figure_risk", "save_figure",
+    "sample_caption",
+]
+
+#: Number of plotted points from which scatter plots switch to hexbin density.
+DENSITY_FROM = 2000
+
+#: Hexagons across the x axis of a density plot.
+HEX_GRIDSIZE = 70
+
+#: matplotlib settings of every figure (applied while drawing and saving).
+STYLE = {
+    "font.size": 9.5,
+    "axes.titlesize": 10,
+    "axes.labelsize": 9.5,
+    "axes.grid": True,
+    "grid.alpha": 0.35,
+    "grid.linewidth": 0.6,
+    "legend.fontsize": 8,
+    "legend.framealpha": 0.9,
+    "figure.titlesize": 11,
+    "svg.hashsalt": "safesep",  # reproducible SVG ids
+    "mathtext.default": "regular",
+}
+
+#: Axis labels (mathtext), dimensional ROE in metres.
+LABEL = {
+    "ada": r"$a\delta a$", "adlambda": r"$a\delta\lambda$", "ade": r"$a\delta e$", "adi": r"$a\delta i$",
+    "f1": r"$f_1$", "rR": r"$r_R$", "rT": r"$r_T$", "rN": r"$r_N$",
+}
+
+GREY = "0.6"
+LIMIT = "#c0392b"  # safety limits
+VISIBILITY = "#2471a3"  # visibility limits
+WINDOW = "#1e8449"  # along-track window
+
+
+def _figure(width_in, height_in):
+    return Figure(figsize=(width_in, height_in), layout="constrained")
+
+
+def sample_caption(result, shown, method="hexbin"):
+    """Which samples a scatter plot shows, e.g. 'every 1st of 20000 samples (20000 shown),
+    hexbin density (log count)'.
+
+    >>> class R: samples, subsample_stride = 100000, 1
+    >>> sample_caption(R, 100000)
+    'every 1st of 100000 samples (100000 shown), hexbin density (log count)'
+    >>> sample_caption(R, 100000, method="points")
+    'every 1st of 100000 samples (100000 shown), small translucent points'
+    """
+    stride = int(result.subsample_stride)
+    if method == "points":
+        how = "small translucent points"
+    else:
+        how = "hexbin density (log count)" if shown >= DENSITY_FROM else "points"
+    return f"every {_ordinal(stride)} of {int(result.samples)} samples ({int(shown)} shown), {how}"
+
+
+def _ordinal(k):
+    suffix = "th" if 10 <= k % 100 <= 20 else {1: "st", 2: "nd", 3: "rd"}.get(k % 10, "th")
+    return f"{k}{suffix}"
+
+
+def _density(fig, ax, x, y, colorbar=True, method="hexbin"):
+    """Hexbin density (log counts) from DENSITY_FROM points on, else points; ``method=
+    "points"`` always draws small translucent points (for samples along a curve). Returns
+    ``(number of finite points drawn, the hexbin collection or None)``."""
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    ok = np.isfinite(x) & np.isfinite(y)
+    x, y = x[ok], y[ok]
+    spread = x.size and np.ptp(x) > 0 and np.ptp(y) > 0
+    hb = None
+    if method == "hexbin" and x.size >= DENSITY_FROM and spread:
+        hb = ax.hexbin(x, y, gridsize=HEX_GRIDSIZE, mincnt=1, cmap="viridis", norm=LogNorm(vmin=1))
+        if colorbar:
+            fig.colorbar(hb, ax=ax, label="samples per cell", pad=0.01, fraction=0.05)
+    elif x.size:
+        alpha = 0.6 if x.size < DENSITY_FROM else max(0.05, min(0.6, 300.0 / x.size))
+        ax.scatter(x, y, s=3, color="k", alpha=alpha, linewidths=0, rasterized=x.size >= DENSITY_FROM)
+    return int(x.size), hb
+
+
+def _sub(result, key):
+    return np.asarray(result.subsample.get(key, np.zeros(0)), dtype=float)
+
+
+# ---------------------------------------------------------------------------------------------
+# Figure 3
+
+
+def nominal_trajectory(design: Design, p_m_s=0.0, revolutions_after=2.0, points_per_rev=360):
+    """The nominal relative trajectory (no drag, no errors) in RTN [m]: the separation
+    impulse ``design.dv1_rtn_m_s`` at u1, Keplerian motion (Eq. 2) to u2, the second impulse
+    ``design.dv2_relative_rtn_m_s`` with its tangential component reduced in magnitude by
+    |p| (Eq. 19), then ``revolutions_after`` revolutions.
+
+    Returns a dict: ``u_before``, ``r_before`` (3, N) and ``u_after``, ``r_after`` (3, M).
+
+    >>> from safesep.design import design_separation
+    >>> t = nominal_trajectory(design_separation())
+    >>> [round(float(abs(x)), 6) for x in t["r_before"][:, 0]]   # released at the carrier
+    [0.0, 0.0, 0.0]
+    """
+    n = design.n_rad_s
+    u1, u2 = design.u1_rad, design.u2_rad
+    d1 = impulse_roe_change(np.asarray(design.dv1_rtn_m_s), u1, n)
+    nb = max(2, int(points_per_rev * (u2 - u1) / (2 * math.pi)) + 1)
+    u_before = np.linspace(u1, u2, nb)
+    r_before, _ = roe_to_rtn(propagate_keplerian(d1, u1, u_before), u_before, n)
+    dv2 = np.array(design.dv2_relative_rtn_m_s, dtype=float)
+    dv2[1] -= math.copysign(abs(p_m_s), dv2[1])
+    d2 = propagate_keplerian(d1, u1, u2) + impulse_roe_change(dv2, u2, n)
+    na = max(2, int(points_per_rev * revolutions_after) + 1)
+    u_after = np.linspace(u2, u2 + 2 * math.pi * revolutions_after, na)
+    r_after, _ = roe_to_rtn(propagate_keplerian(d2, u2, u_after), u_after, n)
+    return {"u_before": u_before, "r_before": r_before, "u_after": u_after, "r_after": r_after}
+
+
+def figure_trajectory(design: Design, mission: Mission, p_m_s=None, revolutions_after=2.0):
+    """Figure 3: the nominal trajectory (k from the design, no drag) in the R-N, R-T and N-T
+    views, before the second maneuver in grey and after it in black, with the camera's field
+    of view (carrier at the origin, looking along +T when the deployed satellite leads, -T
+    when it follows). In the R-N view the field of view is drawn at the smallest along-track
+    separation, the worst case of Eq. (12)."""
+    con = mission.constraints
+    p = mission.montecarlo.p_m_s if p_m_s is None else p_m_s
+    t = nominal_trajectory(design, p, revolutions_after)
+    rb, ra = t["r_before"], t["r_after"]
+    look = 1.0 if design.configuration == "leading" else -1.0
+    tan_r = math.tan(math.radians(con.camera_half_fov_r_deg))
+    tan_n = math.tan(math.radians(con.camera_half_fov_n_deg))
+    with matplotlib.rc_context(STYLE):
+        fig = _figure(12.5, 4.6)
+        ax_rn, ax_rt, ax_nt = fig.subplots(1, 3, gridspec_kw={"width_ratios": [1.0, 1.5, 1.5]})
+        t_far = look * max(np.max(np.abs(rb[1])), np.max(np.abs(ra[1])), con.adlambda_max_m) * 1.05
+        t_line = np.array([0.0, t_far])
+
+        def path(ax, i, j):
+            ax.plot(rb[i], rb[j], color=GREY, lw=1.4, label="before the 2nd maneuver")
+            ax.plot(ra[i], ra[j], color="k", lw=1.4, label="after the 2nd maneuver")
+            ax.plot([0.0], [0.0], marker="s", color="k", ms=5, ls="none", label="carrier (camera), release")
+            ax.plot([rb[i, -1]], [rb[j, -1]], marker="o", mfc="w", mec="k", ms=6, ls="none",
+                    label="2nd maneuver")
+
+        # R-N: x = N, y = R; the FOV at the smallest along-track separation.
+        path(ax_rn, 2, 0)
+        w, h = tan_n * con.adlambda_min_m, tan_r * con.adlambda_min_m
+        ax_rn.plot([-w, w, w, -w, -w], [-h, -h, h, h, -h], color=VISIBILITY, lw=0.8)
+        ax_rn.set_aspect("equal", adjustable="datalim")
+        ax_rn.set(xlabel=f"{LABEL['rN']} [m]", ylabel=f"{LABEL['rR']} [m]",
+                  title=f"R-N view (FOV at {con.adlambda_min_m:g} m)")
+        # R-T: x = T, y = R.
+        path(ax_rt, 1, 0)
+        for s in (1.0, -1.0):
+            ax_rt.plot(t_line, s * tan_r * np.abs(t_line), color=VISIBILITY, lw=0.8,
+                       label="camera field of view" if s > 0 else None)
+        ax_rt.set(xlabel=f"{LABEL['rT']} [m]", ylabel=f"{LABEL['rR']} [m]", title="R-T view (orbit plane)")
+        # N-T: x = T, y = N.
+        path(ax_nt, 1, 2)
+        for s in (1.0, -1.0):
+            ax_nt.plot(t_line, s * tan_n * np.abs(t_line), color=VISIBILITY, lw=0.8)
+        ax_nt.set(xlabel=f"{LABEL['rT']} [m]", ylabel=f"{LABEL['rN']} [m]", title="N-T view (local horizontal)")
+        for ax, row in ((ax_rt, 0), (ax_nt, 2)):
+            extent = max(np.max(np.abs(rb[row])), np.max(np.abs(ra[row])))
+            ax.set_ylim(-1.3 * extent, 1.3 * extent)
+        handles, labels = ax_rt.get_legend_handles_labels()
+        fig.legend(handles, labels, loc="outside lower center", ncols=5)
+        fig.suptitle(f"Nominal relative trajectory, no drag, no errors: k = {design.k}, |p| = {p:g} m/s, "
+                     f"{revolutions_after:g} revolutions after the 2nd maneuver; camera looking along "
+                     f"{'+' if look > 0 else '-'}T")
+    return fig
+
+
+# ---------------------------------------------------------------------------------------------
+# Figures 4-6
+
+
+def figure_ada_adlambda(result, mission: Mission, title=""):
+    """Figures 4-6: residual a da against the mean along-track separation a dlambda, at E2
+    (right after the second maneuver) and at E24, with the radar-separability and camera
+    lines (constraints.adlambda_min_m, _max_m). Both panels share one colour scale."""
+    con = mission.constraints
+    sign = 1.0 if con.configuration == "leading" else -1.0
+    e24 = mission.montecarlo.e24_hours
+    with matplotlib.rc_context(STYLE):
+        fig = _figure(12.5, 4.9)
+        axes = fig.subplots(1, 2, sharey=True)
+        shown, collections = 0, []
+        for ax, epoch, label in ((axes[0], "e2", "E2: right after the 2nd maneuver"),
+                                 (axes[1], "e24", f"E24: {e24:g} h after the 2nd maneuver")):
+            shown, hb = _density(fig, ax, _sub(result, f"adlambda_{epoch}"), _sub(result, f"ada_{epoch}"),
+                                 colorbar=False)
+            if hb is not None:
+                collections.append(hb)
+            for x, text, ls in ((con.adlambda_min_m, "radar separability", "-"),
+                                (con.adlambda_max_m, "camera detectability", "--")):
+                ax.axvline(sign * x, color=WINDOW, lw=1.8, ls=ls, label=f"{text}, {sign * x:g} m")
+            ax.axhline(0.0, color=LIMIT, lw=0.9, ls=":", label=f"{LABEL['ada']} = 0 (drift reversal)")
+            ax.set(xlabel=f"{LABEL['adlambda']} [m]", title=label)
+        if collections:
+            vmax = max(float(np.max(c.get_array())) for c in collections)
+            for c in collections:
+                c.set_norm(LogNorm(vmin=1, vmax=max(vmax, 2.0)))
+            fig.colorbar(collections[-1], ax=axes, label="samples per cell", pad=0.01, fraction=0.04)
+        axes[0].set_ylabel(f"{LABEL['ada']} [m]")
+        app = result.probabilities["approach_e2"]
+        axes[0].text(0.98, 0.97, f"approach, {_approach(con.configuration)} at E2 (all samples): "
+                     f"{app.count} of {app.samples}",
+                     transform=axes[0].transAxes, ha="right", va="top", fontsize=8.5,
+                     bbox=dict(fc="w", ec="0.7", alpha=0.9))
+        handles, labels = axes[0].get_legend_handles_labels()
+        fig.legend(handles, labels, loc="outside lower center", ncols=3)
+        fig.suptitle(f"{title}{': ' if title else ''}|p| = {result.p_m_s:g} m/s\n{sample_caption(result, shown)}")
+    return fig
+
+
+# ---------------------------------------------------------------------------------------------
+# Figures 7-9
+
+
+def figure_ade_adi(result, design: Design, mission: Mission):
+    """Figure 7: a de against a di at E2 with the safety limit (the minimum R-N distance,
+    in R and in N) and the visibility limits (Table 2's maxima, Eq. 12)."""
+    con = mission.constraints
+    with matplotlib.rc_context(STYLE):
+        fig = _figure(7.4, 5.6)
+        ax = fig.subplots()
+        shown, _ = _density(fig, ax, _sub(result, "adi_e2"), _sub(result, "ade_e2"))
+        ax.axhline(con.min_rn_distance_m, color=LIMIT, lw=1.4, label=f"safety, {con.min_rn_distance_m:g} m (R and N)")
+        ax.axvline(con.min_rn_distance_m, color=LIMIT, lw=1.4)
+        ax.axhline(design.bounds_m["ade"][1], color=VISIBILITY, lw=1.4, ls="--",
+                   label=f"visibility R: {LABEL['ade']} = {design.bounds_m['ade'][1]:.1f} m")
+        ax.axvline(design.bounds_m["adi"][1], color=VISIBILITY, lw=1.4, ls=":",
+                   label=f"visibility N: {LABEL['adi']} = {design.bounds_m['adi'][1]:.1f} m")
+        ax.set_xlim(left=0.0)
+        ax.set_ylim(bottom=0.0)
+        ax.set(xlabel=f"{LABEL['adi']} at E2 [m]", ylabel=f"{LABEL['ade']} at E2 [m]",
+               title=f"|p| = {result.p_m_s:g} m/s; {sample_caption(result, shown)}")
+        vis = result.probabilities["visibility_e2"]
+        ax.text(0.98, 0.03, f"visibility limits exceeded (all samples): {vis.count} of {vis.samples}",
+                transform=ax.transAxes, ha="right", fontsize=8.5, bbox=dict(fc="w", ec="0.7", alpha=0.9))
+        ax.legend(loc="upper left")
+        fig.suptitle("Relative eccentricity and inclination after the 2nd maneuver (paper's Figure 7)")
+    return fig
+
+
+def figure_min_rn(result, mission: Mission, ada_band_m=None):
+    """Figure 8: minimum R-N distance (Eq. 26) against a da at E2, with the minimum R-N
+    distance line; the band |a da| <= ``ada_band_m`` (where Eq. 26 applies) is shaded."""
+    con = mission.constraints
+    with matplotlib.rc_context(STYLE):
+        fig = _figure(7.4, 5.2)
+        ax = fig.subplots()
+        shown, _ = _density(fig, ax, _sub(result, "ada_e2"), _sub(result, "min_rn_e2"))
+        ax.axhline(con.min_rn_distance_m, color=LIMIT, lw=1.4, label=f"minimum R-N distance, {con.min_rn_distance_m:g} m")
+        if ada_band_m:
+            ax.axvspan(-ada_band_m, ada_band_m, color=LIMIT, alpha=0.12, lw=0,
+                       label=f"|{LABEL['ada']}| <= {ada_band_m:g} m (Eq. 26 holds for {LABEL['ada']} = 0)")
+        ax.axvline(0.0, color="0.3", lw=0.8, ls="--")
+        ax.set_ylim(bottom=0.0)
+        ax.set(xlabel=f"{LABEL['ada']} at E2 [m]", ylabel="minimum R-N distance, Eq. (26) [m]",
+               title=f"|p| = {result.p_m_s:g} m/s; {sample_caption(result, shown)}")
+        ax.legend(loc="lower left")
+        fig.suptitle(f"Minimum cross-track distance against the residual {LABEL['ada']} (paper's Figure 8)")
+    return fig
+
+
+def figure_tn_crossing(result, design: Design, mission: Mission):
+    """Figure 9: along-track distance |r_T| at the nearest crossing of the T-N plane before
+    the second maneuver against the deployer's performance factor f1, with the n-sigma
+    under-performance line (f1 = 1 - n sigma_f1) and the minimum R-N distance. The samples
+    lie along a curve, so they are drawn as small translucent points."""
+    con, err = mission.constraints, mission.errors
+    f1_low = 1.0 - err.p_sigma_level * err.sigma_f1
+    with matplotlib.rc_context(STYLE):
+        fig = _figure(7.4, 5.2)
+        ax = fig.subplots()
+        shown, _ = _density(fig, ax, _sub(result, "f1"), _sub(result, "tn_crossing"), method="points")
+        ax.axvline(f1_low, color=LIMIT, lw=1.4, ls="--",
+                   label=f"{err.p_sigma_level:g} sigma under-performance, {LABEL['f1']} = {f1_low:g}")
+        ax.axhline(con.min_rn_distance_m, color=LIMIT, lw=1.4, label=f"minimum R-N distance, {con.min_rn_distance_m:g} m")
+        pts = [(1.0, design.nearest_tn_crossing_m, f"design, {LABEL['f1']} = 1"),
+               (f1_low, design.nearest_tn_crossing_3sigma_m, f"design, {LABEL['f1']} = {f1_low:g}")]
+        for i, (f, d, label) in enumerate(pts):
+            if d is not None:
+                ax.plot([f], [d], marker="D" if i else "o", mfc="w", mec=LIMIT, mew=1.5, ms=7, ls="none",
+                        label=f"{label}: {d:.1f} m")
+        if shown == 0:
+            ax.text(0.5, 0.5, "no crossing of the T-N plane before the 2nd maneuver", transform=ax.transAxes,
+                    ha="center", va="center")
+        ax.set_ylim(bottom=0.0)
+        ax.set(xlabel=f"deployer performance factor {LABEL['f1']} [-]",
+               ylabel=f"|{LABEL['rT']}| at the nearest T-N crossing [m]",
+               title=f"{sample_caption(result, shown, method='points')}")
+        ax.legend(loc="upper left")
+        fig.suptitle("Nearest crossing of the T-N plane before the 2nd maneuver (paper's Figure 9)")
+    return fig
+
+
+# ---------------------------------------------------------------------------------------------
+# Table 3
+
+
+def _approach(configuration):
+    """The approach condition: the residual drift points back towards the carrier."""
+    return f"{LABEL['ada']} {'>' if configuration == 'leading' else '<'} 0"
+
+
+def figure_risk(table3: dict, p_configured_m_s, p_3sigma_m_s=None, configuration="leading"):
+    """Table 3 as curves against |p|: left P(approach) and P(evaporation), right their risk
+    sum, each with its 95 % interval (``table3`` as in the report's summary: ``rows`` with
+    ``p_m_s`` and ``approach``/``evaporation``/``risk`` each ``{"estimate", "ci95"}``,
+    ``samples``, ``risk_definition``, ``best_p_m_s``), the configured and the minimising p
+    marked. Logarithmic axes: zero estimates are drawn on the lower edge, where their band
+    reaches up to the interval's upper bound."""
+    rows = table3["rows"]
+    samples = int(table3["samples"])
+    p = np.array([r["p_m_s"] for r in rows])
+    floor = 0.3 / samples
+    with matplotlib.rc_context(STYLE):
+        fig = _figure(12.5, 5.0)
+        ax_ev, ax_risk = fig.subplots(1, 2, sharey=True)
+        curves = ((ax_ev, "approach", f"P(approach): {_approach(configuration)} at E2", "#2471a3", "-"),
+                  (ax_ev, "evaporation", "P(evaporation) at E24", "#ca6f1e", "-"),
+                  (ax_risk, "risk", f"risk = {table3['risk_definition']}", "k", "-"))
+        for ax, key, label, color, ls in curves:
+            est = np.array([r[key]["estimate"] for r in rows])
+            lo = np.array([r[key]["ci95"][0] for r in rows])
+            hi = np.array([r[key]["ci95"][1] for r in rows])
+            ax.fill_between(p, np.maximum(lo, floor), np.maximum(hi, floor), color=color, alpha=0.2, lw=0)
+            ax.plot(p, np.maximum(est, floor), color=color, lw=1.6, ls=ls, label=label)
+        for ax in (ax_ev, ax_risk):
+            ax.set_yscale("log")
+            ax.set_ylim(floor, 1.0)
+            ax.axvline(p_configured_m_s, color="0.2", ls="--", lw=1.2, label=f"configured |p| = {p_configured_m_s:g} m/s")
+            ax.axvline(table3["best_p_m_s"], color=LIMIT, lw=1.4, label=f"minimum risk, |p| = {table3['best_p_m_s']:g} m/s")
+            if p_3sigma_m_s is not None:
+                ax.axvline(p_3sigma_m_s, color="0.5", ls=":", lw=1.2, label=f"3 sigma |p| (Eq. 22) = {p_3sigma_m_s:.4f} m/s")
+            ax.set_xlabel("drift reduction |p| [m/s]")
+        ax_ev.set_ylabel("probability [-]")
+        ax_ev.set_title("event probabilities")
+        ax_risk.set_title("risk")
+        handles, labels = ax_ev.get_legend_handles_labels()
+        h2, l2 = ax_risk.get_legend_handles_labels()
+        fig.legend(handles[:2] + h2[:1] + handles[2:], labels[:2] + l2[:1] + labels[2:],
+                   loc="outside lower center", ncols=3)
+        fig.suptitle(f"Risk against the drift reduction p (paper's Table 3): {samples} samples, exact for each p "
+                     f"of the grid; shaded: 95 % Wilson intervals; zero counts on the lower edge")
+    return fig
+
+
+def save_figure(fig, stem):
+    """Write ``stem``.png (120 dpi) and ``stem``.svg; returns the PNG bytes. The figure's
+    layout is frozen after the PNG."""
+    import io
+
+    with matplotlib.rc_context(STYLE):
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png", dpi=120, metadata={"Software": None})
+        data = buf.getvalue()
+        with open(f"{stem}.png", "wb") as fh:
+            fh.write(data)
+        fig.set_layout_engine("none")  # keep the layout just computed (sizes are in points)
+        fig.savefig(f"{stem}.svg", format="svg", metadata={"Date": None, "Creator": None})
+    return data

@@ -1,0 +1,392 @@
+"""`safesep run` end to end on the example missions: the report's files, its numbers against
+the library's, the output folder's life cycle (refuse, --force, nothing left by a failed or
+interrupted run), Parquet output, and the figures' geometry."""
+
+import json
+import math
+import re
+import struct
+import xml.etree.ElementTree as ET
+from html.parser import HTMLParser
+from pathlib import Path
+
+import numpy as np
+import pytest
+from matplotlib.figure import Figure
+
+import safesep.report
+from safesep import figures
+from safesep.cli import main
+from safesep.design import design_separation
+from safesep.mission import default_mission, load_mission
+from safesep.montecarlo import EVENTS, SAMPLE_FIELDS
+from safesep.pipeline import run_all
+from safesep.report import FIGURES, fmt_ci, fmt_num, fmt_pct
+
+ROOT = Path(__file__).resolve().parents[1]
+EXAMPLES = sorted((ROOT / "examples").glob("*.toml"))
+SAMPLES = 20000
+
+#: Floats that went through JSON and back compare equal to this (shortest repr round-trips).
+json_roundtrip = 0.0
+#: Position continuity across an impulse, and closure of a drift-free orbit [m].
+a_micrometre = 1e-6
+#: Sizes of the relative orbit read off a sampled trajectory (1 degree steps) [m].
+sampling_metre = 1.0
+
+
+def strict_json(text):
+    def reject(name):
+        raise ValueError(f"not JSON: {name}")
+    return json.loads(text, parse_constant=reject)
+
+
+class _Images(HTMLParser):
+    def __init__(self):
+        super().__init__()
+        self.srcs, self.scripts, self.links = [], 0, []
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        if tag == "img":
+            self.srcs.append(a.get("src", ""))
+        if tag == "script":
+            self.scripts += 1
+        for key in ("src", "href"):
+            if a.get(key) and tag != "img":
+                self.links.append(a[key])
+
+
+def png_size(data):
+    """(width, height) of PNG bytes; raises if they are not a PNG."""
+    assert data[:8] == b"\x89PNG\r\n\x1a\n", "not a PNG"
+    assert data[12:16] == b"IHDR"
+    return struct.unpack(">II", data[16:24])
+
+
+# --- end to end ----------------------------------------------------------------------------------
+
+@pytest.fixture(scope="module", params=EXAMPLES, ids=lambda p: p.stem)
+def example_run(request, tmp_path_factory):
+    """`safesep run MISSION -o DIR --samples 20000` (with --parquet for one of them), and the
+    library's own results for the same mission, samples and seed."""
+    path = request.param
+    out = tmp_path_factory.mktemp(path.stem) / "report"
+    parquet = path.stem == "cubesat_sso"
+    argv = ["run", str(path), "-o", str(out), "--samples", str(SAMPLES)] + (["--parquet"] if parquet else [])
+    import contextlib
+    import io
+    stdout, stderr = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(stderr):
+        code = main(argv)
+    mission = load_mission(path)
+    return {"path": path, "out": out, "code": code, "stdout": stdout.getvalue(), "stderr": stderr.getvalue(),
+            "mission": mission, "bundle": run_all(mission, samples=SAMPLES), "design": design_separation(mission),
+            "parquet": parquet}
+
+
+def test_run_writes_the_whole_report(example_run):
+    r = example_run
+    assert r["code"] == 0, r["stderr"]
+    assert r["stderr"] == ""  # no progress bar when stderr is not a terminal
+    assert r["stdout"] == f"report written to {r['out'] / 'report.html'} (numbers in {r['out'] / 'summary.json'})\n"
+    out = r["out"]
+    expected = {"report.html", "summary.json", "figures"} | ({"samples.parquet"} if r["parquet"] else set())
+    assert {p.name for p in out.iterdir()} == expected
+    assert {p.name for p in (out / "figures").iterdir()} == {f"{s}.{e}" for s in FIGURES for e in ("png", "svg")}
+    for stem in FIGURES:
+        w, h = png_size((out / "figures" / f"{stem}.png").read_bytes())
+        assert w >= 600 and h >= 300
+        root = ET.parse(out / "figures" / f"{stem}.svg").getroot()
+        assert root.tag.endswith("svg")
+    assert not list(out.parent.glob(".*"))  # no temporary folder left beside it
+
+
+def test_summary_holds_the_libraries_numbers(example_run):
+    r = example_run
+    s = strict_json((r["out"] / "summary.json").read_text(encoding="utf-8"))
+    design, bundle = r["design"], r["bundle"]
+    lib = json.loads(json.dumps(design.to_dict(), default=float).replace("Infinity", "null"))
+    for key in ("a_m", "n_rad_s", "ade_min_m", "adi_margin_m", "bounds_m", "dv1_rtn_m_s", "dv2_relative_rtn_m_s",
+                "dv2_carrier_burn_rtn_m_s", "k", "k_admissible", "adlambda_f_m", "p_range_m_s", "p_3sigma_m_s",
+                "delta_b_m2_kg", "nearest_tn_crossing_m", "nearest_tn_crossing_3sigma_m"):
+        assert s["design"][key] == lib[key], key
+    assert s["mission"] == json.loads(json.dumps(r["mission"].model_dump()))
+    assert [(c["identifier"], c["passed"]) for c in s["checks"]] == [(c.identifier, c.passed) for c in design.checks]
+    assert [c["margin"] for c in s["checks"]] == [c.margin if math.isfinite(c.margin) else None for c in design.checks]
+    assert s["checks_passed"] == sum(c.passed for c in design.checks)
+    for name, run in bundle.runs.items():
+        got = s["runs"][name]
+        assert got["samples"] == SAMPLES and got["seed"] == r["mission"].montecarlo.seed
+        assert got["p_m_s"] == pytest.approx(run.p_m_s, abs=json_roundtrip)
+        for event in EVENTS:
+            assert got["probabilities"][event]["count"] == run.probabilities[event].count, (name, event)
+            assert got["probabilities"][event]["ci95"] == pytest.approx(run.probabilities[event].ci95, abs=json_roundtrip)
+        assert got["summaries_m"]["ada_e2"]["mean"] == pytest.approx(run.summaries["ada_e2"]["mean"], abs=json_roundtrip)
+    sw = bundle.sweep
+    t3 = s["table3"]
+    assert [row["p_m_s"] for row in t3["rows"]] == pytest.approx(list(sw.grid_m_s), abs=json_roundtrip)
+    assert [row["approach"]["count"] for row in t3["rows"]] == [int(c) for c in sw.counts["approach_e2"]]
+    assert [row["evaporation"]["count"] for row in t3["rows"]] == [int(c) for c in sw.counts["evaporation_e24"]]
+    assert [row["risk"]["estimate"] for row in t3["rows"]] == pytest.approx(list(sw.risk), abs=1e-15)
+    assert t3["best_p_m_s"] == sw.best_p_m_s
+    assert t3["risk_definition"] == sw.to_dict()["risk_definition"]
+    assert s["choice"]["configured"]["p_m_s"] == r["mission"].montecarlo.p_m_s
+    assert s["choice"]["best"]["p_m_s"] == sw.best_p_m_s
+    nominal = bundle.runs["nominal"]
+    assert s["choice"]["configured"]["approach"]["count"] == nominal.probabilities["approach_e2"].count
+    assert s["known_differences"]["visibility_fraction"]["model"]["count"] == nominal.probabilities["visibility_e2"].count
+    assert set(s["figures"]) == set(FIGURES)
+
+
+def test_the_sweep_agrees_with_the_configured_run(example_run):
+    """Where the configured p lies on the sweep's grid, the exact sweep counts the same events
+    as the run at that p."""
+    s = strict_json((example_run["out"] / "summary.json").read_text(encoding="utf-8"))
+    assert s["choice"]["configured_in_grid"]  # every example's p is a grid value
+    p = s["choice"]["configured"]["p_m_s"]
+    row = min(s["table3"]["rows"], key=lambda r: abs(r["p_m_s"] - p))
+    assert row["approach"]["count"] == s["choice"]["configured"]["approach"]["count"]
+    assert row["evaporation"]["count"] == s["choice"]["configured"]["evaporation"]["count"]
+
+
+def test_the_html_shows_the_numbers_and_is_self_contained(example_run):
+    r = example_run
+    text = (r["out"] / "report.html").read_text(encoding="utf-8")
+    s = strict_json((r["out"] / "summary.json").read_text(encoding="utf-8"))
+    design, nominal = r["design"], r["bundle"].runs["nominal"]
+    page = re.sub(r"<[^>]+>", " ", text)  # visible text
+    page = re.sub(r"\s+", " ", page)
+    assert r["mission"].name.replace("'", "&#x27;") in text
+    for x in design.dv1_rtn_m_s + design.dv2_relative_rtn_m_s + design.dv2_carrier_burn_rtn_m_s:
+        assert fmt_num(x) in page
+    app = nominal.probabilities["approach_e2"]
+    assert f"{app.count} of {app.samples}" in page
+    assert fmt_ci(s["choice"]["configured"]["approach"]) in page
+    assert fmt_pct(s["table3"]["best_risk"]["estimate"], SAMPLES) in page
+    assert f"|p| = {fmt_num(s['table3']['best_p_m_s'])} m/s" in page
+    assert s["table3"]["risk_definition"] in page
+    assert text.count('<span class="badge pass">PASS</span>') == sum(c.passed for c in design.checks)
+    assert text.count('<span class="badge fail">FAIL</span>') == sum(not c.passed for c in design.checks) + (
+        0 if all(c.passed for c in design.checks) else 1)  # and one in the summary box
+    vis = nominal.probabilities["visibility_e2"]
+    assert f"This model gives {vis.count} of {vis.samples}" in page
+    assert "did not survive in the manuscript text" in page
+    parser = _Images()
+    parser.feed(text)
+    assert parser.scripts == 0
+    assert len(parser.srcs) == len(FIGURES)
+    for src in parser.srcs:
+        assert src.startswith("data:image/png;base64,")
+    # Links go only to this page's anchors and to the figure files beside it.
+    assert all(link.startswith("#") or link.startswith("figures/") for link in parser.links), parser.links
+    assert "http://" not in text and "https://" not in text and "url(" not in text
+
+
+@pytest.mark.parametrize("example_run", [p for p in EXAMPLES if p.stem == "cubesat_sso"], indirect=True,
+                         ids=lambda p: p.stem)
+def test_parquet_holds_every_sample(example_run):
+    r = example_run
+    assert r["parquet"]
+    import pyarrow.parquet as pq
+
+    table = pq.read_table(r["out"] / "samples.parquet")
+    assert table.num_rows == SAMPLES
+    assert table.column_names == ["sample", *SAMPLE_FIELDS]
+    assert table.schema.field("ada_e2").metadata[b"unit"] == b"m"
+    nominal = r["bundle"].runs["nominal"]
+    stride = nominal.subsample_stride
+    for field in ("f1", "ada_e2", "adlambda_e24", "min_rn_e2"):
+        column = table.column(field).to_numpy()
+        np.testing.assert_array_equal(column[::stride], nominal.subsample[field])
+    wanted = 1.0 if r["mission"].constraints.configuration == "leading" else -1.0
+    assert int(np.count_nonzero(wanted * table.column("ada_e2").to_numpy() > 0)) == \
+        nominal.probabilities["approach_e2"].count
+    assert not list(r["out"].glob("*.npy")) and not list(r["out"].glob(".*"))
+
+
+# --- the output folder's life cycle --------------------------------------------------------------
+
+def _fake_report(bundle, out_dir, parquet=False):
+    (Path(out_dir) / "report.html").write_text("<!DOCTYPE html><title>fake</title>", encoding="utf-8")
+    return {}
+
+
+def _leftovers(parent, name):
+    return sorted(p.name for p in parent.iterdir() if p.name.startswith(f".{name}."))
+
+
+def test_run_refuses_a_non_empty_folder(capsys, tmp_path):
+    out = tmp_path / "report"
+    out.mkdir()
+    (out / "notes.txt").write_text("mine", encoding="utf-8")
+    code = main(["run", "-o", str(out), "--samples", "2000"])
+    _, err = capsys.readouterr()
+    assert code == 2
+    assert err == f"safesep: error: --output = {str(out)!r}: must be a new or empty folder (use --force to replace it)\n"
+    assert [p.name for p in out.iterdir()] == ["notes.txt"]
+    assert (out / "notes.txt").read_text(encoding="utf-8") == "mine"
+    assert _leftovers(tmp_path, "report") == []
+
+
+def test_run_refuses_a_file_in_the_way(capsys, tmp_path):
+    out = tmp_path / "report"
+    out.write_text("x", encoding="utf-8")
+    code = main(["run", "-o", str(out), "--samples", "2000"])
+    _, err = capsys.readouterr()
+    assert code == 2 and err.count("\n") == 1 and "a folder (a file of that name exists)" in err
+    assert out.read_text(encoding="utf-8") == "x"
+
+
+def test_run_writes_into_an_empty_folder_and_force_replaces_a_full_one(capsys, tmp_path, monkeypatch):
+    monkeypatch.setattr(safesep.report, "write_report", _fake_report)
+    out = tmp_path / "report"
+    out.mkdir()
+    assert main(["run", "-o", str(out), "--samples", "2000"]) == 0
+    assert [p.name for p in out.iterdir()] == ["report.html"]
+    (out / "old.txt").write_text("old", encoding="utf-8")
+    assert main(["run", "-o", str(out), "--samples", "2000", "--force"]) == 0
+    assert [p.name for p in out.iterdir()] == ["report.html"]  # the old content is gone
+    assert _leftovers(tmp_path, "report") == []
+    capsys.readouterr()
+
+
+@pytest.mark.parametrize("force", [False, True])
+def test_a_failed_run_leaves_nothing_behind(tmp_path, monkeypatch, force):
+    def broken(bundle, out_dir, parquet=False):
+        (Path(out_dir) / "report.html").write_text("half", encoding="utf-8")
+        raise RuntimeError("disk full")
+
+    monkeypatch.setattr(safesep.report, "write_report", broken)
+    out = tmp_path / "report"
+    if force:  # an existing report survives a failed replacement
+        out.mkdir()
+        (out / "report.html").write_text("previous", encoding="utf-8")
+    with pytest.raises(RuntimeError, match="disk full"):
+        main(["run", "-o", str(out), "--samples", "2000"] + (["--force"] if force else []))
+    if force:
+        assert [p.name for p in out.iterdir()] == ["report.html"]
+        assert (out / "report.html").read_text(encoding="utf-8") == "previous"
+    else:
+        assert not out.exists()
+    assert _leftovers(tmp_path, "report") == []
+
+
+def test_an_interrupted_run_leaves_nothing_behind(capsys, tmp_path, monkeypatch):
+    def interrupted(bundle, out_dir, parquet=False):
+        (Path(out_dir) / "figures").mkdir()
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(safesep.report, "write_report", interrupted)
+    out = tmp_path / "report"
+    assert main(["run", "-o", str(out), "--samples", "2000"]) == 130
+    _, err = capsys.readouterr()
+    assert err == "safesep: interrupted\n"
+    assert not out.exists() and _leftovers(tmp_path, "report") == []
+
+
+def test_parquet_without_pyarrow_is_one_line(capsys, tmp_path, monkeypatch):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "pyarrow", None)  # import pyarrow raises ImportError
+    monkeypatch.setitem(sys.modules, "pyarrow.parquet", None)
+    out = tmp_path / "report"
+    code = main(["run", "-o", str(out), "--samples", "2000", "--parquet"])
+    _, err = capsys.readouterr()
+    assert code == 2
+    assert err == "safesep: error: --parquet needs pyarrow, which is not installed: pip install 'safesep[parquet]'\n"
+    assert not out.exists() and _leftovers(tmp_path, "report") == []
+
+
+# --- the figures ---------------------------------------------------------------------------------
+
+def test_nominal_trajectory_starts_at_the_carrier_and_is_continuous(design):
+    t = figures.nominal_trajectory(design, p_m_s=0.0)
+    assert np.max(np.abs(t["r_before"][:, 0])) <= a_micrometre  # released at the carrier
+    # Eq. (3) changes the velocity only: the position is continuous across the 2nd impulse.
+    assert np.max(np.abs(t["r_before"][:, -1] - t["r_after"][:, 0])) <= a_micrometre
+    assert t["u_before"][-1] == design.u2_rad == t["u_after"][0]
+
+
+def test_nominal_trajectory_after_the_second_maneuver_is_the_aimed_orbit(design):
+    """With p = 0 the final orbit is the aimed one: closed (a da = 0), with radial amplitude
+    a de_F and cross-track amplitude a di_F around the mean along-track separation a dlambda_F."""
+    t = figures.nominal_trajectory(design, p_m_s=0.0, revolutions_after=1.0)
+    r = t["r_after"]
+    assert np.max(np.abs(r[:, -1] - r[:, 0])) <= a_micrometre  # one revolution later, same place
+    assert np.max(np.abs(r[0])) == pytest.approx(design.ade_f_m, abs=sampling_metre)
+    assert np.max(np.abs(r[2])) == pytest.approx(design.adi_f_m, abs=sampling_metre)
+    assert np.mean(r[1, :-1]) == pytest.approx(design.adlambda_f_m[design.k], abs=sampling_metre)
+
+
+@pytest.mark.parametrize("configuration", ["leading", "following"])
+def test_drift_reduction_leaves_a_drift_away_from_the_carrier(configuration):
+    mission = default_mission()
+    if configuration == "following":
+        mission = load_mission(ROOT / "examples" / "smallsat_following.toml")
+    d = design_separation(mission)
+    t = figures.nominal_trajectory(d, p_m_s=0.05, revolutions_after=2.0)
+    rt = t["r_after"][1]
+    away = 1.0 if configuration == "leading" else -1.0
+    assert away * (rt[-1] - rt[0]) > 0.0
+
+
+@pytest.mark.parametrize("configuration", ["leading", "following"])
+def test_the_camera_looks_at_the_deployed_satellite(configuration):
+    mission = default_mission() if configuration == "leading" else load_mission(ROOT / "examples" / "smallsat_following.toml")
+    fig = figures.figure_trajectory(design_separation(mission), mission)
+    assert isinstance(fig, Figure)
+    ax_rt = fig.axes[1]
+    fov = [line for line in ax_rt.get_lines() if line.get_label() == "camera field of view"]
+    assert len(fov) == 1
+    x, y = fov[0].get_data()
+    sign = 1.0 if configuration == "leading" else -1.0
+    assert np.all(sign * np.asarray(x) >= 0.0) and np.max(sign * np.asarray(x)) > mission.constraints.adlambda_max_m
+    half = math.tan(math.radians(mission.constraints.camera_half_fov_r_deg))
+    assert np.asarray(y)[-1] == pytest.approx(half * abs(np.asarray(x)[-1]))
+
+
+class _FakeResult:
+    """A stand-in MonteCarloResult with a given subsample."""
+
+    def __init__(self, sub, samples, stride, p_m_s=0.055):
+        from safesep.stats import Probability
+
+        self.subsample, self.samples, self.subsample_stride, self.p_m_s = sub, samples, stride, p_m_s
+        self.probabilities = {e: Probability.from_counts(0, samples) for e in EVENTS}
+
+
+def test_scatter_figures_say_which_samples_they_show(mission, design):
+    rng = np.random.default_rng(5)
+    many = {f: rng.normal(size=figures.DENSITY_FROM) for f in SAMPLE_FIELDS}
+    few = {f: rng.normal(size=50) for f in SAMPLE_FIELDS}
+    dense = figures.figure_ade_adi(_FakeResult(many, 100 * figures.DENSITY_FROM, 100), design, mission)
+    assert dense.axes[0].get_title().endswith(
+        f"every 100th of {100 * figures.DENSITY_FROM} samples ({figures.DENSITY_FROM} shown), hexbin density (log count)")
+    assert dense.axes[0].collections and dense.axes[0].collections[0].get_array() is not None  # the hexbin
+    sparse = figures.figure_min_rn(_FakeResult(few, 50, 1), mission)
+    assert sparse.axes[0].get_title().endswith("every 1st of 50 samples (50 shown), points")
+    crossing = figures.figure_tn_crossing(_FakeResult(many, figures.DENSITY_FROM, 1), design, mission)
+    assert "small translucent points" in crossing.axes[0].get_title()
+
+
+def test_figures_survive_degenerate_samples(mission, design):
+    """No dispersion at all (every sample the same) or no crossing (NaN): still a figure."""
+    flat = {f: np.full(5000, 1.0) for f in SAMPLE_FIELDS}
+    flat["tn_crossing"] = np.full(5000, np.nan)
+    result = _FakeResult(flat, 5000, 1)
+    for fig in (figures.figure_ada_adlambda(result, mission), figures.figure_ade_adi(result, design, mission),
+                figures.figure_min_rn(result, mission, 10.0), figures.figure_tn_crossing(result, design, mission)):
+        assert isinstance(fig, Figure)
+        fig.canvas.draw()
+    texts = [t.get_text() for t in figures.figure_tn_crossing(result, design, mission).axes[0].texts]
+    assert "no crossing of the T-N plane before the 2nd maneuver" in texts
+
+
+def test_saved_figures_are_png_and_svg(tmp_path, mission, design):
+    fig = figures.figure_trajectory(design, mission)
+    data = figures.save_figure(fig, str(tmp_path / "f"))
+    assert (tmp_path / "f.png").read_bytes() == data
+    w, h = png_size(data)
+    assert (w, h) == (round(12.5 * 120), round(4.6 * 120))
+    assert ET.parse(tmp_path / "f.svg").getroot().tag.endswith("svg")
