@@ -100,7 +100,7 @@ def plain_numpy(mission, samples, p_m_s, chunk=65536, seed=1):
 def peak_memory_of_run(samples):
     """Max RSS [MiB] of a child process running ``samples`` samples (one worker)."""
     code = ("from safesep.montecarlo import run_montecarlo; "
-            f"r = run_montecarlo(samples={samples}, seed=1); print(r.probabilities['approach_e2'].count)")
+            f"r = run_montecarlo(samples={samples}, seed=1, workers=1); print(r.probabilities['approach_e2'].count)")
     t = time.perf_counter()
     subprocess.run([sys.executable, "-c", code], check=True, stdout=subprocess.DEVNULL)
     elapsed = time.perf_counter() - t
@@ -109,7 +109,7 @@ def peak_memory_of_run(samples):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--samples", type=int, default=2_000_000, help="samples of the timed runs")
+    ap.add_argument("--samples", type=int, default=4_000_000, help="samples of the timed runs")
     ap.add_argument("--memory-samples", type=int, default=100_000_000, help="samples of the memory run")
     ap.add_argument("--quick", action="store_true", help="small sizes (a smoke run, not a measurement)")
     ap.add_argument("--json", action="store_true", help="also print the figures as one JSON line")
@@ -121,11 +121,15 @@ def main():
     p = mission.montecarlo.p_m_s
     grid = parse_p_grid("0:0.12:200")
     run_montecarlo(mission, samples=70_000, p_grid=grid)  # compile and warm up
-    repeats = 3
+    repeats = 5
 
-    t_engine = best_of(lambda: run_montecarlo(mission, samples=n, p_m_s=p), repeats)
-    t_sweep = best_of(lambda: run_montecarlo(mission, samples=n, p_m_s=p, p_grid=grid), repeats)
-    t_floor = best_of(lambda: floor_draws(n), repeats)
+    # Interleaved, best of each: a slow spell of the machine then hits all three alike.
+    t_engine = t_sweep = t_floor = float("inf")
+    for _ in range(repeats):
+        t_floor = min(t_floor, best_of(lambda: floor_draws(n), 1))
+        t_engine = min(t_engine, best_of(lambda: run_montecarlo(mission, samples=n, p_m_s=p, workers=1), 1))
+        t_sweep = min(t_sweep, best_of(lambda: run_montecarlo(mission, samples=n, p_m_s=p, p_grid=grid,
+                                                              workers=1), 1))
     n_plain = max(100_000, n // 10)
     t_plain = best_of(lambda: plain_numpy(mission, n_plain, p), 1) * (n / n_plain)
     mem_mib, t_mem = peak_memory_of_run(args.memory_samples)

@@ -10,7 +10,6 @@ The built-in default is the paper's BIROS/AVANTI case (Wermuth, Gaias, D'Amico 2
 
 from __future__ import annotations
 
-import math
 import tomllib
 from importlib import resources
 from pathlib import Path
