@@ -253,20 +253,27 @@ def test_switching_a_source_off_leaves_the_other_draws_unchanged(mission):
     np.testing.assert_allclose((more_f2.subsample["f2"] - 1) / 0.2, (base.subsample["f2"] - 1) / 0.05, rtol=1e-12, atol=1e-12)
 
 
-def test_resumed_run_equals_an_uninterrupted_one(mission, tmp_path, monkeypatch):
-    kw = dict(samples=100_000, seed=8, chunk_size=10_000, p_grid=parse_p_grid("0:0.1:11"))
-    whole = run_montecarlo(mission, **kw)
-    ckpt = tmp_path / "ckpt"
+def interrupt_after(monkeypatch, chunks):
+    """Make the run stop (as on Ctrl-C) when it starts chunk number ``chunks + 1``;
+    returns the real chunk function."""
     calls = {"n": 0}
     real_task = mc._task
 
     def interrupted(args):
         calls["n"] += 1
-        if calls["n"] > 4:
+        if calls["n"] > chunks:
             raise KeyboardInterrupt
         return real_task(args)
 
     monkeypatch.setattr(mc, "_task", interrupted)
+    return real_task
+
+
+def test_resumed_run_equals_an_uninterrupted_one(mission, tmp_path, monkeypatch):
+    kw = dict(samples=100_000, seed=8, chunk_size=10_000, p_grid=parse_p_grid("0:0.1:11"))
+    whole = run_montecarlo(mission, **kw)
+    ckpt = tmp_path / "ckpt"
+    real_task = interrupt_after(monkeypatch, 4)
     with pytest.raises(KeyboardInterrupt):
         run_montecarlo(mission, checkpoint_dir=ckpt, **kw)
     assert len(list(ckpt.glob("chunk_*.npz"))) == 4
@@ -321,16 +328,7 @@ def test_bad_p_grid(text, message):
 
 
 def test_interrupted_per_sample_output_leaves_no_file(mission, tmp_path, monkeypatch):
-    calls = {"n": 0}
-    real_task = mc._task
-
-    def interrupted(args):
-        calls["n"] += 1
-        if calls["n"] > 1:
-            raise KeyboardInterrupt
-        return real_task(args)
-
-    monkeypatch.setattr(mc, "_task", interrupted)
+    interrupt_after(monkeypatch, 1)
     with pytest.raises(KeyboardInterrupt):
         run_montecarlo(mission, samples=30_000, chunk_size=10_000, samples_path=tmp_path / "s.npy")
     assert list(tmp_path.iterdir()) == []

@@ -170,6 +170,16 @@ def crossing_scan(b, da, c, nn, span):
     return best
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _nearer(w, rt, rn, span, best_d, best):
+    """(distance, |r_T|) of the nearer of the best crossing so far and the one at w."""
+    if w > 1e-6 and w <= span:
+        dist = math.sqrt(rt * rt + rn * rn)
+        if dist < best_d:
+            return dist, abs(rt)
+    return best_d, best
+
+
 @njit(cache=True, nogil=True)
 def crossing(b, da, c, nn, span):
     """Along-track distance |r_T| [m] at the nearest crossing of the T-N plane (Figure 9).
@@ -194,11 +204,7 @@ def crossing(b, da, c, nn, span):
         w, rt, rn, reliable = _candidate(b, da, c, nn, _TWO_PI * m, 0.0, 1.0)
         if not reliable:
             return crossing_scan(b, da, c, nn, span)
-        if w > 1e-6 and w <= span:
-            dist = math.sqrt(rt * rt + rn * rn)
-            if dist < best_d:
-                best_d = dist
-                best = abs(rt)
+        best_d, best = _nearer(w, rt, rn, span, best_d, best)
     sb = -2.0 * b * da / h
     cb = (da * da - b * b) / h
     wb = -1.0
@@ -226,11 +232,7 @@ def crossing(b, da, c, nn, span):
         w, rt, rn, reliable = _candidate(b, da, c, nn, wb + lo_w, sb, cb)
         if not reliable:
             return crossing_scan(b, da, c, nn, span)
-        if w > 1e-6 and w <= span:
-            dist = math.sqrt(rt * rt + rn * rn)
-            if dist < best_d:
-                best_d = dist
-                best = abs(rt)
+        best_d, best = _nearer(w, rt, rn, span, best_d, best)
     return best
 
 
