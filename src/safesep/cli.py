@@ -50,7 +50,14 @@ class _Parser(argparse.ArgumentParser):
 
 def build_parser():
     parser = _Parser(prog="safesep", description="Safe satellite release design and verification "
-                     "in relative orbital elements (Wermuth, Gaias, D'Amico 2015).")
+                     "in relative orbital elements (Wermuth, Gaias, D'Amico 2015).",
+                     epilog="examples:\n  safesep run                      # the whole job on the built-in mission\n"
+                            "  safesep design my_mission.toml\n  safesep montecarlo --samples 1000000 --json\n"
+                            "  safesep <command> --help         # each command's options and examples\n"
+                            "MISSION files are TOML; 'safesep schema' prints their JSON Schema.",
+                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    from . import __version__
+    parser.add_argument("--version", action="version", version=f"safesep {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     d = sub.add_parser("design", parents=[_mission_parent(), _json_parent()],
                        help="the separation design: bounds, impulses, k, p range, checks",
