@@ -270,3 +270,11 @@ def test_radar_separable_table_1_safety_1():
     aroe = np.zeros((6, 5))
     aroe[1] = [4999.0, 5000.0, 9000.0, -5000.0, -4000.0]
     np.testing.assert_array_equal(radar_separable(aroe, 5000.0), [False, True, True, True, False])
+
+
+def test_min_rn_distance_flags_non_finite_samples_without_raising():
+    # Batched code never raises mid-batch: an inf or NaN sample gives NaN, the others stay.
+    aroe = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [590.0, np.inf, np.nan],
+                     [0.0, 0.0, 0.0], [400.0, 400.0, 400.0], [0.0, 0.0, 0.0]])
+    d = min_rn_distance(aroe)
+    assert d[0] == pytest.approx(400.0) and np.isnan(d[1]) and np.isnan(d[2])

@@ -24,16 +24,18 @@ def min_rn_distance(aroe_m):
 
     d = sqrt(2) |de . di| / (de^2 + di^2 + |de + di| |de - di|)^(1/2)  (all dimensional).
 
-    NaN where de = di = 0 (undefined).
+    NaN where de = di = 0 (undefined) or an input is not finite.
     """
     _, _, dex, dey, dix, diy = np.asarray(aroe_m, dtype=float)
+    finite = np.isfinite(dex) & np.isfinite(dey) & np.isfinite(dix) & np.isfinite(diy)
+    dex, dey, dix, diy = (np.where(finite, x, 0.0) for x in (dex, dey, dix, diy))
     dot = dex * dix + dey * diy
     de2 = dex * dex + dey * dey
     di2 = dix * dix + diy * diy
     plus = np.sqrt((dex + dix) ** 2 + (dey + diy) ** 2)
     minus = np.sqrt((dex - dix) ** 2 + (dey - diy) ** 2)
     den = np.sqrt(de2 + di2 + plus * minus)
-    ok = den > 0.0
+    ok = finite & (den > 0.0)
     return np.divide(np.sqrt(2.0) * np.abs(dot), den, out=np.full(np.shape(den), np.nan), where=ok)[()]
 
 
