@@ -405,7 +405,7 @@ def make_figures(bundle, summary):
     out["fig9_tn_crossing"] = (F.figure_tn_crossing(nom, d, m), (
         f"Along-track distance at the nearest crossing of the T-N plane between the release and the 2nd "
         f"maneuver against the deployer factor f1 (with attitude errors and drag); markers: the design's values "
-        f"at f1 = 1 and at {fmt_num(m.errors.p_sigma_level)} sigma. {F.sample_caption(nom, shown, method="points")}."))
+        f"at f1 = 1 and at {fmt_num(m.errors.p_sigma_level)} sigma. {F.sample_caption(nom, shown, method='points')}."))
     out["table3_risk"] = (F.figure_risk(t, m.montecarlo.p_m_s, d.p_3sigma_m_s, con.configuration), (
         f"P(approach), P(evaporation) and the risk {t['risk_definition']} against |p| over "
         f"{len(t['rows'])} grid values, {t['samples']} samples, with 95 % Wilson intervals; the configured "
