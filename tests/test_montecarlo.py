@@ -308,7 +308,7 @@ def test_probabilities_carry_counts_and_wilson_intervals(paper_run):
 
 
 @pytest.mark.parametrize("kwargs, message", [
-    ({"samples": 0}, r"--samples = 0: must be in \[1, 1e10\]"),
+    ({"samples": 0}, r"--samples = 0: must be in \[1, 1e\+10\]"),
     ({"p_m_s": -0.1}, r"--p = -0.1 m/s: must be in \[0, 10\]"),
     ({"workers": 0}, r"--workers = 0: must be in \[1, 256\]"),
     ({"p_grid": [0.1, 0.05]}, r"p_grid .*ascending"),

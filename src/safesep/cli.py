@@ -171,16 +171,9 @@ def _mission_for_run(args):
     return mission
 
 
-def _check_counts(args):
-    for name, value, lo, hi in (("--samples", args.samples, 1, 10 ** 10), ("--workers", args.workers, 1, 256)):
-        if value is not None and not lo <= value <= hi:
-            raise InputError(name, value, "-", f"in [{lo}, {hi:g}]")
-
-
 def cmd_montecarlo(args):
     from .montecarlo import run_montecarlo
 
-    _check_counts(args)
     mission = _mission_for_run(args)
     result = run_montecarlo(mission, samples=args.samples, seed=args.seed, p_m_s=args.p,
                             chunk_size=args.chunk_size, workers=args.workers, scheduler=args.scheduler,
@@ -220,7 +213,6 @@ def montecarlo_text(r) -> str:
 def cmd_sweep(args):
     from .montecarlo import parse_p_grid, run_montecarlo
 
-    _check_counts(args)
     mission = _mission_for_run(args)
     mc = mission.montecarlo
     grid = parse_p_grid(args.p_grid or f"{mc.p_grid_start_m_s}:{mc.p_grid_stop_m_s}:{mc.p_grid_count}")
@@ -260,7 +252,6 @@ def cmd_run(args):
     from .pipeline import run_all
     from .report import require_parquet, write_report
 
-    _check_counts(args)
     if args.parquet:
         require_parquet()
     mission = load_mission(args.mission)

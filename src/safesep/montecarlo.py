@@ -306,14 +306,12 @@ def simulate(model: Model, seed, start, stop, p_m_s, grid=None):
         b_ada = 2.0 * inv_n * slope_t
         b_adl24 = -2.0 * inv_n * slope_r - (1.5 * due) * b_ada
         w = model.want
-        y_app, b_app = w * ada2, w * b_ada
-        y_sep, b_sep = w * adl24, w * b_adl24
-        sweep = {
-            "approach_e2": _affine_counts(y_app - b_app * p, b_app, 0.0, grid),
-            "evaporation_e24": _affine_counts(y_sep - b_sep * p, b_sep, model.evaporation, grid),
-            "radar_lost_e24": _affine_counts(b_sep * p - y_sep, -b_sep, -model.adlambda_min, grid),
-            "overtaken_e24": _affine_counts(b_sep * p - y_sep, -b_sep, 0.0, grid),
-        }
+        families = ((w * ada2, w * b_ada), (w * adl24, w * b_adl24))  # as in _SWEEP_DEFS
+        sweep = {}
+        for ev in SWEEP_EVENTS:
+            fam, sign, thr = _SWEEP_DEFS[ev](model)
+            y, slope = families[fam]
+            sweep[ev] = _affine_counts(sign * (y - slope * p), sign * slope, thr, grid)
     return out, sweep
 
 
@@ -680,7 +678,7 @@ def run_montecarlo(mission: Mission | None = None, *, samples=None, seed=None, p
     p = mc.p_m_s if p_m_s is None else float(p_m_s)
     chunk = mc.chunk_size if chunk_size is None else int(chunk_size)
     if not 1 <= samples <= 10 ** 10:
-        raise InputError("--samples", samples, "-", "in [1, 1e10]")
+        raise InputError("--samples", samples, "-", f"in [1, {10 ** 10:g}]")
     if not 0 <= seed < 2 ** 63:
         raise InputError("--seed", seed, "-", "in [0, 2**63)")
     if not (math.isfinite(p) and 0.0 <= p <= 10.0):
