@@ -16,27 +16,36 @@ import numpy as np
 
 from . import status
 
-__all__ = ["min_rn_distance", "nearest_tn_crossing", "within_camera_fov", "radar_separable"]
+__all__ = ["min_rn_terms", "min_rn_distance", "nearest_tn_crossing", "within_camera_fov", "radar_separable"]
+
+
+def min_rn_terms(adex_m, adey_m, adix_m, adiy_m):
+    """Eq. (26) in parts: the numerator sqrt(2) |de . di| [m^2] and the squared denominator
+    de^2 + di^2 + |de + di| |de - di| [m^2] (dimensional); the distance is their ratio
+    numerator / sqrt(denominator). Plain arithmetic on scalars or arrays: the compiled
+    kernel compiles this same function."""
+    dot = adex_m * adix_m + adey_m * adiy_m
+    de2 = adex_m * adex_m + adey_m * adey_m
+    di2 = adix_m * adix_m + adiy_m * adiy_m
+    plus = np.sqrt(np.maximum(de2 + di2 + 2.0 * dot, 0.0))
+    minus = np.sqrt(np.maximum(de2 + di2 - 2.0 * dot, 0.0))
+    return np.sqrt(2.0) * np.abs(dot), de2 + di2 + plus * minus
 
 
 def min_rn_distance(aroe_m):
     """Eq. (26): minimum distance [m] in the R-N plane for a da = 0,
 
-    d = sqrt(2) |de . di| / (de^2 + di^2 + |de + di| |de - di|)^(1/2)  (all dimensional).
+    d = sqrt(2) |de . di| / (de^2 + di^2 + |de + di| |de - di|)^(1/2)  (all dimensional),
 
-    NaN where de = di = 0 (undefined) or an input is not finite.
+    from :func:`min_rn_terms`. NaN where de = di = 0 (undefined) or an input is not finite.
     """
     _, _, dex, dey, dix, diy = np.asarray(aroe_m, dtype=float)
     finite = np.isfinite(dex) & np.isfinite(dey) & np.isfinite(dix) & np.isfinite(diy)
     dex, dey, dix, diy = (np.where(finite, x, 0.0) for x in (dex, dey, dix, diy))
-    dot = dex * dix + dey * diy
-    de2 = dex * dex + dey * dey
-    di2 = dix * dix + diy * diy
-    plus = np.sqrt((dex + dix) ** 2 + (dey + diy) ** 2)
-    minus = np.sqrt((dex - dix) ** 2 + (dey - diy) ** 2)
-    den = np.sqrt(de2 + di2 + plus * minus)
-    ok = finite & (den > 0.0)
-    return np.divide(np.sqrt(2.0) * np.abs(dot), den, out=np.full(np.shape(den), np.nan), where=ok)[()]
+    num, den2 = min_rn_terms(dex, dey, dix, diy)
+    ok = finite & (den2 > 0.0)
+    den = np.sqrt(den2)
+    return np.divide(num, den, out=np.full(np.shape(den), np.nan), where=ok)[()]
 
 
 def nearest_tn_crossing(aroe1_m, u1_rad, u2_rad, drag_scale_m=0.0, u0_rad=None, newton_steps=8):

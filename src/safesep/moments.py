@@ -1,0 +1,111 @@
+"""Moments of continuous outcomes, bit-identical whatever the chunking, the workers or Dask.
+
+Samples are grouped in fixed blocks of :data:`MOMENT_BLOCK` consecutive indices (block k
+holds samples k B .. (k + 1) B - 1). Each block's state (count, NaN count, mean, sum of
+squared deviations M2, min, max) comes from Welford's update over its samples in index
+order; block states are merged in block order by Chan et al.'s pairwise update. A chunk
+that starts or ends inside a block hands over those samples' values, and the block is
+formed when its other part arrives, so every block is computed from the same values in
+the same order.
+
+>>> x = np.array([[1.0, 2.0, np.nan, 4.0]])
+>>> st = np.empty((1, 1, len(STATE)))
+>>> welford_segments(x, np.ones_like(x, dtype=np.bool_), np.array([0, 4]), st)
+>>> st[0, 0].tolist()
+[3.0, 1.0, 2.3333333333333335, 4.666666666666666, 1.0, 4.0]
+>>> moments_dict(st[0, 0])["std"] == float(np.std([1.0, 2.0, 4.0]))
+True
+"""
+
+import math
+
+import numpy as np
+from numba import njit
+
+__all__ = ["MOMENT_BLOCK", "STATE", "empty_states", "welford_segments", "chan_merge_into", "moments_dict",
+           "PERCENTILES"]
+
+#: Samples per moment block (aligned to sample indices).
+MOMENT_BLOCK = 1024
+
+#: The state of one outcome over a set of samples.
+STATE = ("n", "nan", "mean", "m2", "min", "max")
+
+#: Percentiles reported (from the run's deterministic subsample), as fractions.
+PERCENTILES = (0.001, 0.01, 0.05, 0.5, 0.95, 0.99, 0.999)
+
+
+def empty_states(shape):
+    """States of no sample, ``shape + (6,)``."""
+    s = np.zeros(tuple(shape) + (len(STATE),))
+    s[..., 4] = np.inf
+    s[..., 5] = -np.inf
+    return s
+
+
+@njit(cache=True, nogil=True)
+def welford_segments(values, include, bounds, out):
+    """``out[q, j]`` = state of ``values[q, bounds[j]:bounds[j + 1]]`` over the samples with
+    ``include`` (Welford's update in index order); non-finite values count as NaN."""
+    for q in range(values.shape[0]):
+        for j in range(bounds.size - 1):
+            n = 0.0
+            nan = 0.0
+            mean = 0.0
+            m2 = 0.0
+            lo = np.inf
+            hi = -np.inf
+            for i in range(bounds[j], bounds[j + 1]):
+                if not include[q, i]:
+                    continue
+                x = values[q, i]
+                if not math.isfinite(x):
+                    nan += 1.0
+                    continue
+                n += 1.0
+                d = x - mean
+                mean += d / n
+                m2 += d * (x - mean)
+                lo = min(lo, x)
+                hi = max(hi, x)
+            out[q, j, 0] = n
+            out[q, j, 1] = nan
+            out[q, j, 2] = mean
+            out[q, j, 3] = m2
+            out[q, j, 4] = lo
+            out[q, j, 5] = hi
+
+
+@njit(cache=True, nogil=True)
+def chan_merge_into(total, states):
+    """Merge ``states`` (Q, S, 6) into ``total`` (Q, 6), segment after segment (Chan et al.)."""
+    for q in range(total.shape[0]):
+        for j in range(states.shape[1]):
+            nb = states[q, j, 0]
+            total[q, 1] += states[q, j, 1]
+            total[q, 4] = min(total[q, 4], states[q, j, 4])
+            total[q, 5] = max(total[q, 5], states[q, j, 5])
+            if nb == 0.0:
+                continue
+            na = total[q, 0]
+            n = na + nb
+            d = states[q, j, 2] - total[q, 2]
+            total[q, 2] += d * (nb / n)
+            total[q, 3] += states[q, j, 3] + d * d * (na * nb / n)
+            total[q, 0] = n
+
+
+def moments_dict(state, subsample=None):
+    """Count, NaN count, mean, (population) standard deviation, extremes [unit of the
+    outcome]; percentiles of ``subsample`` (the run's deterministic subsample) if given."""
+    n = int(state[0])
+    d = {"count": n, "nan_count": int(state[1]),
+         "mean": float(state[2]) if n else float("nan"), "std": math.sqrt(max(0.0, state[3] / n)) if n else float("nan"),
+         "min": float(state[4]) if n else float("nan"), "max": float(state[5]) if n else float("nan")}
+    if subsample is not None:
+        x = np.asarray(subsample, dtype=float)
+        x = x[np.isfinite(x)]
+        pct = np.percentile(x, np.multiply(PERCENTILES, 100.0)) if x.size else np.full(len(PERCENTILES), np.nan)
+        d.update({f"p{q * 100:g}": float(v) for q, v in zip(PERCENTILES, pct)})
+        d["percentile_samples"] = int(x.size)
+    return d

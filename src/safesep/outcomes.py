@@ -1,0 +1,145 @@
+"""The one definition of the Monte Carlo model's outcomes (SPEC, "Per-sample outcomes").
+
+Every engine (the compiled kernel, the numpy reference, a nonlinear propagator, a rare-event
+estimator) produces, per sample, the fields of :data:`ENGINE_FIELDS` in this order: the
+per-sample outputs :data:`SAMPLE_FIELDS` and the sweep slopes :data:`SLOPE_FIELDS`.
+Everything downstream (event counts, summaries, the p sweep, per-sample files) is computed
+from those rows by the functions here, so an engine cannot count an event differently.
+An engine declares the fields it writes and :func:`check_layout` compares them at import.
+
+>>> ENGINE_FIELDS.index("ada_e2"), len(EVENTS), QUANTITIES[-1]
+(3, 7, 'min_rn_e2_near_zero_ada')
+>>> check_layout(("f1",), ("f2",), "a test engine")
+Traceback (most recent call last):
+...
+safesep.outcomes.LayoutError: a test engine: fields ('f1',) do not match ('f2',)
+"""
+
+from __future__ import annotations
+
+from collections import namedtuple
+
+import numpy as np
+
+__all__ = ["SAMPLE_FIELDS", "SAMPLE_UNITS", "SLOPE_FIELDS", "ENGINE_FIELDS", "EVENTS", "SWEEP_EVENTS",
+           "SWEEP_DEFS", "QUANTITIES", "THRESHOLDS", "Thresholds", "event_flags", "quantity_values",
+           "LayoutError", "check_layout", "ADA_NEAR_ZERO_M", "KERNEL_PARAMS",
+           "KernelParams", "sweep_affine"]
+
+#: Per-sample outputs (per-sample files, the subsample) and their units.
+SAMPLE_UNITS = {
+    "f1": "-", "f2": "-", "delta_b": "m^2/kg",
+    "ada_e2": "m", "adlambda_e2": "m", "adex_e2": "m", "adey_e2": "m", "adix_e2": "m", "adiy_e2": "m",
+    "ade_e2": "m", "adi_e2": "m", "ada_e24": "m", "adlambda_e24": "m", "min_rn_e2": "m", "tn_crossing": "m",
+}
+SAMPLE_FIELDS = tuple(SAMPLE_UNITS)
+
+#: d/d|p| [m per m/s] of want * a da at E2 and of want * a dlambda at E24: each sample's ROE
+#: are affine in p, which makes the p sweep exact (Table 3).
+SLOPE_FIELDS = ("slope_ada_e2", "slope_adlambda_e24")
+
+#: Rows every engine writes, in this order.
+ENGINE_FIELDS = SAMPLE_FIELDS + SLOPE_FIELDS
+
+#: |a da| band [m] within which a sample counts as "a da about 0" (Figure 8).
+ADA_NEAR_ZERO_M = 10.0
+
+#: Per-sample events, in the order of :func:`event_flags` (SPEC, "Per-sample outcomes").
+EVENTS = {
+    "approach_e2": "drift towards the carrier after the second maneuver (a da > 0 when leading) at E2",
+    "evaporation_e24": "a dlambda beyond the evaporation distance at E24",
+    "radar_lost_e24": "a dlambda below the radar separability distance at E24",
+    "overtaken_e24": "a dlambda of the wrong sign (carrier passed) at E24",
+    "visibility_e2": "a de or a di above Table 2's maximum at E2",
+    "rn_distance_below_min_e2": "minimum R-N distance (Eq. 26) below the minimum at E2",
+    "tn_crossing_below_min": "nearest T-N crossing before the second maneuver below the minimum R-N distance",
+}
+
+#: What the events compare against: want = +1 leading / -1 following, lengths in metres.
+THRESHOLDS = ("want", "adlambda_min_m", "evaporation_m", "ade_max_m", "adi_max_m", "min_rn_m")
+Thresholds = namedtuple("Thresholds", THRESHOLDS)
+
+
+def event_flags(rows, th: Thresholds):
+    """The events of :data:`EVENTS`, in that order, of per-sample ``rows`` (a mapping
+    field -> array, the fields of :data:`SAMPLE_FIELDS` [m]). Boolean arrays; NaN never
+    triggers an event.
+
+    >>> th = Thresholds(1.0, 5000.0, 50000.0, 596.0, 805.0, 150.0)
+    >>> r = dict(ada_e2=np.array([1.0]), adlambda_e24=np.array([4000.0]), ade_e2=np.array([600.0]),
+    ...          adi_e2=np.array([400.0]), min_rn_e2=np.array([160.0]), tn_crossing=np.array([np.nan]))
+    >>> [int(x[0]) for x in event_flags(r, th)]
+    [1, 0, 1, 0, 1, 0, 0]
+    """
+    sep = th.want * rows["adlambda_e24"]
+    return (th.want * rows["ada_e2"] > 0.0, sep > th.evaporation_m, sep < th.adlambda_min_m, sep < 0.0,
+            (rows["ade_e2"] > th.ade_max_m) | (rows["adi_e2"] > th.adi_max_m),
+            rows["min_rn_e2"] < th.min_rn_m, rows["tn_crossing"] < th.min_rn_m)
+
+
+#: Continuous outcomes summarised [m]: name -> (field, restricted to |a da(E2)| <= band).
+_QUANTITY_DEFS = {
+    "ada_e2": ("ada_e2", False), "adlambda_e2": ("adlambda_e2", False), "ade_e2": ("ade_e2", False),
+    "adi_e2": ("adi_e2", False), "ada_e24": ("ada_e24", False), "adlambda_e24": ("adlambda_e24", False),
+    "min_rn_e2": ("min_rn_e2", False), "tn_crossing": ("tn_crossing", False),
+    "min_rn_e2_near_zero_ada": ("min_rn_e2", True),
+}
+QUANTITIES = tuple(_QUANTITY_DEFS)
+
+
+def quantity_values(rows, band_m=ADA_NEAR_ZERO_M):
+    """name -> (values, included) of every quantity of :data:`QUANTITIES`; ``included`` is
+    None (every sample) or the samples with |a da(E2)| <= ``band_m`` (Figure 8)."""
+    out = {}
+    for name, (fld, near) in _QUANTITY_DEFS.items():
+        out[name] = (rows[fld], np.abs(rows["ada_e2"]) <= band_m if near else None)
+    return out
+
+
+#: Sweep events: name -> (value field, slope field, sign, threshold name, threshold sign):
+#: the event holds where sign * (value + slope (g - p)) > threshold sign * threshold.
+SWEEP_DEFS = {
+    "approach_e2": ("ada_e2", "slope_ada_e2", 1.0, None, 1.0),
+    "evaporation_e24": ("adlambda_e24", "slope_adlambda_e24", 1.0, "evaporation_m", 1.0),
+    "radar_lost_e24": ("adlambda_e24", "slope_adlambda_e24", -1.0, "adlambda_min_m", -1.0),
+    "overtaken_e24": ("adlambda_e24", "slope_adlambda_e24", -1.0, None, 1.0),
+}
+#: Events whose probability the p sweep gives exactly over a grid of p.
+SWEEP_EVENTS = tuple(SWEEP_DEFS)
+
+
+def sweep_affine(rows, p_m_s, th: Thresholds):
+    """event -> (alpha, beta, threshold): the sweep event holds at |p| = g where
+    alpha + beta g > threshold (:data:`SWEEP_DEFS`); ``rows`` computed at |p| = ``p_m_s``."""
+    out = {}
+    for ev, (fld, slope, sign, thr_name, thr_sign) in SWEEP_DEFS.items():
+        y = th.want * rows[fld]
+        b = rows[slope]
+        thr = 0.0 if thr_name is None else thr_sign * getattr(th, thr_name)
+        out[ev] = (sign * (y - b * p_m_s), sign * b, thr)
+    return out
+
+
+#: The compiled kernel's parameters (one run at one |p|), read by name in the kernel.
+KERNEL_PARAMS = (
+    "n_rad_s", "span_rad",  # mean motion; u2 - u1, the interval of the T-N crossing search
+    "dv1_r_m_s", "dv1_t_m_s", "dv1_n_m_s",  # commanded release impulse
+    "dv2_r_m_s", "dv2_t_m_s", "dv2_n_m_s",  # commanded second impulse (Eq. 19 applied)
+    "dv2_t_per_p",  # d dv2_t / d|p| (Eq. 19)
+    "want", "drag_m_per_delta_b",
+    "release_to_e2", "impulse_e2", "drag_e2", "e2_to_e24", "drag_e24",  # transitions.Propagation
+)
+KernelParams = namedtuple("KernelParams", KERNEL_PARAMS)
+
+
+class LayoutError(RuntimeError):
+    """An engine's declared layout differs from this module's."""
+
+
+def check_layout(declared, expected, engine):
+    """Raise :class:`LayoutError` unless ``declared`` names equal ``expected`` in order."""
+    if tuple(declared) != tuple(expected):
+        raise LayoutError(f"{engine}: fields {tuple(declared)} do not match {tuple(expected)}")
+
+
+check_layout([k for k in _QUANTITY_DEFS], QUANTITIES, "outcomes.QUANTITIES")

@@ -1,0 +1,85 @@
+"""Random streams of the Monte Carlo: counter-based Philox, one stream per source.
+
+Sources (f1, f2, attitude of maneuver 1, attitude of maneuver 2, dB) are keyed by the
+run's seed and the source, split in blocks of :data:`RNG_BLOCK` samples whose counters
+depend only on the block index. Sample i therefore always gets the same draws, whatever
+the chunking, the number of workers and the engine, and switching one source off (zero
+spread) leaves the other sources' draws unchanged. A nonlinear engine draws the *same
+releases* with :func:`draw_dispersions` by sample index.
+
+>>> from safesep.mission import default_mission
+>>> d = draw_dispersions(default_mission(), seed=7, start=10, stop=13)
+>>> d.eps1_rad.shape, d.f1.shape
+((3, 3), (3,))
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+__all__ = ["RNG_BLOCK", "SOURCES", "draw_normals", "raw_normals", "Dispersions", "draw_dispersions"]
+
+#: Samples per random-number block (the unit of the counter-based streams).
+RNG_BLOCK = 65536
+
+#: Random sources: name -> (stream id, normals per sample).
+SOURCES = {"f1": (1, 1), "f2": (2, 1), "attitude1": (3, 3), "attitude2": (4, 3), "delta_b": (5, 1)}
+
+
+def draw_normals(seed, source, start, stop):
+    """Standard normals ``(dims, stop - start)`` of samples ``start..stop-1`` for ``source``.
+
+    Sample i's draws depend only on (seed, source, i): block b = i // RNG_BLOCK is drawn from
+    ``Philox(key=seed * 256 + stream, counter=b << 128)``.
+
+    >>> a = draw_normals(7, "attitude1", 0, 20000)
+    >>> b = draw_normals(7, "attitude1", 12345, 12350)
+    >>> bool(np.array_equal(a[:, 12345:12350], b))
+    True
+    """
+    stream, dims = SOURCES[source]
+    key = int(seed) * 256 + stream
+    parts = []
+    for block in range(start // RNG_BLOCK, (stop - 1) // RNG_BLOCK + 1):
+        base = block * RNG_BLOCK
+        lo = max(start, base) - base
+        hi = min(stop, base + RNG_BLOCK) - base
+        gen = np.random.Generator(np.random.Philox(key=key, counter=block << 128))
+        z = gen.standard_normal(hi * dims)
+        parts.append(z[lo * dims:].reshape(hi - lo, dims))
+    out = parts[0] if len(parts) == 1 else np.concatenate(parts)
+    return out.T
+
+
+def raw_normals(model, seed, start, stop):
+    """source -> standard normals of samples start..stop-1; zeros for the sources that
+    ``model`` (a :class:`safesep.model.Model`) does not draw."""
+    active = set(model.active_sources())
+    size = stop - start
+    return {s: draw_normals(seed, s, start, stop) if s in active else np.zeros((dims, size))
+            for s, (_, dims) in SOURCES.items()}
+
+
+class Dispersions(NamedTuple):
+    """The drawn dispersions of a range of samples (SPEC, "Monte Carlo")."""
+
+    f1: np.ndarray  # (N,) deployer magnitude factor [-]
+    f2: np.ndarray  # (N,) thruster magnitude factor [-]
+    eps1_rad: np.ndarray  # (3, N) attitude errors of the release
+    eps2_rad: np.ndarray  # (3, N) attitude errors of the second maneuver
+    delta_b_m2_kg: np.ndarray  # (N,) differential ballistic coefficient
+
+
+def draw_dispersions(model_or_mission, seed, start, stop) -> Dispersions:
+    """f1 ~ N(1, sigma_f1), f2 ~ N(1, sigma_f2), eps ~ N(0, sigma_att) per axis and maneuver,
+    dB ~ dB_nom (1 + sigma_dB N(0, 1)) of samples ``start..stop-1`` of run ``seed``.
+    ``model_or_mission``: a :class:`safesep.model.Model` or a :class:`safesep.mission.Mission`."""
+    from .model import Model
+
+    model = model_or_mission if isinstance(model_or_mission, Model) else Model.from_mission(model_or_mission)
+    z = raw_normals(model, seed, start, stop)
+    return Dispersions(1.0 + model.sigma_f1 * z["f1"][0], 1.0 + model.sigma_f2 * z["f2"][0],
+                       model.sigma_att_rad * z["attitude1"], model.sigma_att_rad * z["attitude2"],
+                       model.delta_b_nom_m2_kg * (1.0 + model.delta_b_sigma * z["delta_b"][0]))
