@@ -153,9 +153,8 @@ def test_compiled_kernel_equals_the_numpy_transcription(variant):
     grid = parse_p_grid("0:0.12:25")
     a, sa = run_chunk(model, 7, 1000, 1000 + 70_000, 0.05, grid, True, 13, engine="compiled")
     b, sb = run_chunk(model, 7, 1000, 1000 + 70_000, 0.05, grid, True, 13, engine="numpy")
-    assert a.counts == b.counts
-    for event in SWEEP_EVENTS:
-        assert np.array_equal(a.sweep[event], b.sweep[event])
+    assert np.array_equal(a.counts, b.counts)
+    assert np.array_equal(a.sweep, b.sweep)
     for f in SAMPLE_FIELDS:
         np.testing.assert_allclose(sa[f], sb[f], rtol=1e-12, atol=one_micrometre, equal_nan=True, err_msg=f)
     np.testing.assert_allclose(a.sub, b.sub, rtol=1e-12, atol=one_micrometre, equal_nan=True)
@@ -167,7 +166,7 @@ def test_fast_crossing_agrees_with_a_scan_and_the_general_search():
     # releases from radial-dominated (the paper's) to tangential ones, where the first
     # crossing (branch B) is the nearest, and with drag strong enough to lift grazing returns
     # off the T-N plane.
-    from safesep.kernel import crossing, crossing_scan
+    from safesep.crossing import crossing, crossing_scan
 
     one_millimetre = 1e-3
     rng = np.random.default_rng(4)
@@ -207,16 +206,14 @@ def test_draws_depend_only_on_seed_source_and_sample_index():
 
 def test_counts_and_subsample_identical_across_chunk_sizes(mission):
     runs = [run_montecarlo(mission, samples=150_001, seed=9, chunk_size=c, p_grid=parse_p_grid("0:0.1:21"),
-                           max_subsample=10_000) for c in (1000, 4096, 65536, 150_001)]
+                           max_subsample=10_000) for c in (1024, 4096, 77777, 150_001)]
     for r in runs[1:]:
         assert {e: p.count for e, p in r.probabilities.items()} == {e: p.count for e, p in runs[0].probabilities.items()}
         for event in SWEEP_EVENTS:
             assert np.array_equal(r.sweep.counts[event], runs[0].sweep.counts[event])
         for f in SAMPLE_FIELDS:
             assert np.array_equal(r.subsample[f], runs[0].subsample[f], equal_nan=True)
-        for q in r.summaries:
-            assert r.summaries[q]["min"] == runs[0].summaries[q]["min"]
-            assert r.summaries[q]["mean"] == pytest.approx(runs[0].summaries[q]["mean"], rel=1e-12)
+        assert r.summaries == runs[0].summaries  # block-aligned moments: the same bits
 
 
 def _as_json(result):
@@ -304,7 +301,13 @@ def test_probabilities_carry_counts_and_wilson_intervals(paper_run):
         lo, hi = prob.ci95
         assert lo <= prob.estimate <= hi
         cp = clopper_pearson_interval(prob.count, prob.samples)
-        assert cp[0] <= lo + 1e-4 and hi <= cp[1] + 1e-4  # Wilson lies within the exact interval, about
+        # Wilson is not always inside the exact (Clopper-Pearson) interval (at k = 0 its
+        # upper end is above: 3.84e-5 against 3.69e-5 for 1e5 samples), but both ends are
+        # within a tenth of the exact interval's width of it.
+        tenth_of_the_width = 0.1 * (cp[1] - cp[0])
+        assert abs(lo - cp[0]) <= tenth_of_the_width and abs(hi - cp[1]) <= tenth_of_the_width, event
+        if prob.count == 0:
+            assert lo == cp[0] == 0.0 and hi > cp[1]
 
 
 @pytest.mark.parametrize("kwargs, message", [
