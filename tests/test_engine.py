@@ -1,0 +1,170 @@
+"""The engine's structure: one layout of the outcomes, the compiled kernel against its numpy
+transcription sample by sample (drag scales from 0 to several metres, the following
+configuration, degenerate geometry), the propagation hook, and statistics bit-identical
+across chunk sizes, workers, threads and Dask."""
+
+import inspect
+import json
+
+import numpy as np
+import pytest
+
+from safesep import cli, kernel, reference
+from safesep.crossing import crossing, crossing_numpy, crossing_scan
+from safesep.mission import default_mission
+from safesep.model import Model
+from safesep.outcomes import (ENGINE_FIELDS, EVENTS, LayoutError, SAMPLE_FIELDS, Thresholds, check_layout,
+                              event_flags)
+from safesep.rng import Dispersions, draw_dispersions
+from safesep.transitions import Propagation, keplerian_propagation
+
+one_millimetre = 1e-3
+one_micrometre = 1e-6
+N_RAD_S = 1.103173e-3  # SPEC: mean motion at 515 km
+
+
+def test_the_kernel_writes_the_layout_of_outcomes():
+    assert tuple(inspect.signature(kernel._row.py_func).parameters) == ENGINE_FIELDS
+    assert ENGINE_FIELDS[:len(SAMPLE_FIELDS)] == SAMPLE_FIELDS
+    with pytest.raises(LayoutError, match=r"kernel: fields \('a', 'b'\) do not match \('b', 'a'\)"):
+        check_layout(("a", "b"), ("b", "a"), "kernel")
+
+
+def test_each_event_is_the_one_its_name_says():
+    th = Thresholds(want=1.0, adlambda_min_m=5000.0, evaporation_m=50000.0, ade_max_m=596.0, adi_max_m=805.0,
+                    min_rn_m=150.0)
+    calm = dict(ada_e2=-1.0, adlambda_e24=8000.0, ade_e2=590.0, adi_e2=400.0, min_rn_e2=300.0, tn_crossing=2000.0)
+    triggers = {"approach_e2": {"ada_e2": 1.0}, "evaporation_e24": {"adlambda_e24": 60000.0},
+                "radar_lost_e24": {"adlambda_e24": 4000.0}, "overtaken_e24": {"adlambda_e24": -1.0},
+                "visibility_e2": {"adi_e2": 900.0}, "rn_distance_below_min_e2": {"min_rn_e2": 100.0},
+                "tn_crossing_below_min": {"tn_crossing": 100.0}}
+    assert list(triggers) == list(EVENTS)
+    for name, change in triggers.items():
+        rows = {k: np.array([v]) for k, v in {**calm, **change}.items()}
+        fired = [e for e, f in zip(EVENTS, event_flags(rows, th)) if f[0]]
+        expected = {name} | ({"radar_lost_e24"} if name == "overtaken_e24" else set())
+        assert set(fired) == expected, name
+
+
+def _releases(count, seed, c_max_m):
+    """Dispersions of ``count`` releases far more varied than the paper's, with a drag scale
+    c = drag_m_per_delta_b * dB uniform in [0, c_max_m] (the model's c is ~0.02 m)."""
+    rng = np.random.default_rng(seed)
+    model = Model.from_mission()
+    wide = np.arange(count) % 2 == 0  # half with attitude errors of 0.3 rad, half near the paper's
+    disp = Dispersions(rng.uniform(0.01, 1.8, count), rng.uniform(0.5, 1.5, count),
+                       rng.normal(0.0, 1.0, (3, count)) * np.where(wide, 0.3, 3e-3),
+                       rng.normal(0.0, 0.05, (3, count)),
+                       rng.uniform(0.0, c_max_m, count) / model.drag_m_per_delta_b)
+    return model, disp
+
+
+@pytest.mark.parametrize("c_max_m", [0.0, 2.0, 6.0])
+def test_kernel_equals_numpy_sample_by_sample_with_strong_drag(c_max_m):
+    # The issue: the former numpy crossing (no scan fallback, a 0.3 rad root cut) was off by
+    # 20.9 m with 17 NaN mismatches on 20 000 releases with drag scales of 0-2 m.
+    model, disp = _releases(20_000, 8, c_max_m)
+    fast = kernel.simulate_rows(model, disp, 0.055)
+    ref = reference.simulate_rows(model, disp, 0.055)
+    for k, f in enumerate(ENGINE_FIELDS):
+        np.testing.assert_allclose(fast[k], ref[k], rtol=1e-12, atol=one_micrometre, equal_nan=True, err_msg=f)
+    tn = fast[ENGINE_FIELDS.index("tn_crossing")]
+    assert np.count_nonzero(~np.isnan(tn)) > 10_000
+    assert (np.count_nonzero(np.isnan(tn)) > 0) == (c_max_m > 0)  # drag can lift returns off the plane
+    # Against a brute-force scan of r_R for sign changes.
+    n = model.n_rad_s
+    r1 = disp.f1 * (model.dv1_rtn_m_s[0] + disp.eps1_rad[2] * model.dv1_rtn_m_s[1] - disp.eps1_rad[1] * model.dv1_rtn_m_s[2])
+    t1 = disp.f1 * (model.dv1_rtn_m_s[1] - disp.eps1_rad[2] * model.dv1_rtn_m_s[0] + disp.eps1_rad[0] * model.dv1_rtn_m_s[2])
+    n1 = disp.f1 * (model.dv1_rtn_m_s[2] + disp.eps1_rad[1] * model.dv1_rtn_m_s[0] - disp.eps1_rad[0] * model.dv1_rtn_m_s[1])
+    c = model.drag_m_per_delta_b * disp.delta_b_m2_kg
+    span = model.u2_rad - model.u1_rad
+    scan = np.array([crossing_scan(r1[i] / n, 2 * t1[i] / n, c[i], n1[i] / n, span) for i in range(r1.size)])
+    assert np.array_equal(np.isnan(scan), np.isnan(tn))
+    np.testing.assert_allclose(tn, scan, atol=one_millimetre, equal_nan=True)
+
+
+def test_numpy_crossing_is_a_transcription_of_the_compiled_one():
+    rng = np.random.default_rng(11)
+    count = 20_000
+    b, da, nn = rng.normal(0, 1500, count), rng.normal(-300, 200, count), rng.normal(0, 400, count)
+    c = rng.uniform(0.0, 4.0, count)
+    for span in (np.pi, 3 * np.pi, 5 * np.pi):
+        got = crossing_numpy(b, da, c, nn, span)
+        want = np.array([crossing(b[i], da[i], c[i], nn[i], span) for i in range(count)])
+        np.testing.assert_allclose(got, want, rtol=1e-12, atol=one_micrometre, equal_nan=True)
+        assert np.array_equal(np.isnan(got), np.isnan(want))
+
+
+def test_degenerate_geometry_gives_nan_in_both_engines_and_no_error():
+    # No release and no second impulse: no relative e or i (Eq. 26 undefined) and no
+    # crossing; under np.seterr(all="raise") neither engine may raise.
+    base = Model.from_mission()
+    from dataclasses import replace
+    model = replace(base, dv1_rtn_m_s=(0.0, 0.0, 0.0), dv2_rtn_m_s=(0.0, 0.0, 0.0))
+    disp = draw_dispersions(model, 3, 0, 500)
+    fast = kernel.simulate_rows(model, disp, 0.0)
+    ref = reference.simulate_rows(model, disp, 0.0)
+    np.testing.assert_allclose(fast, ref, rtol=1e-12, atol=one_micrometre, equal_nan=True)
+    for f in ("min_rn_e2", "tn_crossing"):
+        assert np.all(np.isnan(fast[ENGINE_FIELDS.index(f)])), f
+
+
+def test_following_configuration_in_both_engines():
+    mission = default_mission().replace(constraints={"configuration": "following"}, aim={"k": 3})
+    model = Model.from_mission(mission)
+    assert model.want == -1.0
+    disp = draw_dispersions(model, 5, 100, 20_100)
+    fast = kernel.simulate_rows(model, disp, 0.04)
+    ref = reference.simulate_rows(model, disp, 0.04)
+    np.testing.assert_allclose(fast, ref, rtol=1e-12, atol=one_micrometre, equal_nan=True)
+
+
+def test_draw_dispersions_gives_the_releases_the_engine_used():
+    from safesep.montecarlo import run_chunk
+
+    model = Model.from_mission()
+    _, rows = run_chunk(model, 4, 65_000, 66_000, 0.055, keep_samples=True)
+    d = draw_dispersions(default_mission(), 4, 65_000, 66_000)
+    assert np.array_equal(rows["f1"], d.f1) and np.array_equal(rows["delta_b"], d.delta_b_m2_kg)
+
+
+def test_a_plugged_propagation_is_used_by_both_engines_and_the_sweep_stays_exact():
+    from dataclasses import replace
+    from safesep.montecarlo import run_montecarlo, SWEEP_EVENTS
+
+    base = Model.from_mission()
+    kep = keplerian_propagation(base.n_rad_s, base.u1_rad, base.u2_rad, base.ue_rad, base.drag_m_per_delta_b)
+    rng = np.random.default_rng(2)
+    # A stand-in for a J2 STM: the Keplerian maps perturbed by a few per mille.
+    other = Propagation(*(m * (1.0 + 3e-3 * rng.standard_normal(np.shape(m))) for m in kep))
+    model = replace(base, propagation=other)
+    disp = draw_dispersions(model, 6, 0, 5000)
+    fast, ref = kernel.simulate_rows(model, disp, 0.05), reference.simulate_rows(model, disp, 0.05)
+    np.testing.assert_allclose(fast, ref, rtol=1e-12, atol=one_micrometre, equal_nan=True)
+    default = kernel.simulate_rows(base, disp, 0.05)
+    assert not np.allclose(default[3], fast[3])
+    grid = np.array([0.0, 0.03, 0.055, 0.09])
+    swept = run_montecarlo(samples=30_000, seed=3, p_grid=grid, model=model).sweep
+    for j, p in enumerate(grid):
+        single = run_montecarlo(samples=30_000, seed=3, p_m_s=p, model=model)
+        for ev in SWEEP_EVENTS:
+            assert swept.counts[ev][j] == single.probabilities[ev].count, (ev, p)
+
+
+def _json(capsys, *args):
+    assert cli.main(["montecarlo", "--samples", "150001", "--seed", "7", "--json", *args]) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+def test_json_statistics_bit_identical_across_chunks_workers_threads_and_dask(capsys):
+    distributed = pytest.importorskip("distributed")
+    ref = _json(capsys)
+    assert ref["summaries_m"]["ada_e2"]["count"] == 150_001
+    for args in (["--chunk-size", "1024"], ["--chunk-size", "77777"], ["--chunk-size", "65536", "--workers", "2"]):
+        assert _json(capsys, *args) == ref, args
+    from safesep.montecarlo import run_montecarlo
+    threads = run_montecarlo(samples=150_001, seed=7, workers=2, executor="threads", chunk_size=77777)
+    assert json.loads(json.dumps(threads.to_dict())) == ref
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster:
+        assert _json(capsys, "--chunk-size", "77777", "--scheduler", cluster.scheduler_address) == ref
