@@ -210,7 +210,8 @@ def _checkpoint(ckpt: Path, fp, ranges, meta):
 
 
 def _space_error(field, path):
-    return InputError(field, str(path), "-", "on a file system with room for it (no space left on the device)")
+    return InputError(field, str(path), "-", "on a file system with room for it (no space left on the device; "
+                      "the chunks saved so far are kept for a resume)")
 
 
 def run_montecarlo(mission: Mission | None = None, *, samples=None, seed=None, p_m_s=None,

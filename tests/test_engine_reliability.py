@@ -1,0 +1,224 @@
+"""Nothing lost, no traceback (issue 7, engine side): checkpoints and per-sample files that
+are never corrupt or half-written, bad paths and schedulers refused up front in one line,
+a full disk turned into one line that removes what it wrote, workers that die with their
+parent and ignore Ctrl-C."""
+
+import errno
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from safesep import chunks, cli, montecarlo as mc, samplesout
+from safesep.errors import InputError
+from safesep.montecarlo import run_montecarlo
+
+SMALL = dict(samples=30_000, seed=8, chunk_size=10_000)
+SRC = str(Path(__file__).resolve().parents[1] / "src")
+
+
+def no_computation(monkeypatch):
+    """Fail the test if any chunk is computed."""
+    def refuse(args):
+        raise AssertionError("a chunk was computed before the input was checked")
+    monkeypatch.setattr(mc, "_task", refuse)
+
+
+def run_cli(capsys, *args):
+    code = cli.main(list(args))
+    captured = capsys.readouterr()
+    return code, captured.out, captured.err
+
+
+# --- Checkpoints -------------------------------------------------------------------------
+
+
+def test_a_zero_length_chunk_and_a_truncated_manifest_are_recomputed(tmp_path, capsys):
+    ckpt = tmp_path / "ckpt"
+    whole = run_montecarlo(**SMALL, checkpoint_dir=ckpt)
+    (ckpt / "chunk_00000001.npz").write_bytes(b"")
+    manifest = (ckpt / "manifest.json").read_text()
+    (ckpt / "manifest.json").write_text(manifest[: len(manifest) // 2])
+    again = run_montecarlo(**SMALL, checkpoint_dir=ckpt)
+    err = capsys.readouterr().err
+    assert "manifest.json is unreadable (JSONDecodeError): writing it again" in err
+    assert "chunk_00000001.npz is unreadable (EOFError): computing it again" in err
+    assert again.to_dict() == whole.to_dict()
+    assert sorted(p.name for p in ckpt.iterdir()) == ["chunk_00000000.npz", "chunk_00000001.npz",
+                                                      "chunk_00000002.npz", "manifest.json"]
+
+
+def test_a_chunk_file_is_whole_or_absent(tmp_path, monkeypatch):
+    # A crash in the middle of writing a chunk (here: the writer fails half-way) leaves no
+    # file of the final name and no temporary file.
+    real = np.savez
+
+    def half_then_fail(f, **arrays):
+        real(f, **arrays)
+        f.truncate(100)
+        raise OSError(errno.EIO, "I/O error")
+
+    monkeypatch.setattr(chunks.np, "savez", half_then_fail)
+    with pytest.raises(OSError):
+        run_montecarlo(**SMALL, checkpoint_dir=tmp_path)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["manifest.json"]
+
+
+@pytest.mark.parametrize("where, message", [
+    ("afile", "--checkpoint = '{p}/afile': must be a folder (a file of that name exists)"),
+    ("afile/sub", "--checkpoint = '{p}/afile/sub': must be a folder path ({p}/afile is a file, not a folder)"),
+])
+def test_a_checkpoint_path_through_a_file_is_refused_before_computing(tmp_path, monkeypatch, capsys, where, message):
+    (tmp_path / "afile").write_text("mine")
+    no_computation(monkeypatch)
+    code, _, err = run_cli(capsys, "montecarlo", "--samples", "20000", "--checkpoint", str(tmp_path / where))
+    assert code == 2
+    assert err == f"safesep: error: {message.format(p=tmp_path)}\n"
+    assert (tmp_path / "afile").read_text() == "mine"
+
+
+# --- Per-sample output -------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("name, message", [
+    ("nodir/x.npy", "--samples-out = '{p}/nodir/x.npy': must be a file in an existing folder (no folder {p}/nodir)"),
+    ("", "--samples-out = '': must be a file name (e.g. samples.npy)"),
+])
+def test_a_samples_out_path_that_cannot_be_written_is_refused_before_computing(tmp_path, monkeypatch, capsys,
+                                                                             name, message):
+    no_computation(monkeypatch)
+    monkeypatch.chdir(tmp_path)
+    target = str(tmp_path / name) if name else ""
+    code, _, err = run_cli(capsys, "montecarlo", "--samples", "20000", "--samples-out", target)
+    assert code == 2
+    assert err == f"safesep: error: {message.format(p=tmp_path)}\n"
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_samples_out_larger_than_the_free_space_is_refused_naming_both(tmp_path, monkeypatch, capsys):
+    no_computation(monkeypatch)
+    code, _, err = run_cli(capsys, "montecarlo", "--samples", "10000000000", "--samples-out", str(tmp_path / "big.npy"))
+    assert code == 2
+    assert err.startswith(f"safesep: error: --samples-out = '{tmp_path}/big.npy': must be on a file system with "
+                          "1.2 TB free (it needs 1.2 TB; ")
+    assert err.endswith(" free)\n") and err.count("\n") == 1
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_no_space_while_writing_samples_is_one_line_and_leaves_nothing(tmp_path, monkeypatch, capsys):
+    calls = {"n": 0}
+    real = os.pwrite
+
+    def full_after_one(fd, data, offset):
+        calls["n"] += 1
+        if calls["n"] > 1:
+            raise OSError(errno.ENOSPC, "No space left on device")
+        return real(fd, data, offset)
+
+    monkeypatch.setattr(samplesout.os, "pwrite", full_after_one)
+    code, _, err = run_cli(capsys, "montecarlo", "--samples", "30000", "--chunk-size", "10000",
+                           "--samples-out", str(tmp_path / "x.npy"))
+    assert code == 2
+    assert err == (f"safesep: error: --samples-out = '{tmp_path}/x.npy': must be on a file system with room for it "
+                   "(no space left on the device; the partial file was removed)\n")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_no_space_while_writing_a_checkpoint_is_one_line(tmp_path, monkeypatch, capsys):
+    def full(path, st):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(mc, "save_chunk", full)
+    code, _, err = run_cli(capsys, "montecarlo", "--samples", "20000", "--checkpoint", str(tmp_path / "c"))
+    assert code == 2
+    assert err == (f"safesep: error: --checkpoint = '{tmp_path}/c': must be on a file system with room for it "
+                   "(no space left on the device; the chunks saved so far are kept for a resume)\n")
+
+
+def test_stale_partials_of_ours_are_removed_and_a_users_partial_is_kept(tmp_path, capsys):
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
+    stale = tmp_path / f".b.npy.safesep-{int(dead.stdout)}.partial"
+    stale.write_bytes(b"x" * 1000)
+    users = tmp_path / "b.npy.partial"
+    users.write_text("the user's own file")
+    run_montecarlo(samples=2000, seed=1, samples_path=tmp_path / "b.npy")
+    assert f"safesep: removed {stale}, left by an interrupted run" in capsys.readouterr().err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["b.npy", "b.npy.partial"]
+    assert users.read_text() == "the user's own file"
+
+
+# --- Schedulers, limits ------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("address, message", [
+    ("nonsense", "--scheduler = 'nonsense': must be a Dask scheduler address such as tcp://host:8786"),
+    ("tcp://127.0.0.1:1", "--scheduler = 'tcp://127.0.0.1:1': must be a Dask scheduler that answers "
+                          "(none did within 5 s)"),
+])
+def test_a_bad_scheduler_is_one_line_quickly(monkeypatch, capsys, address, message):
+    pytest.importorskip("distributed")
+    no_computation(monkeypatch)
+    t = time.monotonic()
+    code, _, err = run_cli(capsys, "montecarlo", "--samples", "20000", "--scheduler", address)
+    assert code == 2 and err == f"safesep: error: {message}\n"
+    assert time.monotonic() - t < 15.0
+
+
+def test_chunk_size_below_the_schemas_minimum_is_refused_with_the_schemas_bound(monkeypatch, capsys):
+    from safesep.mission import MonteCarlo
+
+    no_computation(monkeypatch)
+    lo = MonteCarlo.model_json_schema()["properties"]["chunk_size"]["minimum"]
+    code, _, err = run_cli(capsys, "montecarlo", "--samples", "20000", "--chunk-size", "1")
+    assert code == 2
+    assert err == f"safesep: error: --chunk-size = 1: must be in [{lo}, 16777216]\n"
+    with pytest.raises(InputError, match=r"--seed = -1: must be in \[0, 2\*\*63\)"):
+        run_montecarlo(samples=10, seed=-1)
+
+
+# --- Workers -----------------------------------------------------------------------------
+
+_RUN = ("import sys; sys.path.insert(0, {src!r}); from safesep.cli import main; "
+        "sys.exit(main(['montecarlo', '--samples', '400000', '--chunk-size', '4096', '--workers', '2']))")
+
+
+def _children(pid):
+    import psutil
+    try:
+        return psutil.Process(pid).children(recursive=True)
+    except psutil.NoSuchProcess:
+        return []
+
+
+def test_workers_die_with_their_parent():
+    psutil = pytest.importorskip("psutil")
+    parent = subprocess.Popen([sys.executable, "-c", _RUN.format(src=SRC)], stdout=subprocess.DEVNULL,
+                              stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 60
+    kids = []
+    while time.monotonic() < deadline and len(kids) < 3:  # two workers and the resource tracker
+        time.sleep(0.2)
+        kids = _children(parent.pid)
+    assert len(kids) >= 2
+    parent.kill()
+    parent.wait()
+    gone, alive = psutil.wait_procs(kids, timeout=10)
+    assert alive == []
+
+
+def test_ctrl_c_while_workers_start_is_one_line():
+    proc = subprocess.Popen([sys.executable, "-c", _RUN.format(src=SRC)], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and not _children(proc.pid):
+        time.sleep(0.05)
+    time.sleep(0.3)  # the workers are importing safesep
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130
+    assert err == "safesep: interrupted\n"
