@@ -21,9 +21,12 @@ from .impulses import impulse_roe_change
 from .mission import Mission, default_mission
 from .orbit import CarrierOrbit
 from .roe import propagate_keplerian
-from .safety import min_rn_distance, nearest_tn_crossing
+from .crossing import crossing_numpy
+from .execution import reduced_tangential_m_s
+from .safety import min_rn_distance
 
-__all__ = ["Design", "Check", "design_separation", "carrier_orbit", "delta_b_m2_kg", "k_max_search"]
+__all__ = ["Design", "Check", "design_separation", "table2_bounds", "baseline_impulses", "admissible_k", "p_range",
+           "release_tn_crossing_m", "carrier_orbit", "delta_b_m2_kg", "k_max_search"]
 
 #: Largest odd k searched for Eq. (15).
 k_max_search = 999
@@ -96,8 +99,8 @@ class Design:
         configuration dv_T2 > 0 and this is dv_T2 - |p|)."""
         d1 = self.aroe_after_first_m()
         d1 = propagate_keplerian(d1, self.u1_rad, self.u2_rad)
-        dv_t2 = self.dv2_relative_rtn_m_s[1]
-        dv2 = np.array(self.dv2_relative_rtn_m_s) - np.array([0.0, math.copysign(abs(p_m_s), dv_t2), 0.0])
+        r, t, nn = self.dv2_relative_rtn_m_s
+        dv2 = np.array([r, reduced_tangential_m_s(t, p_m_s), nn])
         return d1 + impulse_roe_change(dv2, self.u2_rad, self.n_rad_s)
 
 
@@ -114,27 +117,16 @@ def delta_b_m2_kg(mission: Mission) -> float:
             - ballistic_drag_coefficient(c.drag_coefficient, c.area_m2, c.mass_kg))
 
 
-def design_separation(mission: Mission | None = None) -> Design:
-    """Design the two-impulse separation of ``mission`` (default: BIROS/AVANTI).
-
-    Raises :class:`InfeasibleDesignError` naming the failing constraint and by how much.
-    """
-    mission = default_mission() if mission is None else mission
-    orbit = carrier_orbit(mission)
-    a, n, v = orbit.a_m, orbit.n_rad_s, orbit.v_m_s
-    dep, con, aim, err = mission.deployer, mission.constraints, mission.aim, mission.errors
-    leading = con.configuration == "leading"
-    eta = math.pi if leading else 0.0  # Table 1, safety #2
-    sign = -1.0 if leading else 1.0  # sign of dv_R1 and dv_T1
-    u1 = dep.u1_deg * DEG_RAD
-    dv = dep.dv_m_s
-
-    # Eq. (11) and safety #7: minimum a de from the deployer error, margin on a di.
-    e_tilde = dep.error_fraction * dv
-    ade_min = 4.0 * e_tilde / n
-    adi_margin = e_tilde / n
-    # Table 2: lower bounds also from passive safety (#5), upper from the camera FOV (Eq. 12)
-    # at the worst case, the smallest along-track separation.
+def table2_bounds(mission: Mission, n_rad_s):
+    """Eq. (11), safety #5 and #7, Eq. (12): the Table 2 bounds [m] of a de and a di, with
+    the deployer error e~ [m/s], a de_min [m] and the cross-track margin e~/n [m].
+    Raises :class:`InfeasibleDesignError` where a range is empty or the aim lies outside."""
+    dep, con, aim = mission.deployer, mission.constraints, mission.aim
+    e_tilde = dep.error_fraction * dep.dv_m_s
+    ade_min = 4.0 * e_tilde / n_rad_s
+    adi_margin = e_tilde / n_rad_s
+    # Lower bounds also from passive safety (#5), upper from the camera FOV (Eq. 12) at the
+    # worst case, the smallest along-track separation.
     ade_lo = max(ade_min, con.min_rn_distance_m)
     adi_lo = con.min_rn_distance_m + adi_margin
     ade_hi = math.tan(con.camera_half_fov_r_deg * DEG_RAD) * con.adlambda_min_m
@@ -156,10 +148,16 @@ def design_separation(mission: Mission | None = None) -> Design:
         if val > hi:
             raise InfeasibleDesignError(f"Table 2 ({name})", f"{name} = {val:g} m is above the maximum "
                                         f"{hi:.2f} m by {val - hi:.2f} m", val - hi, "m")
+    return e_tilde, ade_min, adi_margin, bounds
 
-    # Baseline, Eqs. (10) and (13): dv_T1 = -/+ n a de_F / 4, dv_N1 = n a di_F, dv_R1 from |dv|.
-    dv_t1 = sign * 0.25 * n * aim.ade_m
-    dv_n1 = n * aim.adi_m
+
+def baseline_impulses(mission: Mission, n_rad_s):
+    """Eqs. (10) and (13): the release dv1 and the relative-equivalent second impulse dv2
+    (RTN, m/s), a dlambda* [m] and a da1 [m]. Table 1's signs: leading -> dv_R1, dv_T1 < 0."""
+    dv, aim = mission.deployer.dv_m_s, mission.aim
+    sign = -1.0 if mission.constraints.configuration == "leading" else 1.0
+    dv_t1 = sign * 0.25 * n_rad_s * aim.ade_m  # dv_T1 = -/+ n a de_F / 4
+    dv_n1 = n_rad_s * aim.adi_m
     rest = dv * dv - dv_t1 * dv_t1 - dv_n1 * dv_n1
     if rest <= 0.0:
         need = math.hypot(dv_t1, dv_n1)
@@ -169,56 +167,85 @@ def design_separation(mission: Mission | None = None) -> Design:
             f"({need - dv:.6f} m/s more)",
             need - dv, "m/s")
     dv_r1 = sign * math.sqrt(rest)
-    adl_star = -4.0 * dv_r1 / n  # first of Eq. (10)
     dv1 = (dv_r1, dv_t1, dv_n1)
     dv2 = (dv_r1, -dv_t1, 0.0)  # Eq. (10): dv_R2 = dv_R1, dv_T2 = -dv_T1
-    ada1 = 2.0 * dv_t1 / n
+    return dv1, dv2, -4.0 * dv_r1 / n_rad_s, 2.0 * dv_t1 / n_rad_s  # first of Eq. (10); a da1
 
-    # Eqs. (14)-(15): admissible odd k, a dl_F(k) = -1.5 k pi a da1 + a dl*.
+
+def admissible_k(mission: Mission, ada1_m, adlambda_star_m):
+    """Eqs. (14)-(15): the odd k whose a dlambda_F(k) = -1.5 k pi a da1 + a dlambda* lies
+    in the along-track window, the k used (the mission's, else the largest), and
+    a dlambda_F [m] per admissible k."""
+    con, aim = mission.constraints, mission.aim
     lo, hi = con.adlambda_min_m, con.adlambda_max_m
-    want = 1.0 if leading else -1.0
+    want = 1.0 if con.configuration == "leading" else -1.0
 
     def adl_f(k):
-        return -1.5 * k * math.pi * ada1 + adl_star
+        return -1.5 * k * math.pi * ada1_m + adlambda_star_m
+
+    def gap(k):
+        return min(abs(want * adl_f(k) - lo), abs(want * adl_f(k) - hi))
 
     ks = [k for k in range(1, k_max_search + 1, 2) if lo <= want * adl_f(k) <= hi]
     if not ks:
-        best = min(range(1, k_max_search + 1, 2), key=lambda k: min(abs(want * adl_f(k) - lo), abs(want * adl_f(k) - hi)))
-        gap = min(abs(want * adl_f(best) - lo), abs(want * adl_f(best) - hi))
+        best = min(range(1, k_max_search + 1, 2), key=gap)
         raise InfeasibleDesignError(
             "Eq. (15)", f"no odd k puts a dlambda_F in [{lo:g}, {hi:g}] m; the nearest, k = {best}, gives "
-            f"{adl_f(best):.1f} m, {gap:.1f} m outside", gap, "m")
-    if aim.k is None:
-        k = ks[-1]
-    elif aim.k not in ks:
+            f"{adl_f(best):.1f} m, {gap(best):.1f} m outside", gap(best), "m")
+    if aim.k is not None and aim.k not in ks:
         raise InfeasibleDesignError(
             "Eq. (15)", f"aim.k = {aim.k} gives a dlambda_F = {adl_f(aim.k):.1f} m outside [{lo:g}, {hi:g}] m; "
-            f"admissible k: {ks}", min(abs(want * adl_f(aim.k) - lo), abs(want * adl_f(aim.k) - hi)), "m")
-    else:
-        k = aim.k
+            f"admissible k: {ks}", gap(aim.k), "m")
+    return ks, (ks[-1] if aim.k is None else aim.k), {kk: adl_f(kk) for kk in ks}
+
+
+def p_range(mission: Mission, dv_t1_m_s, dv_t2_m_s, n_rad_s):
+    """Eqs. (21)-(22): the tangential execution errors e1, e2 [m/s] at the mission's sigma
+    level and the range [e1 + e2, n a de_F / 4 - e2] of |p| [m/s]."""
+    err = mission.errors
+    e1 = err.p_sigma_level * err.sigma_f1 * abs(dv_t1_m_s)
+    e2 = err.p_sigma_level * err.sigma_f2 * abs(dv_t2_m_s)
+    return e1, e2, (e1 + e2, 0.25 * n_rad_s * mission.aim.ade_m - e2)
+
+
+def release_tn_crossing_m(dv1_rtn_m_s, n_rad_s, span_rad, drag_scale_m=0.0):
+    """|r_T| [m] at the nearest T-N crossing before the second maneuver of the release
+    ``dv1_rtn_m_s`` (:func:`safesep.crossing.crossing_numpy`, Figure 9); None if none."""
+    dv_r, dv_t, dv_n = dv1_rtn_m_s
+    x = float(crossing_numpy(dv_r / n_rad_s, 2.0 * dv_t / n_rad_s, drag_scale_m, dv_n / n_rad_s, span_rad))
+    return _or_none(x)
+
+
+def design_separation(mission: Mission | None = None) -> Design:
+    """Design the two-impulse separation of ``mission`` (default: BIROS/AVANTI), step by
+    step: :func:`table2_bounds`, :func:`baseline_impulses`, :func:`admissible_k`,
+    :func:`p_range`.
+
+    Raises :class:`InfeasibleDesignError` naming the failing constraint and by how much.
+    """
+    mission = default_mission() if mission is None else mission
+    orbit = carrier_orbit(mission)
+    a, n, v = orbit.a_m, orbit.n_rad_s, orbit.v_m_s
+    con, aim, err = mission.constraints, mission.aim, mission.errors
+    leading = con.configuration == "leading"
+    u1 = mission.deployer.u1_deg * DEG_RAD
+    e_tilde, ade_min, adi_margin, bounds = table2_bounds(mission, n)
+    dv1, dv2, adl_star, ada1 = baseline_impulses(mission, n)
+    ks, k, adl_f = admissible_k(mission, ada1, adl_star)
     u2 = u1 + k * math.pi
-
-    # Eqs. (21)-(22): tangential execution errors at n sigma, and the range of |p|.
-    e1 = err.p_sigma_level * err.sigma_f1 * abs(dv_t1)
-    e2 = err.p_sigma_level * err.sigma_f2 * abs(dv2[1])
-    p_lo, p_hi = e1 + e2, 0.25 * n * aim.ade_m - e2
-
+    e1, e2, (p_lo, p_hi) = p_range(mission, dv1[1], dv2[1], n)
     db = delta_b_m2_kg(mission)
     c_drag = float(drag_scale_m(db, mission.drag.density_kg_m3, v, n)) if mission.drag.enabled else 0.0
-    d1 = impulse_roe_change(np.array(dv1), u1, n)
-    d1_low = impulse_roe_change(np.array(dv1) * (1.0 - err.p_sigma_level * err.sigma_f1), u1, n)
-    # None where the T-N plane is not crossed before the second maneuver (k = 1).
-    cross = _or_none(float(nearest_tn_crossing(d1, u1, u2)["rt_m"]))
-    cross_low = _or_none(float(nearest_tn_crossing(d1_low, u1, u2)["rt_m"]))
-
+    low = 1.0 - err.p_sigma_level * err.sigma_f1  # deployer under-performance at that sigma level
     design = Design(
-        a_m=a, n_rad_s=n, v_m_s=v, u1_rad=u1, configuration=con.configuration, eta_rad=eta,
+        a_m=a, n_rad_s=n, v_m_s=v, u1_rad=u1, configuration=con.configuration, eta_rad=math.pi if leading else 0.0,
         e_tilde_m_s=e_tilde, ade_min_m=ade_min, adi_margin_m=adi_margin, bounds_m=bounds,
         ade_f_m=aim.ade_m, adi_f_m=aim.adi_m, dv1_rtn_m_s=dv1, dv2_relative_rtn_m_s=dv2,
         dv2_carrier_burn_rtn_m_s=tuple(-x + 0.0 for x in dv2), adlambda_star_m=adl_star, ada1_m=ada1,
-        k_admissible=ks, adlambda_f_m={kk: adl_f(kk) for kk in ks}, k=k, u2_rad=u2,
+        k_admissible=ks, adlambda_f_m=adl_f, k=k, u2_rad=u2,
         e1_m_s=e1, e2_m_s=e2, p_range_m_s=(p_lo, p_hi), p_3sigma_m_s=e1 + e2, delta_b_m2_kg=db,
-        drag_scale_m=c_drag, nearest_tn_crossing_m=cross, nearest_tn_crossing_3sigma_m=cross_low,
+        drag_scale_m=c_drag, nearest_tn_crossing_m=release_tn_crossing_m(dv1, n, u2 - u1),
+        nearest_tn_crossing_3sigma_m=release_tn_crossing_m(tuple(low * x for x in dv1), n, u2 - u1),
     )
     object.__setattr__(design, "checks", _checks(design, mission))
     return design
@@ -239,7 +266,7 @@ def _checks(d: Design, mission: Mission):
     adl = abs(d.adlambda_f_m[d.k])
     p = mission.montecarlo.p_m_s
     final = d.aroe_final_m(p)
-    ade_star = 2.0 * abs(d.dv1_rtn_m_s[1] - (d.dv2_relative_rtn_m_s[1] - math.copysign(p, d.dv2_relative_rtn_m_s[1]))) / d.n_rad_s
+    ade_star = 2.0 * abs(d.dv1_rtn_m_s[1] - reduced_tangential_m_s(d.dv2_relative_rtn_m_s[1], p)) / d.n_rad_s
     drag_sign = math.copysign(1.0, d.delta_b_m2_kg) * (1.0 if d.configuration == "leading" else -1.0)
     return [
         _check("safety 1", "radar tracking: |a dlambda_F| >= min", adl, con.adlambda_min_m, ">=", "m"),
