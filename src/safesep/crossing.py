@@ -231,6 +231,12 @@ def _nearer_numpy(take, w, rt, rn, span, best_d, best):
     return np.where(take, dist, best_d), np.where(take, np.abs(rt), best)
 
 
+def _revolutions(revs, span):
+    """The intervals [2 pi m, min(2 pi (m + 1), span)] that :func:`crossing` searches for
+    branch-B roots."""
+    return [(_TWO_PI * m, min(_TWO_PI * m + _TWO_PI, span)) for m in range(revs + 1) if _TWO_PI * m <= span]
+
+
 def crossing_numpy(b, da, c, nn, span):
     """Vectorised :func:`crossing` over broadcast arrays ``b, da, c, nn`` [m]; ``span``
     [rad] a scalar. The samples where the compiled solver falls back to the scan are
@@ -251,11 +257,7 @@ def crossing_numpy(b, da, c, nn, span):
     cb = (da * da - b * b) / hs
     wb = np.arctan2(sb, cb)
     wb = np.where(wb <= 0.0, wb + _TWO_PI, wb)
-    for m in range(revs + 1):
-        lo_w = _TWO_PI * m
-        if lo_w > span:
-            break
-        hi_w = min(lo_w + _TWO_PI, span)
+    for lo_w, hi_w in _revolutions(revs, span):
         slope, shift, low, margin = skip_bound(b, da, c, sb, cb, lo_w, hi_w)
         todo = ~((slope > 0.0) & (shift < 0.1) & (low - margin > best_d))
         w, rt, rn, reliable = _candidate_numpy(b, da, c, nn, wb + lo_w, sb, cb)

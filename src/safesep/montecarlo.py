@@ -18,6 +18,7 @@ sweep (Table 3, :mod:`safesep.sweep`) is exact for the drawn samples.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+import errno
 import hashlib
 import json
 import math
@@ -237,47 +238,24 @@ def run_montecarlo(mission: Mission | None = None, *, samples=None, seed=None, p
     seed = _check("--seed", "seed", mc.seed if seed is None else int(seed))
     p = _check("--p", "p_m_s", mc.p_m_s if p_m_s is None else float(p_m_s), "m/s")
     chunk = _check("--chunk-size", "chunk_size", mc.chunk_size if chunk_size is None else int(chunk_size))
-    if workers is None:
-        workers = (os.cpu_count() or 1) if samples >= AUTO_WORKERS_FROM else 1
-    if not 1 <= int(workers) <= 256:
-        raise InputError("--workers", workers, "-", "in [1, 256]")
-    grid = None
-    if p_grid is not None:
-        grid = np.asarray(p_grid, dtype=float)
-        if grid.ndim != 1 or grid.size < 1 or not np.all(np.isfinite(grid)) or np.any(np.diff(grid) <= 0):
-            raise InputError("p_grid", "not ascending", "m/s", "a finite ascending 1-D grid")
-    if engine not in ENGINES:
-        raise InputError("engine", engine, "-", "'compiled' or 'numpy'")
-    if executor not in ("processes", "threads"):
-        raise InputError("executor", executor, "-", "'processes' or 'threads'")
-    keep = samples_path is not None
-    if keep:
-        size = samples * samples_dtype().itemsize + 128
-        check_new_file("--samples-out", samples_path, size)
-    if checkpoint_dir is not None:
-        check_folder("--checkpoint", checkpoint_dir)
-    if scheduler is not None:
-        check_scheduler(scheduler)
+    workers = _check_run_options(samples, workers, engine, executor)
+    grid = _check_grid(p_grid)
+    _check_outputs(samples, samples_path, checkpoint_dir, scheduler)
     model = Model.from_mission(mission, design) if model is None else model
     stride = max(1, -(-samples // int(max_subsample)))
     ranges = [(s, min(samples, s + chunk)) for s in range(0, samples, chunk)]
-
-    ckpt, done = None, {}
-    if checkpoint_dir is not None:
-        ckpt = Path(checkpoint_dir)
-        ckpt.mkdir(parents=True, exist_ok=True)
-        meta = {"samples": samples, "seed": seed, "chunk_size": chunk, "p_m_s": p}
-        try:
-            done = _checkpoint(ckpt, _fingerprint(model, seed, samples, chunk, p, grid, stride), ranges, meta)
-        except OSError as exc:
-            raise InputError("--checkpoint", str(ckpt), "-", f"a folder we can write ({exc.strerror})") from None
+    ckpt = None if checkpoint_dir is None else Path(checkpoint_dir)
+    keep = samples_path is not None
+    done = {}
+    if ckpt is not None:
+        done = _open_checkpoint(ckpt, _fingerprint(model, seed, samples, chunk, p, grid, stride), ranges,
+                                {"samples": samples, "seed": seed, "chunk_size": chunk, "p_m_s": p})
         if keep:  # per-sample output needs every chunk computed again
             done = {}
     merger = OrderedMerge()
     writer = SamplesWriter(samples_path, samples) if keep else None
     bar = _progress(samples, progress)
-    todo = [i for i in range(len(ranges)) if i not in done]
-    tasks = {i: (model, seed, ranges[i][0], ranges[i][1], p, grid, keep, stride, engine) for i in todo}
+    tasks = {i: (model, seed, a, b, p, grid, keep, stride, engine) for i, (a, b) in enumerate(ranges) if i not in done}
 
     def finish(i, result):
         st, smp = result
@@ -285,7 +263,7 @@ def run_montecarlo(mission: Mission | None = None, *, samples=None, seed=None, p
             try:
                 save_chunk(ckpt / f"chunk_{i:08d}.npz", st)
             except OSError as exc:
-                raise (_space_error("--checkpoint", ckpt) if exc.errno == 28 else exc) from None
+                raise (_space_error("--checkpoint", ckpt) if exc.errno == errno.ENOSPC else exc) from None
         if writer is not None:
             writer.write(ranges[i][0], smp)
         merger.add(i, st)
@@ -298,15 +276,59 @@ def run_montecarlo(mission: Mission | None = None, *, samples=None, seed=None, p
             merger.add(i, st)
         if bar is not None and done:
             bar.update(sum(ranges[i][1] - ranges[i][0] for i in done))
-        run_tasks(_task, tasks, finish, int(workers), scheduler, executor)
+        run_tasks(_task, tasks, finish, workers, scheduler, executor)
         complete = True
     finally:
         if bar is not None:
             bar.close()
         if writer is not None:
             writer.commit() if complete else writer.abort()
+    return _result(mission, model, merger.finish(len(ranges)), seed, p, chunk, grid, stride)
 
-    n, counts, sweep_counts, moments, sub_rows = merger.finish(len(ranges))
+
+def _check_run_options(samples, workers, engine, executor):
+    if workers is None:
+        workers = (os.cpu_count() or 1) if samples >= AUTO_WORKERS_FROM else 1
+    if not 1 <= int(workers) <= 256:
+        raise InputError("--workers", workers, "-", "in [1, 256]")
+    if engine not in ENGINES:
+        raise InputError("engine", engine, "-", "'compiled' or 'numpy'")
+    if executor not in ("processes", "threads"):
+        raise InputError("executor", executor, "-", "'processes' or 'threads'")
+    return int(workers)
+
+
+def _check_grid(p_grid):
+    if p_grid is None:
+        return None
+    grid = np.asarray(p_grid, dtype=float)
+    if grid.ndim != 1 or grid.size < 1 or not np.all(np.isfinite(grid)) or np.any(np.diff(grid) <= 0):
+        raise InputError("p_grid", "not ascending", "m/s", "a finite ascending 1-D grid")
+    return grid
+
+
+def _check_outputs(samples, samples_path, checkpoint_dir, scheduler):
+    """Every output path and the scheduler, before any computation."""
+    if samples_path is not None:
+        check_new_file("--samples-out", samples_path, samples * samples_dtype().itemsize + 128)
+    if checkpoint_dir is not None:
+        check_folder("--checkpoint", checkpoint_dir)
+    if scheduler is not None:
+        check_scheduler(scheduler)
+
+
+def _open_checkpoint(ckpt, fp, ranges, meta):
+    try:
+        ckpt.mkdir(parents=True, exist_ok=True)
+        return _checkpoint(ckpt, fp, ranges, meta)
+    except OSError as exc:
+        if exc.errno == errno.ENOSPC:
+            raise _space_error("--checkpoint", ckpt) from None
+        raise InputError("--checkpoint", str(ckpt), "-", f"a folder we can write ({exc.strerror})") from None
+
+
+def _result(mission, model, merged, seed, p, chunk, grid, stride):
+    n, counts, sweep_counts, moments, sub_rows = merged
     probs = {e: Probability.from_counts(int(c), n) for e, c in zip(EVENTS, counts)}
     sub = dict(zip(SAMPLE_FIELDS, sub_rows))
     qv = quantity_values(sub, model.ada_band_m)
@@ -314,7 +336,7 @@ def run_montecarlo(mission: Mission | None = None, *, samples=None, seed=None, p
                  for k, q in enumerate(QUANTITIES)}
     sweep = None
     if grid is not None:
-        sweep = SweepResult(grid, n, dict(zip(SWEEP_EVENTS, sweep_counts)), mc.evaporation_weight)
+        sweep = SweepResult(grid, n, dict(zip(SWEEP_EVENTS, sweep_counts)), mission.montecarlo.evaporation_weight)
     return MonteCarloResult(mission.name, n, seed, p, chunk, probs, summaries, sweep,
                             subsample=sub, subsample_stride=stride)
 
