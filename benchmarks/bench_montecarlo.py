@@ -4,7 +4,8 @@ Prints, all measured in this run:
 - samples per second of safesep's engine (compiled kernel, one process);
 - the time numpy alone takes to draw the same standard normals from the same generator
   (Philox, 9 per sample: the floor for this model) and the engine's ratio to it;
-- the same for a plain vectorized numpy transcription of the model (below), and its ratio;
+- the same for safesep's numpy reference engine (``engine="numpy"``, :mod:`safesep.reference`:
+  the same model written with numpy array operations), and its ratio;
 - the cost of a 200-value p sweep relative to one run;
 - the peak memory (max RSS) of a 10^8-sample run in a child process.
 
@@ -20,14 +21,8 @@ import time
 
 import numpy as np
 
-from safesep.constants import ARCSEC_RAD
-from safesep.design import design_separation
-from safesep.drag import drag_roe_m
-from safesep.impulses import impulse_roe_change
 from safesep.mission import default_mission
 from safesep.montecarlo import parse_p_grid, run_montecarlo
-from safesep.roe import propagate_keplerian
-from safesep.safety import min_rn_distance, nearest_tn_crossing
 
 NORMALS_PER_SAMPLE = 9  # f1, f2, 3 + 3 attitude angles, dB
 
@@ -49,52 +44,6 @@ def floor_draws(samples, chunk=65536):
         m = min(chunk, left)
         gen.standard_normal(NORMALS_PER_SAMPLE * m)
         left -= m
-
-
-def plain_numpy(mission, samples, p_m_s, chunk=65536, seed=1):
-    """A plain vectorized numpy transcription of the model (SPEC "Monte Carlo"), written
-    with the library's public array functions: rotation matrices for Eq. (23), Eq. (3) for
-    both impulses, Eq. (2), Eqs. (24)-(25), Eq. (26) and the general T-N crossing search."""
-    d = design_separation(mission)
-    err = mission.errors
-    gen = np.random.Generator(np.random.Philox(seed))
-    n, u1, u2 = d.n_rad_s, d.u1_rad, d.u2_rad
-    ue = u2 + n * mission.montecarlo.e24_hours * 3600.0
-    c_per_db = mission.drag.density_kg_m3 * d.v_m_s ** 2 / n ** 2
-    dv1 = np.array(d.dv1_rtn_m_s)
-    dv2 = np.array(d.dv2_relative_rtn_m_s) - np.array([0.0, np.copysign(p_m_s, d.dv2_relative_rtn_m_s[1]), 0.0])
-    counts = np.zeros(4, dtype=np.int64)
-    left = samples
-    while left > 0:
-        m = min(chunk, left)
-        z = gen.standard_normal((NORMALS_PER_SAMPLE, m))
-        f1 = 1 + err.sigma_f1 * z[0]
-        f2 = 1 + err.sigma_f2 * z[1]
-        eps = err.attitude_sigma_arcsec * ARCSEC_RAD * z[2:8].reshape(2, 3, m)
-        db = d.delta_b_m2_kg * (1 + err.delta_b_sigma_fraction * z[8])
-        executed = []
-        for f, e, v in ((f1, eps[0], dv1), (f2, eps[1], dv2)):
-            ex, ey, ez = e
-            one = np.ones(m)
-            rot = np.array([[one, ez, -ey], [-ez, one, ex], [ey, -ex, one]])  # Eq. (23)
-            executed.append(f * np.einsum("ijk,j->ik", rot, v))
-        roe1 = impulse_roe_change(executed[0], u1, n)
-        roe2 = propagate_keplerian(roe1, u1, u2) + impulse_roe_change(executed[1], u2, n)
-        c = c_per_db * db
-        drag2 = drag_roe_m(c, u2, u1)
-        e2 = roe2.copy()
-        e2[0] += drag2[0]
-        e2[1] += drag2[1]
-        e24 = propagate_keplerian(roe2, u2, ue)
-        drag24 = drag_roe_m(c, ue, u1)
-        e24[0] += drag24[0]
-        e24[1] += drag24[1]
-        min_rn_distance(e2)
-        nearest_tn_crossing(roe1, u1, u2, drag_scale_m=c)
-        counts += [np.count_nonzero(e2[0] > 0), np.count_nonzero(e24[1] > 50e3),
-                   np.count_nonzero(e24[1] < 5e3), np.count_nonzero(e24[1] < 0)]
-        left -= m
-    return counts
 
 
 def peak_memory_of_run(samples):
@@ -131,7 +80,8 @@ def main():
         t_sweep = min(t_sweep, best_of(lambda: run_montecarlo(mission, samples=n, p_m_s=p, p_grid=grid,
                                                               workers=1), 1))
     n_plain = max(100_000, n // 10)
-    t_plain = best_of(lambda: plain_numpy(mission, n_plain, p), 1) * (n / n_plain)
+    t_plain = best_of(lambda: run_montecarlo(mission, samples=n_plain, p_m_s=p, workers=1, engine="numpy"),
+                      1) * (n / n_plain)
     mem_mib, t_mem = peak_memory_of_run(args.memory_samples)
 
     figures = {
@@ -151,9 +101,9 @@ def main():
     print(f"  numpy normals alone     {figures['floor_samples_per_s'] / 1e6:8.2f} M samples/s "
           f"({NORMALS_PER_SAMPLE} Philox normals per sample: the floor)")
     print(f"  engine / floor          {figures['engine_over_floor']:8.2f} x   (target <= 2)")
-    print(f"  plain numpy model       {figures['plain_numpy_samples_per_s'] / 1e6:8.2f} M samples/s "
+    print(f"  numpy reference engine  {figures['plain_numpy_samples_per_s'] / 1e6:8.2f} M samples/s "
           f"(measured on {n_plain:,} samples)")
-    print(f"  plain numpy / floor     {figures['plain_numpy_over_floor']:8.2f} x")
+    print(f"  numpy engine / floor    {figures['plain_numpy_over_floor']:8.2f} x")
     print(f"  200-value p sweep / one run {figures['sweep_200_over_one_run']:6.2f} x   (target <= 2)")
     print(f"  peak memory, {args.memory_samples:,} samples: {mem_mib:.0f} MiB in {t_mem:.1f} s   (target < 1024 MiB)")
     if args.json:

@@ -222,3 +222,15 @@ def test_ctrl_c_while_workers_start_is_one_line():
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130
     assert err == "safesep: interrupted\n"
+
+
+def test_an_empty_p_grid_of_the_mission_names_the_mission_fields(monkeypatch):
+    from safesep.mission import default_mission
+    from safesep.pipeline import run_all
+
+    no_computation(monkeypatch)
+    bad = default_mission().replace(montecarlo={"p_grid_start_m_s": 0.1, "p_grid_stop_m_s": 0.05})
+    with pytest.raises(InputError) as info:
+        run_all(bad, samples=1000)
+    assert str(info.value) == ("montecarlo.p_grid_stop_m_s = 0.05 m/s: must be above "
+                               "montecarlo.p_grid_start_m_s = 0.1 m/s")

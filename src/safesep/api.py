@@ -17,6 +17,10 @@ from .drag import ballistic_drag_coefficient, drag_scale_m, drag_roe_m
 from .mission import Mission, default_mission, load_mission, mission_from_dict
 from .design import Design, Check, design_separation, carrier_orbit, delta_b_m2_kg
 from .safety import min_rn_distance, nearest_tn_crossing, within_camera_fov, radar_separable
+from .execution import reduced_tangential_m_s, executed_impulse
+from .transitions import Propagation, keplerian_propagation
+from .rng import draw_dispersions
+from .model import Model
 from . import status
 
 __all__ = [
@@ -32,5 +36,7 @@ __all__ = [
     "Mission", "default_mission", "load_mission", "mission_from_dict",
     "Design", "Check", "design_separation", "carrier_orbit", "delta_b_m2_kg",
     "min_rn_distance", "nearest_tn_crossing", "within_camera_fov", "radar_separable",
+    "reduced_tangential_m_s", "executed_impulse", "Propagation", "keplerian_propagation", "draw_dispersions",
+    "Model",
     "status",
 ]

@@ -212,10 +212,10 @@ def montecarlo_text(r) -> str:
 
 def cmd_sweep(args):
     from .montecarlo import parse_p_grid, run_montecarlo
+    from .sweep import mission_p_grid
 
     mission = _mission_for_run(args)
-    mc = mission.montecarlo
-    grid = parse_p_grid(args.p_grid or f"{mc.p_grid_start_m_s}:{mc.p_grid_stop_m_s}:{mc.p_grid_count}")
+    grid = parse_p_grid(args.p_grid) if args.p_grid else mission_p_grid(mission)
     result = run_montecarlo(mission, samples=args.samples, seed=args.seed, workers=args.workers,
                             scheduler=args.scheduler, p_grid=grid, progress=True)
     sw = result.sweep

@@ -16,7 +16,8 @@ from dataclasses import dataclass
 
 from .design import Design, design_separation
 from .mission import Mission, default_mission
-from .montecarlo import MonteCarloResult, SweepResult, parse_p_grid, run_montecarlo
+from .montecarlo import MonteCarloResult, SweepResult, run_montecarlo
+from .sweep import mission_p_grid
 
 __all__ = ["RunBundle", "run_all", "RUN_TITLES"]
 
@@ -49,7 +50,7 @@ def run_all(mission: Mission | None = None, *, samples=None, seed=None, workers=
     design = design_separation(mission)
     mc = mission.montecarlo
     if p_grid is None:
-        p_grid = parse_p_grid(f"{mc.p_grid_start_m_s}:{mc.p_grid_stop_m_s}:{mc.p_grid_count}")
+        p_grid = mission_p_grid(mission)
     common = dict(samples=samples, seed=seed, workers=workers, scheduler=scheduler, progress=progress)
     no_drag = mission.replace(drag={"enabled": False})
     runs = {

@@ -17,7 +17,7 @@ from .errors import InputError
 from .outcomes import SWEEP_EVENTS, sweep_affine
 from .stats import Probability
 
-__all__ = ["sweep_bins", "sweep_counts", "uniform_inverse_step", "SweepResult", "parse_p_grid"]
+__all__ = ["sweep_bins", "sweep_counts", "uniform_inverse_step", "SweepResult", "parse_p_grid", "mission_p_grid"]
 
 
 @njit(cache=True, nogil=True)
@@ -153,3 +153,19 @@ def parse_p_grid(text, field="--p-grid"):
     if not 2 <= count <= 100_000:
         raise InputError(f"{field} COUNT", count, "-", "in [2, 100000]")
     return np.linspace(start, stop, count)
+
+
+def mission_p_grid(mission):
+    """The p grid [m/s] of the mission's ``[montecarlo]`` section; errors name its fields.
+
+    >>> from safesep.mission import default_mission
+    >>> mission_p_grid(default_mission().replace(montecarlo={"p_grid_start_m_s": 0.1, "p_grid_stop_m_s": 0.05}))
+    Traceback (most recent call last):
+    ...
+    safesep.errors.InputError: montecarlo.p_grid_stop_m_s = 0.05 m/s: must be above montecarlo.p_grid_start_m_s = 0.1 m/s
+    """
+    mc = mission.montecarlo
+    if not mc.p_grid_stop_m_s > mc.p_grid_start_m_s:
+        raise InputError("montecarlo.p_grid_stop_m_s", mc.p_grid_stop_m_s, "m/s",
+                         f"above montecarlo.p_grid_start_m_s = {mc.p_grid_start_m_s:g} m/s")
+    return np.linspace(mc.p_grid_start_m_s, mc.p_grid_stop_m_s, mc.p_grid_count)
