@@ -22,7 +22,7 @@ import zipfile
 
 import numpy as np
 
-from .moments import MOMENT_BLOCK, chan_merge_into, empty_states, welford_segments
+from .moments import MOMENT_BLOCK, chan_merge_into, empty_states, block_states
 from .outcomes import EVENTS, QUANTITIES, SAMPLE_FIELDS, SWEEP_EVENTS, event_flags, quantity_values
 from .sweep import sweep_counts
 
@@ -88,7 +88,7 @@ def chunk_stats(rows, model, start, stride, p_m_s, grid=None) -> ChunkStats:
     bounds = np.arange(head_end, tail_start + 1, b, dtype=np.int64) - start
     blocks = np.empty((_N_Q, max(0, bounds.size - 1), 6))
     if bounds.size > 1:
-        welford_segments(values, include, bounds, blocks)
+        block_states(values, include, bounds, blocks)
     h, t = head_end - start, tail_start - start
     first = -(-start // stride) * stride - start
     sub = np.stack([np.asarray(rows[f], dtype=float)[first::stride] for f in SAMPLE_FIELDS])
@@ -115,7 +115,7 @@ class OrderedMerge:
             v = np.concatenate([c[0] for c in self.carry], axis=1)
             inc = np.concatenate([c[1] for c in self.carry], axis=1)
             st = np.empty((_N_Q, 1, 6))
-            welford_segments(v, inc, np.array([0, v.shape[1]], dtype=np.int64), st)
+            block_states(v, inc, np.array([0, v.shape[1]], dtype=np.int64), st)
             chan_merge_into(self.moments, st)
             self.carry = []
 

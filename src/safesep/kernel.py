@@ -89,6 +89,6 @@ def mc_kernel(f1, f2, eps1, eps2, delta_b, prm, out):
 def simulate_rows(model, disp, p_m_s):
     """Rows (N_FIELDS, n) of the samples with dispersions ``disp`` at |p| = ``p_m_s``."""
     out = np.empty((N_FIELDS, disp.f1.size))
-    mc_kernel(disp.f1, disp.f2, np.ascontiguousarray(disp.eps1_rad), np.ascontiguousarray(disp.eps2_rad),
+    mc_kernel(disp.f1, disp.f2, disp.eps1_rad, disp.eps2_rad,
               disp.delta_b_m2_kg, model.kernel_params(abs(float(p_m_s))), out)
     return out

@@ -2,17 +2,17 @@
 
 Samples are grouped in fixed blocks of :data:`MOMENT_BLOCK` consecutive indices (block k
 holds samples k B .. (k + 1) B - 1). Each block's state (count, NaN count, mean, sum of
-squared deviations M2, min, max) comes from Welford's update over its samples in index
-order; block states are merged in block order by Chan et al.'s pairwise update. A chunk
-that starts or ends inside a block hands over those samples' values, and the block is
-formed when its other part arrives, so every block is computed from the same values in
-the same order.
+squared deviations M2, min, max) comes from two passes over its values in index order
+(the block sits in cache); block states are merged in block order by Chan et al.'s
+pairwise update (Welford's update generalised to two sets). A chunk that starts or ends
+inside a block hands over those samples' values, and the block is formed when its other
+part arrives, so every block is computed from the same values in the same order.
 
 >>> x = np.array([[1.0, 2.0, np.nan, 4.0]])
 >>> st = np.empty((1, 1, len(STATE)))
->>> welford_segments(x, np.ones_like(x, dtype=np.bool_), np.array([0, 4]), st)
->>> st[0, 0].tolist()
-[3.0, 1.0, 2.3333333333333335, 4.666666666666666, 1.0, 4.0]
+>>> block_states(x, np.ones_like(x, dtype=np.bool_), np.array([0, 4]), st)
+>>> [round(v, 9) for v in st[0, 0].tolist()]
+[3.0, 1.0, 2.333333333, 4.666666667, 1.0, 4.0]
 >>> moments_dict(st[0, 0])["std"] == float(np.std([1.0, 2.0, 4.0]))
 True
 """
@@ -22,7 +22,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["MOMENT_BLOCK", "STATE", "empty_states", "welford_segments", "chan_merge_into", "moments_dict",
+__all__ = ["MOMENT_BLOCK", "STATE", "empty_states", "block_states", "chan_merge_into", "moments_dict",
            "PERCENTILES"]
 
 #: Samples per moment block (aligned to sample indices).
@@ -44,30 +44,36 @@ def empty_states(shape):
 
 
 @njit(cache=True, nogil=True)
-def welford_segments(values, include, bounds, out):
+def block_states(values, include, bounds, out):
     """``out[q, j]`` = state of ``values[q, bounds[j]:bounds[j + 1]]`` over the samples with
-    ``include`` (Welford's update in index order); non-finite values count as NaN."""
+    ``include``, in index order: count, NaN count, extremes and the mean in a first pass,
+    the sum of squared deviations from that mean in a second (exact for a block that fits
+    in cache, and as deterministic as Welford's one-pass update); non-finite values count
+    as NaN."""
     for q in range(values.shape[0]):
         for j in range(bounds.size - 1):
             n = 0.0
             nan = 0.0
-            mean = 0.0
-            m2 = 0.0
+            total = 0.0
             lo = np.inf
             hi = -np.inf
             for i in range(bounds[j], bounds[j + 1]):
-                if not include[q, i]:
-                    continue
-                x = values[q, i]
-                if not math.isfinite(x):
-                    nan += 1.0
-                    continue
-                n += 1.0
-                d = x - mean
-                mean += d / n
-                m2 += d * (x - mean)
-                lo = min(lo, x)
-                hi = max(hi, x)
+                if include[q, i]:
+                    x = values[q, i]
+                    if math.isfinite(x):
+                        n += 1.0
+                        total += x
+                        lo = min(lo, x)
+                        hi = max(hi, x)
+                    else:
+                        nan += 1.0
+            mean = total / n if n > 0.0 else 0.0
+            m2 = 0.0
+            for i in range(bounds[j], bounds[j + 1]):
+                if include[q, i]:
+                    x = values[q, i]
+                    if math.isfinite(x):
+                        m2 += (x - mean) * (x - mean)
             out[q, j, 0] = n
             out[q, j, 1] = nan
             out[q, j, 2] = mean
