@@ -8,6 +8,10 @@ checked against that layout at import. Events, summaries and the p sweep are com
 from these rows by :mod:`safesep.outcomes` and :mod:`safesep.chunks`, the same for every
 engine. The small formulas are the plain functions of :mod:`safesep.execution`,
 :mod:`safesep.safety` and :mod:`safesep.crossing`, compiled here.
+
+Numba's on-disk cache (``cache=True``) is keyed to the time stamp of *this* file only:
+after editing one of those modules, delete ``src/safesep/__pycache__/*.nb[ic]`` (the
+kernel-equals-numpy tests fail otherwise, which is how a stale cache shows).
 """
 
 import inspect

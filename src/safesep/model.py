@@ -15,6 +15,7 @@ import numpy as np
 
 from .constants import ARCSEC_RAD
 from .design import Design, design_separation
+from .drag import drag_scale_m
 from .execution import reduced_tangential_m_s, reduction_direction
 from .mission import Mission, default_mission
 from .outcomes import ADA_NEAR_ZERO_M, KernelParams, Thresholds
@@ -62,7 +63,7 @@ class Model:
             want=1.0 if d.configuration == "leading" else -1.0,
             sigma_f1=err.sigma_f1, sigma_f2=err.sigma_f2, sigma_att_rad=err.attitude_sigma_arcsec * ARCSEC_RAD,
             delta_b_nom_m2_kg=d.delta_b_m2_kg, delta_b_sigma=err.delta_b_sigma_fraction,
-            drag_m_per_delta_b=(mission.drag.density_kg_m3 * d.v_m_s ** 2 / d.n_rad_s ** 2) if drag_on else 0.0,
+            drag_m_per_delta_b=float(drag_scale_m(1.0, mission.drag.density_kg_m3, d.v_m_s, d.n_rad_s)) if drag_on else 0.0,
             adlambda_min_m=mission.constraints.adlambda_min_m, evaporation_m=mission.constraints.evaporation_m,
             ade_max_m=d.bounds_m["ade"][1], adi_max_m=d.bounds_m["adi"][1],
             min_rn_m=mission.constraints.min_rn_distance_m, ada_band_m=ADA_NEAR_ZERO_M)
