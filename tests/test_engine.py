@@ -166,5 +166,5 @@ def test_json_statistics_bit_identical_across_chunks_workers_threads_and_dask(ca
     threads = run_montecarlo(samples=150_001, seed=7, workers=2, executor="threads", chunk_size=77777)
     assert json.loads(json.dumps(threads.to_dict())) == ref
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  dashboard_address=None) as cluster:
+                                  dashboard_address=":0") as cluster:
         assert _json(capsys, "--chunk-size", "77777", "--scheduler", cluster.scheduler_address) == ref

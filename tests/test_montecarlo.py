@@ -233,7 +233,7 @@ def test_results_bit_identical_on_a_dask_local_cluster(mission):
     kw = dict(samples=80_000, seed=22, chunk_size=20_000, p_grid=parse_p_grid("0:0.1:11"))
     local = run_montecarlo(mission, **kw)
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  dashboard_address=None) as cluster:
+                                  dashboard_address=":0") as cluster:
         on_dask = run_montecarlo(mission, scheduler=cluster.scheduler_address, **kw)
     assert _as_json(local) == _as_json(on_dask)
 

@@ -71,6 +71,9 @@ CASES = {
                             lambda s: {"rt_m": s, "rn_m": s, "u_rad": s, "status": s}),
     "within_camera_fov": (lambda g, s: ((aroe(g, s), np.radians(6.8), np.radians(9.15)), {}), lambda s: s),
     "radar_separable": (lambda g, s: ((aroe(g, s), 5000.0), {}), lambda s: s),
+    "reduced_tangential_m_s": (lambda g, s: ((g.uniform(-0.2, 0.2, s), g.uniform(0, 0.1, s)), {}), lambda s: s),
+    "executed_impulse": (lambda g, s: ((g.uniform(0.7, 1.3, s), *g.normal(0, 1e-4, (3,) + s), *vec3(g, s)), {}),
+                         lambda s: (s, s, s)),
 }
 
 #: Public names of safesep.api that are not array functions (scalars, mission, design, types).
@@ -79,6 +82,7 @@ NOT_ARRAY_FUNCTIONS = {
     "SafesepError", "InputError", "InfeasibleDesignError", "CarrierOrbit",
     "Mission", "default_mission", "load_mission", "mission_from_dict",
     "Design", "Check", "design_separation", "carrier_orbit", "delta_b_m2_kg", "status",
+    "Propagation", "keplerian_propagation", "draw_dispersions", "Model",
 }
 
 
