@@ -53,6 +53,15 @@ def test_a_zero_length_chunk_and_a_truncated_manifest_are_recomputed(tmp_path, c
                                                       "chunk_00000002.npz", "manifest.json"]
 
 
+def test_stale_temporary_checkpoint_files_of_ours_are_removed(tmp_path, capsys):
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
+    stale = tmp_path / f".chunk_00000001.npz.{int(dead.stdout)}.safesep-tmp"
+    stale.write_bytes(b"half a chunk")
+    run_montecarlo(**SMALL, checkpoint_dir=tmp_path)
+    assert f"safesep: removed {stale}, left by an interrupted run" in capsys.readouterr().err
+    assert not stale.exists()
+
+
 def test_a_chunk_file_is_whole_or_absent(tmp_path, monkeypatch):
     # A crash in the middle of writing a chunk (here: the writer fails half-way) leaves no
     # file of the final name and no temporary file.

@@ -28,7 +28,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .chunks import ChunkStats, OrderedMerge, chunk_stats, load_chunk, read_manifest, save_chunk, write_atomic
+from .chunks import (TMP_SUFFIX, ChunkStats, OrderedMerge, chunk_stats, load_chunk, read_manifest, save_chunk,
+                     write_atomic)
 from .design import Design
 from .errors import InputError
 from .executors import check_scheduler, run_tasks
@@ -39,7 +40,7 @@ from .outcomes import (ADA_NEAR_ZERO_M, ENGINE_FIELDS, EVENTS, QUANTITIES, SAMPL
                        quantity_values)
 from .reference import rows_dict
 from .rng import RNG_BLOCK, SOURCES, draw_dispersions, draw_normals
-from .samplesout import SamplesWriter, check_folder, check_new_file, samples_dtype
+from .samplesout import SamplesWriter, check_folder, check_new_file, clean_stale, samples_dtype
 from .stats import Probability
 from .sweep import SweepResult, parse_p_grid
 
@@ -195,9 +196,7 @@ def _checkpoint(ckpt: Path, fp, ranges, meta):
         raise InputError("--checkpoint", str(ckpt), "-", "a folder of the same run (it holds chunks of a different run)")
     if old is None:
         write_atomic(manifest, lambda f: f.write(json.dumps({"fingerprint": fp, **meta}, indent=1).encode()))
-    for stale in ckpt.glob(".chunk_*.safesep-tmp"):
-        stale.unlink(missing_ok=True)
-        print(f"safesep: removed {stale}, left by an interrupted run", file=sys.stderr)
+    clean_stale(ckpt.glob(f".*{TMP_SUFFIX}"), lambda p: p.name[:-len(TMP_SUFFIX)].rsplit(".", 1)[-1])
     done = {}
     for i, (a, b) in enumerate(ranges):
         path = ckpt / f"chunk_{i:08d}.npz"

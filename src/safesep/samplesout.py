@@ -21,7 +21,7 @@ import numpy as np
 from .errors import InputError
 from .outcomes import SAMPLE_FIELDS
 
-__all__ = ["check_folder", "check_new_file", "SamplesWriter", "samples_dtype", "human_bytes"]
+__all__ = ["check_folder", "check_new_file", "SamplesWriter", "samples_dtype", "human_bytes", "clean_stale"]
 
 _PARTIAL = ".safesep-{pid}.partial"
 
@@ -94,14 +94,20 @@ def _alive(pid):
     return True
 
 
-def clean_stale_partials(path: Path):
-    """Remove our stale temporary files for ``path`` (their process is gone)."""
-    prefix = f".{path.name}.safesep-"
-    for p in path.parent.glob(f".{path.name}.safesep-*.partial"):
-        pid = p.name[len(prefix):-len(".partial")]
+def clean_stale(paths, pid_of):
+    """Remove the temporary files of ours among ``paths`` whose process (``pid_of(path)``,
+    a string) is gone, saying so on stderr."""
+    for p in paths:
+        pid = pid_of(p)
         if pid.isdigit() and not _alive(int(pid)):
             p.unlink(missing_ok=True)
             print(f"safesep: removed {p}, left by an interrupted run", file=sys.stderr)
+
+
+def clean_stale_partials(path: Path):
+    """Remove our stale temporary files for the per-sample file ``path``."""
+    prefix = f".{path.name}.safesep-"
+    clean_stale(path.parent.glob(f"{prefix}*.partial"), lambda p: p.name[len(prefix):-len(".partial")])
 
 
 class SamplesWriter:
