@@ -9,7 +9,6 @@ picklable, with units in every name (SPEC, "Monte Carlo").
 from __future__ import annotations
 
 from dataclasses import dataclass, asdict
-import math
 
 import numpy as np
 
