@@ -31,7 +31,7 @@ _executed = njit(cache=True, nogil=True, inline="always")(executed_impulse)
 _eq26 = njit(cache=True, nogil=True, inline="always")(min_rn_terms)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _row(f1, f2, delta_b, ada_e2, adlambda_e2, adex_e2, adey_e2, adix_e2, adiy_e2, ade_e2, adi_e2,
          ada_e24, adlambda_e24, min_rn_e2, tn_crossing, slope_ada_e2, slope_adlambda_e24):
     return (f1, f2, delta_b, ada_e2, adlambda_e2, adex_e2, adey_e2, adix_e2, adiy_e2, ade_e2, adi_e2,
@@ -50,33 +50,41 @@ def mc_kernel(f1, f2, eps1, eps2, delta_b, prm, out):
     a12 = prm.release_to_e2
     g2 = prm.impulse_e2
     p24 = prm.e2_to_e24
+    d2 = prm.drag_e2
+    d24 = prm.drag_e24
+    v1r, v1t, v1n = prm.dv1_r_m_s, prm.dv1_t_m_s, prm.dv1_n_m_s
+    v2r, v2t, v2n = prm.dv2_r_m_s, prm.dv2_t_m_s, prm.dv2_n_m_s
+    dv2_t_per_p = prm.dv2_t_per_p
+    want = prm.want
+    drag = prm.drag_m_per_delta_b
+    span = prm.span_rad
     x2k = np.empty(6)
     s2 = np.empty(6)
     for i in range(f1.size):
         # Eq. (23) for both maneuvers (the second as commanded with Eq. 19).
-        r1, t1, n1 = _executed(f1[i], eps1[0, i], eps1[1, i], eps1[2, i], prm.dv1_r_m_s, prm.dv1_t_m_s, prm.dv1_n_m_s)
-        r2, t2, n2 = _executed(f2[i], eps2[0, i], eps2[1, i], eps2[2, i], prm.dv2_r_m_s, prm.dv2_t_m_s, prm.dv2_n_m_s)
+        r1, t1, n1 = _executed(f1[i], eps1[0, i], eps1[1, i], eps1[2, i], v1r, v1t, v1n)
+        r2, t2, n2 = _executed(f2[i], eps2[0, i], eps2[1, i], eps2[2, i], v2r, v2t, v2n)
         # The propagation between the epochs (transitions.Propagation).
         for k in range(6):
             x2k[k] = (a12[k, 0] * r1 + a12[k, 1] * t1 + a12[k, 2] * n1) + (g2[k, 0] * r2 + g2[k, 1] * t2 + g2[k, 2] * n2)
         db = delta_b[i]
-        ada2 = x2k[0] + db * prm.drag_e2[0]
-        adl2 = x2k[1] + db * prm.drag_e2[1]
-        dex = x2k[2] + db * prm.drag_e2[2]
-        dey = x2k[3] + db * prm.drag_e2[3]
-        dix = x2k[4] + db * prm.drag_e2[4]
-        diy = x2k[5] + db * prm.drag_e2[5]
-        ada24 = db * prm.drag_e24[0]
-        adl24 = db * prm.drag_e24[1]
+        ada2 = x2k[0] + db * d2[0]
+        adl2 = x2k[1] + db * d2[1]
+        dex = x2k[2] + db * d2[2]
+        dey = x2k[3] + db * d2[3]
+        dix = x2k[4] + db * d2[4]
+        diy = x2k[5] + db * d2[5]
+        ada24 = db * d24[0]
+        adl24 = db * d24[1]
         for k in range(6):
             ada24 += p24[0, k] * x2k[k]
             adl24 += p24[1, k] * x2k[k]
         # Eq. (26).
         num, den2 = _eq26(dex, dey, dix, diy)
         min_rn = num / math.sqrt(den2) if den2 > 0.0 else np.nan
-        tn = crossing(inv_n * r1, 2.0 * inv_n * t1, prm.drag_m_per_delta_b * db, inv_n * n1, prm.span_rad)
+        tn = crossing(inv_n * r1, 2.0 * inv_n * t1, drag * db, inv_n * n1, span)
         # d/d|p|: Eq. (23) of the commanded change (0, d dv_T2/d|p|, 0), then propagated.
-        sr, st, sn = _executed(f2[i], eps2[0, i], eps2[1, i], eps2[2, i], 0.0, prm.dv2_t_per_p, 0.0)
+        sr, st, sn = _executed(f2[i], eps2[0, i], eps2[1, i], eps2[2, i], 0.0, dv2_t_per_p, 0.0)
         slope_l = 0.0
         for k in range(6):
             s2[k] = g2[k, 0] * sr + g2[k, 1] * st + g2[k, 2] * sn
@@ -84,8 +92,8 @@ def mc_kernel(f1, f2, eps1, eps2, delta_b, prm, out):
         vals = _row(f1=f1[i], f2=f2[i], delta_b=db, ada_e2=ada2, adlambda_e2=adl2, adex_e2=dex, adey_e2=dey,
                     adix_e2=dix, adiy_e2=diy, ade_e2=math.sqrt(dex * dex + dey * dey),
                     adi_e2=math.sqrt(dix * dix + diy * diy), ada_e24=ada24, adlambda_e24=adl24,
-                    min_rn_e2=min_rn, tn_crossing=tn, slope_ada_e2=prm.want * s2[0],
-                    slope_adlambda_e24=prm.want * slope_l)
+                    min_rn_e2=min_rn, tn_crossing=tn, slope_ada_e2=want * s2[0],
+                    slope_adlambda_e24=want * slope_l)
         for k in range(N_FIELDS):
             out[k, i] = vals[k]
 
