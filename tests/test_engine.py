@@ -8,6 +8,7 @@ import json
 
 import numpy as np
 import pytest
+from hypothesis import given, settings, strategies as st
 
 from safesep import cli, kernel, reference
 from safesep.crossing import crossing, crossing_numpy, crossing_scan
@@ -168,3 +169,32 @@ def test_json_statistics_bit_identical_across_chunks_workers_threads_and_dask(ca
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   dashboard_address=":0") as cluster:
         assert _json(capsys, "--chunk-size", "77777", "--scheduler", cluster.scheduler_address) == ref
+
+
+def test_block_moments_equal_numpy_over_the_per_sample_file(tmp_path):
+    # Independent cross-check of the merged moments: numpy's mean and (population) std over
+    # every sample of the per-sample file; the near-zero-a-da quantity over its band only.
+    from safesep.montecarlo import run_montecarlo
+
+    path = tmp_path / "s.npy"
+    r = run_montecarlo(samples=50_001, seed=12, chunk_size=7777, samples_path=path)
+    rows = np.load(path)
+    twelve_digits = 1e-12
+    for q, fld in (("ada_e2", "ada_e2"), ("adlambda_e24", "adlambda_e24"), ("tn_crossing", "tn_crossing")):
+        x = rows[fld][np.isfinite(rows[fld])]
+        s = r.summaries[q]
+        assert s["count"] == x.size and s["min"] == x.min() and s["max"] == x.max()
+        assert s["mean"] == pytest.approx(np.mean(x), rel=twelve_digits)
+        assert s["std"] == pytest.approx(np.std(x), rel=twelve_digits)
+    near = rows["min_rn_e2"][np.abs(rows["ada_e2"]) <= 10.0]
+    assert r.summaries["min_rn_e2_near_zero_ada"]["count"] == near.size
+
+
+@settings(max_examples=15, deadline=None)
+@given(samples=st.integers(1, 9000), chunk=st.integers(1024, 9000))
+def test_any_chunking_gives_the_same_bits(samples, chunk):
+    from safesep.montecarlo import run_montecarlo
+
+    one = run_montecarlo(samples=samples, seed=5, chunk_size=16384, p_grid=[0.0, 0.05, 0.1])
+    other = run_montecarlo(samples=samples, seed=5, chunk_size=chunk, p_grid=[0.0, 0.05, 0.1])
+    assert json.dumps(other.to_dict()) == json.dumps(one.to_dict())
