@@ -31,6 +31,21 @@ def test_the_kernel_writes_the_layout_of_outcomes():
         check_layout(("a", "b"), ("b", "a"), "kernel")
 
 
+def test_the_kernel_cache_is_dropped_when_a_compiled_module_changes(tmp_path):
+    dep = tmp_path / "dep.py"
+    dep.write_text("x = 1\n")
+    cached = [tmp_path / "kernel.mc_kernel-45.py311.nbi", tmp_path / "kernel.mc_kernel-45.py311.1.nbc"]
+    other = tmp_path / "crossing.crossing-1.py311.nbi"
+    for f in cached + [other]:
+        f.write_bytes(b"machine code")
+    assert kernel.refresh_cache(tmp_path, [dep])  # no stamp yet: dropped
+    assert not any(f.exists() for f in cached) and other.exists()
+    cached[0].write_bytes(b"machine code")
+    assert not kernel.refresh_cache(tmp_path, [dep]) and cached[0].exists()  # unchanged: kept
+    dep.write_text("x = 2\n")
+    assert kernel.refresh_cache(tmp_path, [dep]) and not cached[0].exists()  # changed: dropped
+
+
 def test_each_event_is_the_one_its_name_says():
     th = Thresholds(want=1.0, adlambda_min_m=5000.0, evaporation_m=50000.0, ade_max_m=596.0, adi_max_m=805.0,
                     min_rn_m=150.0)

@@ -9,17 +9,20 @@ from these rows by :mod:`safesep.outcomes` and :mod:`safesep.chunks`, the same f
 engine. The small formulas are the plain functions of :mod:`safesep.execution`,
 :mod:`safesep.safety` and :mod:`safesep.crossing`, compiled here.
 
-Numba's on-disk cache (``cache=True``) is keyed to the time stamp of *this* file only:
-after editing one of those modules, delete ``src/safesep/__pycache__/*.nb[ic]`` (the
-kernel-equals-numpy tests fail otherwise, which is how a stale cache shows).
+Numba's on-disk cache (``cache=True``) is keyed to the time stamp of *this* file only,
+yet the compiled kernel holds those modules' functions too: :func:`refresh_cache` drops
+the kernel's cached machine code at import whenever their sources changed.
 """
 
+import hashlib
 import inspect
 import math
+from pathlib import Path
 
 import numpy as np
 from numba import njit
 
+from . import crossing as _crossing_module, execution as _execution, outcomes as _outcomes, safety as _safety
 from .crossing import crossing
 from .execution import executed_impulse
 from .outcomes import ENGINE_FIELDS, check_layout
@@ -96,6 +99,31 @@ def mc_kernel(f1, f2, eps1, eps2, delta_b, prm, out):
                     slope_adlambda_e24=want * slope_l)
         for k in range(N_FIELDS):
             out[k, i] = vals[k]
+
+
+def refresh_cache(cache_dir, sources, prefix="kernel."):
+    """Delete the cached ``prefix*.nbi/.nbc`` files in ``cache_dir`` unless a stamp of the
+    current ``sources`` (files) is there; returns True if it deleted. Never raises on a
+    read-only installation."""
+    digest = hashlib.sha256(b"".join(Path(f).read_bytes() for f in sources)).hexdigest()[:16]
+    cache_dir = Path(cache_dir)
+    stamp = cache_dir / f"{prefix}deps-{digest}.stamp"
+    try:
+        if stamp.exists():
+            return False
+        for f in list(cache_dir.glob(f"{prefix}*.nbi")) + list(cache_dir.glob(f"{prefix}*.nbc")):
+            f.unlink(missing_ok=True)
+        for old in cache_dir.glob(f"{prefix}deps-*.stamp"):
+            old.unlink(missing_ok=True)
+        stamp.touch()
+    except OSError:
+        return False
+    return True
+
+
+_cache_dir = getattr(getattr(mc_kernel, "_cache", None), "_cache_path", None)
+if _cache_dir:
+    refresh_cache(_cache_dir, [m.__file__ for m in (_crossing_module, _execution, _outcomes, _safety)])
 
 
 def simulate_rows(model, disp, p_m_s):
