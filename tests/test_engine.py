@@ -167,6 +167,19 @@ def test_a_plugged_propagation_is_used_by_both_engines_and_the_sweep_stays_exact
             assert swept.counts[ev][j] == single.probabilities[ev].count, (ev, p)
 
 
+def _short_rows(model, disp, p_m_s):
+    return reference.simulate_rows(model, disp, p_m_s)[:-1]
+
+
+def test_a_plugged_engine_is_run_and_its_layout_checked():
+    from safesep.montecarlo import run_montecarlo
+
+    same = run_montecarlo(samples=5000, seed=2, engine=reference.simulate_rows)
+    assert same.to_dict() == run_montecarlo(samples=5000, seed=2, engine="numpy").to_dict()
+    with pytest.raises(LayoutError, match=r"rows of shape \(16, 5000\), not \(17, 5000\)"):
+        run_montecarlo(samples=5000, seed=2, engine=_short_rows)
+
+
 def _json(capsys, *args):
     assert cli.main(["montecarlo", "--samples", "150001", "--seed", "7", "--json", *args]) == 0
     return json.loads(capsys.readouterr().out)

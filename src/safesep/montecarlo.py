@@ -36,7 +36,7 @@ from .executors import check_scheduler, run_tasks
 from .mission import Mission, MonteCarlo, default_mission
 from .model import Model
 from .moments import moments_dict
-from .outcomes import (ADA_NEAR_ZERO_M, ENGINE_FIELDS, EVENTS, QUANTITIES, SAMPLE_FIELDS, SWEEP_EVENTS,
+from .outcomes import (ADA_NEAR_ZERO_M, ENGINE_FIELDS, EVENTS, QUANTITIES, SAMPLE_FIELDS, SWEEP_EVENTS, LayoutError,
                        quantity_values)
 from .reference import rows_dict
 from .rng import RNG_BLOCK, SOURCES, draw_dispersions, draw_normals
@@ -63,11 +63,20 @@ ENGINES = ("compiled", "numpy")
 
 
 def _engine_rows(engine, model, disp, p_m_s):
+    """Rows ``(len(ENGINE_FIELDS), n)`` of one engine: "compiled", "numpy", or any callable
+    ``engine(model, dispersions, p_m_s)`` with that contract (a future engine; for worker
+    processes or Dask it must be a module-level function)."""
     if engine == "numpy":
         from .reference import simulate_rows
-    else:
+    elif engine == "compiled":
         from .kernel import simulate_rows
-    return simulate_rows(model, disp, p_m_s)
+    else:
+        simulate_rows = engine
+    rows = simulate_rows(model, disp, p_m_s)
+    if np.shape(rows) != (len(ENGINE_FIELDS), disp.f1.size):
+        raise LayoutError(f"engine {engine!r}: rows of shape {np.shape(rows)}, not "
+                          f"({len(ENGINE_FIELDS)}, {disp.f1.size}) (outcomes.ENGINE_FIELDS by samples)")
+    return rows
 
 
 def simulate(model: Model, seed, start, stop, p_m_s, grid=None, engine="numpy"):
@@ -228,7 +237,8 @@ def run_montecarlo(mission: Mission | None = None, *, samples=None, seed=None, p
     ``samples_path`` (.npy) receives the per-sample outputs as a structured array. Every
     sample whose index is a multiple of ceil(samples / max_subsample) forms the
     deterministic subsample that gives percentiles and figures. ``model`` overrides the
-    mission's :class:`Model` (e.g. with another propagation). Results are bit-identical
+    mission's :class:`Model` (e.g. with another propagation); ``engine`` is "compiled",
+    "numpy" or a function of :func:`_engine_rows`' contract. Results are bit-identical
     whatever ``chunk_size``, ``workers``, ``executor`` and ``scheduler``.
     """
     mission = default_mission() if mission is None else mission
@@ -290,8 +300,8 @@ def _check_run_options(samples, workers, engine, executor):
         workers = (os.cpu_count() or 1) if samples >= AUTO_WORKERS_FROM else 1
     if not 1 <= int(workers) <= 256:
         raise InputError("--workers", workers, "-", "in [1, 256]")
-    if engine not in ENGINES:
-        raise InputError("engine", engine, "-", "'compiled' or 'numpy'")
+    if engine not in ENGINES and not callable(engine):
+        raise InputError("engine", engine, "-", "'compiled', 'numpy' or a function (model, dispersions, p) -> rows")
     if executor not in ("processes", "threads"):
         raise InputError("executor", executor, "-", "'processes' or 'threads'")
     return int(workers)
