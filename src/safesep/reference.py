@@ -45,7 +45,8 @@ def simulate_rows(model, disp, p_m_s):
     s2 = np.tensordot(prop.impulse_e2, dv_dp, 1)
     rows = {"f1": disp.f1, "f2": disp.f2, "delta_b": disp.delta_b_m2_kg,
             "ada_e2": x2[0], "adlambda_e2": x2[1], "adex_e2": x2[2], "adey_e2": x2[3], "adix_e2": x2[4],
-            "adiy_e2": x2[5], "ade_e2": np.hypot(x2[2], x2[3]), "adi_e2": np.hypot(x2[4], x2[5]),
+            "adiy_e2": x2[5], "ade_e2": np.sqrt(x2[2] * x2[2] + x2[3] * x2[3]),
+            "adi_e2": np.sqrt(x2[4] * x2[4] + x2[5] * x2[5]),
             "ada_e24": x24[0], "adlambda_e24": x24[1], "min_rn_e2": min_rn, "tn_crossing": tn,
             "slope_ada_e2": model.want * s2[0], "slope_adlambda_e24": model.want * (prop.e2_to_e24[1] @ s2)}
     return np.stack([np.broadcast_to(rows[f], disp.f1.shape) for f in ENGINE_FIELDS])
