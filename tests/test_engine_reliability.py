@@ -62,6 +62,15 @@ def test_stale_temporary_checkpoint_files_of_ours_are_removed(tmp_path, capsys):
     assert not stale.exists()
 
 
+def test_chunks_of_another_run_are_never_mixed_in_even_without_a_manifest(tmp_path, capsys):
+    ckpt = tmp_path / "ckpt"
+    run_montecarlo(**{**SMALL, "seed": 9}, checkpoint_dir=ckpt)
+    (ckpt / "manifest.json").write_text("")  # the one record of which run the chunks are from
+    resumed = run_montecarlo(**SMALL, checkpoint_dir=ckpt)
+    assert capsys.readouterr().err.count("unreadable (ValueError): computing it again") == 3
+    assert resumed.to_dict() == run_montecarlo(**SMALL).to_dict()
+
+
 def test_a_chunk_file_is_whole_or_absent(tmp_path, monkeypatch):
     # A crash in the middle of writing a chunk (here: the writer fails half-way) leaves no
     # file of the final name and no temporary file.
@@ -139,7 +148,7 @@ def test_no_space_while_writing_samples_is_one_line_and_leaves_nothing(tmp_path,
 
 
 def test_no_space_while_writing_a_checkpoint_is_one_line(tmp_path, monkeypatch, capsys):
-    def full(path, st):
+    def full(path, st, fingerprint):
         raise OSError(errno.ENOSPC, "No space left on device")
 
     monkeypatch.setattr(mc, "save_chunk", full)

@@ -173,16 +173,20 @@ def write_atomic(path, write):
         os.close(fd)
 
 
-def save_chunk(path, st: ChunkStats):
-    write_atomic(path, lambda f: np.savez(f, **st.to_arrays()))
+def save_chunk(path, st: ChunkStats, fingerprint):
+    """Save ``st`` atomically, tagged with the run's ``fingerprint``."""
+    write_atomic(path, lambda f: np.savez(f, fingerprint=np.array(fingerprint), **st.to_arrays()))
 
 
-def load_chunk(path, start, stop):
-    """The chunk saved at ``path`` if it is whole and of samples start..stop-1, else None
-    (with a note on stderr)."""
+def load_chunk(path, start, stop, fingerprint):
+    """The chunk saved at ``path`` if it is whole, of the run ``fingerprint`` and of
+    samples start..stop-1, else None (with a note on stderr)."""
     try:
         with np.load(path, allow_pickle=False) as z:
-            st = ChunkStats.from_arrays({k: z[k] for k in z.files})
+            arrays = {k: z[k] for k in z.files}
+        if str(arrays.pop("fingerprint", "")) != fingerprint:
+            raise ValueError("of another run")
+        st = ChunkStats.from_arrays(arrays)
         if (st.start, st.stop) != (start, stop) or st.counts.shape != (len(EVENTS),):
             raise ValueError("of another range")
         return st

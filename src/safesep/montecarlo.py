@@ -210,7 +210,7 @@ def _checkpoint(ckpt: Path, fp, ranges, meta):
     for i, (a, b) in enumerate(ranges):
         path = ckpt / f"chunk_{i:08d}.npz"
         if path.exists():
-            st = load_chunk(path, a, b)
+            st = load_chunk(path, a, b, fp)
             if st is not None:
                 done[i] = st
             else:
@@ -256,9 +256,9 @@ def run_montecarlo(mission: Mission | None = None, *, samples=None, seed=None, p
     ckpt = None if checkpoint_dir is None else Path(checkpoint_dir)
     keep = samples_path is not None
     done = {}
+    fp = _fingerprint(model, seed, samples, chunk, p, grid, stride)
     if ckpt is not None:
-        done = _open_checkpoint(ckpt, _fingerprint(model, seed, samples, chunk, p, grid, stride), ranges,
-                                {"samples": samples, "seed": seed, "chunk_size": chunk, "p_m_s": p})
+        done = _open_checkpoint(ckpt, fp, ranges, {"samples": samples, "seed": seed, "chunk_size": chunk, "p_m_s": p})
         if keep:  # per-sample output needs every chunk computed again
             done = {}
     merger = OrderedMerge()
@@ -270,7 +270,7 @@ def run_montecarlo(mission: Mission | None = None, *, samples=None, seed=None, p
         st, smp = result
         if ckpt is not None:
             try:
-                save_chunk(ckpt / f"chunk_{i:08d}.npz", st)
+                save_chunk(ckpt / f"chunk_{i:08d}.npz", st, fp)
             except OSError as exc:
                 raise (_space_error("--checkpoint", ckpt) if exc.errno == errno.ENOSPC else exc) from None
         if writer is not None:
