@@ -17,6 +17,7 @@ from .drag import ballistic_drag_coefficient, drag_scale_m, drag_roe_m
 from .mission import Mission, default_mission, load_mission, mission_from_dict
 from .design import Design, Check, design_separation, carrier_orbit, delta_b_m2_kg
 from .safety import min_rn_distance, nearest_tn_crossing, within_camera_fov, radar_separable
+from .propagation import ForceModel, ReleaseStates, propagate_release
 from . import status
 
 __all__ = [
@@ -32,5 +33,6 @@ __all__ = [
     "Mission", "default_mission", "load_mission", "mission_from_dict",
     "Design", "Check", "design_separation", "carrier_orbit", "delta_b_m2_kg",
     "min_rn_distance", "nearest_tn_crossing", "within_camera_fov", "radar_separable",
+    "ForceModel", "ReleaseStates", "propagate_release",
     "status",
 ]

@@ -26,3 +26,18 @@ SECONDS_PER_DAY = 86400.0
 
 #: One gram per cubic kilometre in kg/m^3: the paper's density unit (Notation, rho [g/km^3]).
 G_PER_KM3_KG_M3 = 1e-3 / 1e9
+
+# Zonal harmonics J3..J6 [-]: J_n = -sqrt(2n + 1) * Cbar_n0, from the fully normalised EGM96
+# coefficients Cbar_n0 (Lemoine et al. 1998, NASA/TP-1998-206861, file egm96_to360.ascii):
+# Cbar_30 = 9.57254173792e-07, Cbar_40 = 5.39873863789e-07, Cbar_50 = 6.8532347563e-08,
+# Cbar_60 = -1.49957994714e-07. (J2 above is the same model's -sqrt(5) Cbar_20, to 9 digits.)
+J3_EARTH = -(7.0 ** 0.5) * 9.57254173792e-07
+J4_EARTH = -(9.0 ** 0.5) * 5.39873863789e-07
+J5_EARTH = -(11.0 ** 0.5) * 6.8532347563e-08
+J6_EARTH = -(13.0 ** 0.5) * -1.49957994714e-07
+
+#: Zonal coefficients by degree, J_ZONAL[n] = J_n [-] (J_0 = J_1 = 0: origin at the centre of mass).
+J_ZONAL = (0.0, 0.0, J2_EARTH, J3_EARTH, J4_EARTH, J5_EARTH, J6_EARTH)
+
+#: Earth's nominal mean angular velocity [rad/s]. IERS Conventions (2010), Table 1.1 (also WGS-84).
+OMEGA_EARTH_RAD_S = 7.292115e-5

@@ -9,7 +9,8 @@ results and one of these codes in its ``status`` array.
 
 import numpy as np
 
-__all__ = ["OK", "DEGENERATE", "NO_CROSSING", "NON_FINITE", "describe"]
+__all__ = ["OK", "DEGENERATE", "NO_CROSSING", "NON_FINITE", "INTEGRATION_FAILED", "REENTERED",
+           "BAD_BURN_TIME", "describe"]
 
 #: Result is valid.
 OK = np.uint8(0)
@@ -19,12 +20,21 @@ DEGENERATE = np.uint8(1)
 NO_CROSSING = np.uint8(2)
 #: An input of this sample was not finite.
 NON_FINITE = np.uint8(3)
+#: The numerical integration of this sample failed (non-finite state, step size collapse).
+INTEGRATION_FAILED = np.uint8(4)
+#: A body of this sample fell below the Earth's equatorial radius during the propagation.
+REENTERED = np.uint8(5)
+#: The burn time of this sample is before the release (t2 < 0) or was not found.
+BAD_BURN_TIME = np.uint8(6)
 
 _TEXT = {
     0: "ok",
     1: "degenerate geometry",
     2: "no crossing of the T-N plane before the second maneuver",
     3: "non-finite input",
+    4: "numerical integration failed",
+    5: "re-entered (below the Earth's equatorial radius)",
+    6: "burn time before the release or not found",
 }
 
 

@@ -1,0 +1,396 @@
+"""Batched numerical propagation of the carrier and the deployed satellite (issue 9).
+
+Both bodies are integrated in one inertial frame (EME2000/GCRF, Earth's axis along z) with a
+point mass, the zonal harmonics J2..J6 (option) and atmospheric drag on each body with its own
+ballistic coefficient B = c_D A / m. Impulses act in the body's RTN frame (R = r/|r|,
+N = r x v/|r x v|, T = N x R). Time is in seconds from the release (t = 0, the deployer impulse).
+
+Integrator: heyoka's Taylor method in batch (SIMD) mode, chosen by measurement (see
+``benchmarks/bench_nonlinear.py``). The carrier and the deployed satellite are the two halves of
+ONE 12-dimensional ODE system, so they take the same steps: the truncation error of the two
+bodies is the same smooth function of nearby states and cancels in their difference, and the
+metre-level relative motion is kept to far better than a millimetre.
+
+Shape rule: vectors ``(3, ...)`` (components first, then any sample shape), outputs
+``(3, ..., T)`` for ``T`` output times.
+
+>>> import numpy as np
+>>> from safesep.kepler import keplerian_to_cartesian
+>>> r0, v0 = keplerian_to_cartesian(np.array([6893137.0, 0.0, 1.7, 0.0, 0.0, 0.0]))
+>>> rc, vc, rd, vd = propagate_release(r0[:, None], v0[:, None], np.array([[0.0], [0.01], [0.0]]),
+...                                    np.array([1e9]), np.zeros((3, 1)), np.array([0.0, 600.0]),
+...                                    ForceModel(zonal_degree=0))
+>>> rc.shape
+(3, 1, 2)
+>>> float(np.linalg.norm(vd[:, 0, 0] - vc[:, 0, 0])).__round__(12)
+0.01
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import os
+import threading
+from collections import namedtuple
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import status
+from .constants import J_ZONAL, MU_EARTH_M3_S2, OMEGA_EARTH_RAD_S, R_EARTH_M
+from .errors import InputError
+from .roe import rtn_basis
+
+__all__ = [
+    "ForceModel",
+    "ReleaseStates",
+    "propagate_release",
+    "zonal_potential",
+    "density_kg_m3",
+    "drag_acceleration",
+    "rtn_to_inertial",
+    "specific_energy",
+    "MAX_ZONAL_DEGREE",
+]
+
+#: Highest zonal degree of the gravity model (J2..J6, :data:`safesep.constants.J_ZONAL`).
+MAX_ZONAL_DEGREE = 6
+
+#: Default relative/absolute tolerance of the Taylor integrator [-] (heyoka's default: machine
+#: epsilon would be 2.2e-16; 1e-15 keeps each body within millimetres over 33 h).
+DEFAULT_TOL = 1e-15
+
+
+@dataclass(frozen=True)
+class ForceModel:
+    """Forces on both bodies. Drag acceleration on each body:
+    a = -0.5 rho(h) B |v_rel| v_rel, v_rel = v - omega x r (omega = omega_E z when rotating,
+    else 0), h = |r| - R_E (spherical Earth), rho(h) = rho_ref exp(-(h - h_ref) / H)
+    (constant rho_ref when H = inf, the paper's model).
+
+    >>> ForceModel().zonal_degree, ForceModel().drag
+    (2, False)
+    >>> ForceModel(scale_height_m=0.0)
+    Traceback (most recent call last):
+    ...
+    safesep.errors.InputError: forces.scale_height_m = 0 m: must be > 0 (inf for a constant density)
+    """
+
+    zonal_degree: int = 2              # 0 = point mass, 2 = J2, up to 6 (J2..J6)
+    drag: bool = False
+    rho_ref_kg_m3: float = 1e-12       # paper's constant density
+    h_ref_m: float = 515e3             # reference altitude of the exponential model
+    scale_height_m: float = math.inf   # inf = constant density (the paper's model)
+    rotating_atmosphere: bool = False  # co-rotating with the Earth (omega_E about z) or not
+    b_carrier_m2_kg: float = 0.0       # c_D A / m of the carrier
+    b_deployed_m2_kg: float = 0.0      # c_D A / m of the deployed satellite
+
+    def __post_init__(self):
+        if self.zonal_degree not in (0,) + tuple(range(2, MAX_ZONAL_DEGREE + 1)):
+            raise InputError("forces.zonal_degree", self.zonal_degree, "-",
+                             f"0 (point mass) or 2..{MAX_ZONAL_DEGREE} (J2..J{MAX_ZONAL_DEGREE})")
+        if not (math.isfinite(self.rho_ref_kg_m3) and 0.0 <= self.rho_ref_kg_m3 <= 1e-3):
+            raise InputError("forces.rho_ref_kg_m3", self.rho_ref_kg_m3, "kg/m^3", "in [0, 0.001]")
+        if not (self.scale_height_m > 0.0):
+            raise InputError("forces.scale_height_m", self.scale_height_m, "m",
+                             "> 0 (inf for a constant density)")
+        if not (math.isfinite(self.h_ref_m) and -R_EARTH_M < self.h_ref_m < 1e8):
+            raise InputError("forces.h_ref_m", self.h_ref_m, "m", f"in ({-R_EARTH_M:g}, 1e+08)")
+        for name in ("b_carrier_m2_kg", "b_deployed_m2_kg"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and 0.0 <= value <= 100.0):
+                raise InputError(f"forces.{name}", value, "m^2/kg", "in [0, 100]")
+
+    @property
+    def exponential(self):
+        """True for the exponential density model (finite scale height)."""
+        return math.isfinite(self.scale_height_m)
+
+    @property
+    def omega_atmosphere_rad_s(self):
+        """Angular velocity of the atmosphere about z [rad/s] (0 when not rotating)."""
+        return OMEGA_EARTH_RAD_S if self.rotating_atmosphere else 0.0
+
+
+ReleaseStates = namedtuple("ReleaseStates", ["r_carrier_m", "v_carrier_m_s", "r_deployed_m", "v_deployed_m_s"])
+ReleaseStates.__doc__ = """States of both bodies at the output times, each ``(3, ..., T)`` [m, m/s]; it unpacks as
+four arrays. ``status`` (an attribute, ``(...)`` uint8, :mod:`safesep.status`) flags failed samples (NaN)."""
+
+
+class _Release(ReleaseStates):
+    """ReleaseStates carrying the per-sample ``status`` array."""
+
+
+def zonal_potential(r_m, degree=2, sqrt=np.sqrt):
+    """Gravitational potential of the zonal field [m^2/s^2], positive convention:
+    U = mu/r [1 - sum_{n=2}^{degree} J_n (R_E/r)^n P_n(z/r)] (Vallado, Fundamentals of
+    Astrodynamics, 4th ed., Eq. 8-21 with the tesserals dropped), P_n Legendre polynomials by
+    Bonnet's recursion. ``r_m`` is ``(3, ...)``; works on numpy arrays and on heyoka expressions
+    (pass ``sqrt=heyoka.sqrt``). The acceleration is its gradient.
+
+    >>> round(float(zonal_potential(np.array([7e6, 0.0, 0.0]), 0)), 3) == round(3.986004418e14 / 7e6, 3)
+    True
+    """
+    x, y, z = r_m[0], r_m[1], r_m[2]
+    r2 = x * x + y * y + z * z
+    r = sqrt(r2)
+    s = z / r
+    q = R_EARTH_M / r
+    p_prev, p, qn, total = 1.0, s, q, 0.0
+    for n in range(1, degree):
+        p_prev, p = p, ((2 * n + 1) * s * p - n * p_prev) / (n + 1)  # P_{n+1}
+        qn = qn * q
+        total = total + J_ZONAL[n + 1] * qn * p
+    return MU_EARTH_M3_S2 / r * (1.0 - total)
+
+
+def density_kg_m3(h_m, rho_ref_kg_m3, h_ref_m, inv_scale_height_1_m, exp=np.exp):
+    """Exponential atmosphere rho = rho_ref exp(-(h - h_ref) / H) [kg/m^3], with
+    ``inv_scale_height_1_m`` = 1/H; a plain float 0.0 gives the constant rho_ref (H = inf).
+
+    >>> bool(density_kg_m3(515e3 + 60e3, 1e-12, 515e3, 1 / 60e3) == 1e-12 * np.exp(-1.0))
+    True
+    """
+    if isinstance(inv_scale_height_1_m, float) and inv_scale_height_1_m == 0.0:
+        return rho_ref_kg_m3
+    return rho_ref_kg_m3 * exp(-(h_m - h_ref_m) * inv_scale_height_1_m)
+
+
+def drag_acceleration(r_m, v_m_s, b_m2_kg, rho_kg_m3, omega_rad_s=0.0, sqrt=np.sqrt):
+    """Drag acceleration a = -0.5 rho B |v_rel| v_rel [m/s^2], v_rel = v - omega z x r
+    (Vallado, Eq. 8-33; Montenbruck & Gill, Satellite Orbits, Eq. 3.97 with B = c_D A/m).
+    ``r_m``, ``v_m_s`` are ``(3, ...)``; returns a tuple of three components.
+
+    >>> [round(float(c), 12) for c in drag_acceleration([7e6, 0, 0], [0.0, 7500.0, 0], 0.02, 1e-12)]
+    [-0.0, -5.625e-07, -0.0]
+    """
+    x, y = r_m[0], r_m[1]
+    wx = v_m_s[0] + omega_rad_s * y
+    wy = v_m_s[1] - omega_rad_s * x
+    wz = v_m_s[2]
+    k = -0.5 * rho_kg_m3 * b_m2_kg * sqrt(wx * wx + wy * wy + wz * wz)
+    return k * wx, k * wy, k * wz
+
+
+def specific_energy(r_m, v_m_s, degree=2):
+    """Specific orbital energy v^2/2 - U(r) [J/kg] in the inertial frame: conserved by the
+    zonal field without drag (the field is time-invariant and axisymmetric)."""
+    v = np.asarray(v_m_s, dtype=float)
+    return 0.5 * np.sum(v * v, axis=0) - zonal_potential(np.asarray(r_m, dtype=float), degree)
+
+
+def rtn_to_inertial(vec_rtn, r_m, v_m_s):
+    """Inertial components of a ``(3, ...)`` RTN vector given in the frame of the body at
+    ``(r_m, v_m_s)`` (R = r/|r|, N = r x v / |r x v|, T = N x R)."""
+    e_r, e_t, e_n = rtn_basis(r_m, v_m_s)
+    w = np.asarray(vec_rtn, dtype=float)
+    return e_r * w[0] + e_t * w[1] + e_n * w[2]
+
+
+# ----------------------------------------------------------------------------------------
+# heyoka integrators, built once per force structure and tolerance, copied per thread.
+
+_CACHE = {}
+_CACHE_LOCK = threading.Lock()
+_LOCAL = threading.local()
+#: Runtime parameters of the ODE system (per batch lane), in this order.
+_PARS = ("b_carrier_m2_kg", "b_deployed_m2_kg", "rho_ref_kg_m3", "h_ref_m", "inv_scale_height_1_m",
+         "omega_rad_s")
+
+
+def _equations(hy, zonal_degree, drag, exponential):
+    """Right-hand side of both bodies as heyoka expressions (state order rc, vc, rd, vd)."""
+    names = ["x_c", "y_c", "z_c", "vx_c", "vy_c", "vz_c", "x_d", "y_d", "z_d", "vx_d", "vy_d", "vz_d"]
+    var = hy.make_vars(*names)
+    eqs = []
+    for body in range(2):
+        x, y, z, vx, vy, vz = var[6 * body:6 * body + 6]
+        u = zonal_potential((x, y, z), zonal_degree, hy.sqrt)
+        acc = [hy.diff(u, x), hy.diff(u, y), hy.diff(u, z)]
+        if drag:
+            h = hy.sqrt(x * x + y * y + z * z) - R_EARTH_M
+            inv_h = hy.par[4] if exponential else 0.0
+            rho = density_kg_m3(h, hy.par[2], hy.par[3], inv_h, hy.exp)
+            acc_d = drag_acceleration((x, y, z), (vx, vy, vz), hy.par[body], rho, hy.par[5], hy.sqrt)
+            acc = [a + d for a, d in zip(acc, acc_d)]
+        eqs += [(x, vx), (y, vy), (z, vz), (vx, acc[0]), (vy, acc[1]), (vz, acc[2])]
+    return eqs
+
+
+def _template(forces, tol, batch_size):
+    key = (forces.zonal_degree, forces.drag, forces.drag and forces.exponential, tol, batch_size)
+    with _CACHE_LOCK:
+        ta = _CACHE.get(key)
+        if ta is None:
+            import heyoka as hy
+
+            eqs = _equations(hy, *key[:3])
+            init = np.zeros((12, batch_size))
+            init[0] = init[6] = R_EARTH_M + 500e3
+            init[4] = init[10] = 7600.0
+            n_pars = len(_PARS) if forces.drag else 0
+            ta = hy.taylor_adaptive_batch(eqs, init, tol=tol, pars=np.zeros((n_pars, batch_size)))
+            _CACHE[key] = ta
+    return key, ta
+
+
+def _integrator(forces, tol, batch_size):
+    """A private copy of the cached integrator for the calling thread."""
+    key, ta = _template(forces, tol, batch_size)
+    mine = getattr(_LOCAL, "integrators", None)
+    if mine is None:
+        mine = _LOCAL.integrators = {}
+    if key not in mine:
+        mine[key] = copy.deepcopy(ta)
+    return mine[key]
+
+
+def _pars(forces, batch_size):
+    inv_h = 1.0 / forces.scale_height_m if forces.exponential else 0.0
+    values = (forces.b_carrier_m2_kg, forces.b_deployed_m2_kg, forces.rho_ref_kg_m3, forces.h_ref_m, inv_h,
+              forces.omega_atmosphere_rad_s)
+    return np.repeat(np.array(values, dtype=float)[:, None], batch_size, axis=1)
+
+
+def _run_chunk(forces, tol, y0, t2, dv2_rtn, t_out):
+    """Propagate one batch (lanes = samples): returns states (T, 12, bs) and an ok mask (bs,)."""
+    import heyoka as hy
+
+    bs = y0.shape[1]
+    ta = _integrator(forces, tol, bs)
+    ta.set_time(np.zeros(bs))
+    ta.state[:] = y0
+    if forces.drag:
+        ta.pars[:] = _pars(forces, bs)
+    t_last = t_out[-1]
+    burn = t2 <= t_last
+    t_stop1 = np.minimum(t2, t_last)
+    ok = np.ones(bs, dtype=bool)
+
+    co1 = ta.propagate_until(t_stop1, c_output=True)[0]
+    ok &= np.array([res[0] == hy.taylor_outcome.time_limit for res in ta.propagate_res])
+    state = np.array(ta.state)
+    rc, vc = state[0:3], state[3:6]
+    dv = rtn_to_inertial(dv2_rtn, rc, vc)
+    state[3:6] = np.where(burn, vc + dv, vc)
+    after_burn = state.copy()
+    ta.state[:] = state
+    co2 = ta.propagate_until(np.full(bs, t_last), c_output=True)[0]
+    ok &= np.array([res[0] == hy.taylor_outcome.time_limit for res in ta.propagate_res])
+
+    grid = np.broadcast_to(t_out[:, None], (t_out.size, bs))
+    before = grid < t2[None, :]
+    out = np.empty((t_out.size, 12, bs))
+    if co1 is not None:
+        out[:] = co1(np.minimum(grid, t_stop1[None, :]))
+    if co2 is not None:
+        late = co2(np.maximum(grid, t_stop1[None, :]))
+        out = np.where(before[:, None, :], out, late)
+    # Exactly at the burn (or where a phase had zero length): the state just after the burn.
+    at_burn = (grid == t_stop1[None, :]) & ~before
+    out = np.where(at_burn[:, None, :], after_burn[None, :, :], out)
+    exact_start = grid == 0.0
+    out = np.where(exact_start[:, None, :] & before[:, None, :], y0[None, :, :], out)
+    ok &= np.all(np.isfinite(out), axis=(0, 1))
+    return out, ok
+
+
+def _default_threads():
+    return max(1, min(2, os.cpu_count() or 1))
+
+
+def propagate_release(r0_carrier_m, v0_carrier_m_s, dv1_rtn_m_s, t2_s, dv2_carrier_rtn_m_s,
+                      t_out_s, forces=ForceModel(), *, tol=DEFAULT_TOL, threads=None, batch_size=4):
+    """Both bodies from the release. At t = 0 the deployed satellite starts at the carrier's state
+    plus ``dv1_rtn_m_s`` applied in the carrier's RTN frame at t = 0; the carrier is unchanged at
+    t = 0. At t = ``t2_s`` (per sample) the CARRIER receives ``dv2_carrier_rtn_m_s`` [m/s] in its
+    own RTN frame at that instant (the commanded carrier burn, i.e. the NEGATIVE of the paper's
+    relative-equivalent dv2); a t2 after the last output time means no burn in the span. Masses
+    are constant.
+
+    ``r0_carrier_m``, ``v0_carrier_m_s``, ``dv1_rtn_m_s``, ``dv2_carrier_rtn_m_s``: ``(3, ...)``;
+    ``t2_s``: ``(...)`` [s]; ``t_out_s``: ``(T,)`` seconds from the release, increasing, >= 0 (a
+    time equal to t2 gives the state just AFTER the burn). Returns :class:`ReleaseStates`
+    ``(r_carrier_m, v_carrier_m_s, r_deployed_m, v_deployed_m_s)``, each ``(3, ..., T)``, with a
+    ``status`` attribute ``(...)``: samples that fail are NaN with a code of
+    :mod:`safesep.status`, never an exception. ``threads`` (default: up to 2) run batches of
+    ``batch_size`` lanes in parallel; results do not depend on either.
+    """
+    if not isinstance(forces, ForceModel):
+        raise InputError("forces", type(forces).__name__, "-", "a safesep.propagation.ForceModel")
+    t_out = np.atleast_1d(np.asarray(t_out_s, dtype=float))
+    if t_out.ndim != 1 or t_out.size == 0 or not np.all(np.isfinite(t_out)) or t_out[0] < 0.0 \
+            or np.any(np.diff(t_out) <= 0.0):
+        raise InputError("t_out_s", t_out.flat[0] if t_out.size else float("nan"), "s",
+                         "a non-empty 1-D array of finite times >= 0, strictly increasing")
+    r0 = np.asarray(r0_carrier_m, dtype=float)
+    v0 = np.asarray(v0_carrier_m_s, dtype=float)
+    dv1 = np.asarray(dv1_rtn_m_s, dtype=float)
+    dv2 = np.asarray(dv2_carrier_rtn_m_s, dtype=float)
+    t2 = np.asarray(t2_s, dtype=float)
+    for name, arr in (("r0_carrier_m", r0), ("v0_carrier_m_s", v0), ("dv1_rtn_m_s", dv1),
+                      ("dv2_carrier_rtn_m_s", dv2)):
+        if arr.ndim < 1 or arr.shape[0] != 3:
+            raise InputError(name, arr.shape[0] if arr.ndim else arr, "-", "an array of shape (3, ...)")
+    shape = np.broadcast_shapes(r0.shape[1:], v0.shape[1:], dv1.shape[1:], dv2.shape[1:], t2.shape)
+    n = int(np.prod(shape, dtype=np.int64))
+    def flat(a):
+        lead = (1,) * (len(shape) - (a.ndim - 1))  # trailing sample axes broadcast, numpy-style
+        return np.broadcast_to(a.reshape((3,) + lead + a.shape[1:]), (3,) + shape).reshape(3, n)
+
+    r0, v0, dv1, dv2 = (flat(a) for a in (r0, v0, dv1, dv2))
+    t2 = np.broadcast_to(t2, shape).reshape(n)
+
+    st = np.zeros(n, dtype=np.uint8)
+    finite = np.all(np.isfinite(np.concatenate([r0, v0, dv1, dv2, t2[None]])), axis=0)
+    st[~finite] = status.NON_FINITE
+    st[finite & (t2 < 0.0)] = status.BAD_BURN_TIME
+    rn = np.sqrt(np.sum(np.where(finite, r0, 0.0) ** 2, axis=0))
+    st[(st == status.OK) & (rn <= R_EARTH_M)] = status.REENTERED
+
+    good = np.flatnonzero(st == status.OK)
+    y0 = np.zeros((12, good.size))
+    y0[0:3] = y0[6:9] = r0[:, good]
+    y0[3:6] = v0[:, good]
+    y0[9:12] = v0[:, good] + rtn_to_inertial(dv1[:, good], r0[:, good], v0[:, good])
+    out = np.full((t_out.size, 12, n), np.nan)
+
+    bs = int(batch_size)
+    starts = range(0, good.size, bs)
+
+    def work(start):
+        idx = np.arange(start, start + bs)
+        idx = np.minimum(idx, good.size - 1)  # pad the last batch with copies of its last sample
+        states, ok = _run_chunk(forces, tol, y0[:, idx], t2[good[idx]], dv2[:, good[idx]], t_out)
+        return start, states, ok
+
+    n_threads = _default_threads() if threads is None else max(1, int(threads))
+    if n_threads == 1 or len(starts) <= 1:
+        results = map(work, starts)
+    else:
+        pool = ThreadPoolExecutor(max_workers=n_threads)
+        results = pool.map(work, starts)
+    try:
+        for start, states, ok in results:
+            m = min(bs, good.size - start)
+            lanes = good[start:start + m]
+            out[:, :, lanes] = states[:, :, :m]
+            bad = lanes[~ok[:m]]
+            st[bad] = status.INTEGRATION_FAILED
+    finally:
+        if n_threads > 1 and len(starts) > 1:
+            pool.shutdown()
+
+    rad = np.sqrt(np.minimum(np.sum(out[:, 0:3] ** 2, axis=1), np.sum(out[:, 6:9] ** 2, axis=1)))
+    fell = (st == status.OK) & np.any(~(rad > R_EARTH_M), axis=0)
+    st[fell] = status.REENTERED
+    out[:, :, st != status.OK] = np.nan
+
+    def part(lo):
+        return np.moveaxis(out[:, lo:lo + 3], 0, -1).reshape((3,) + shape + (t_out.size,))
+
+    result = _Release(part(0), part(3), part(6), part(9))
+    result.status = st.reshape(shape)
+    return result
