@@ -40,6 +40,10 @@ def test_shapes_broadcast_over_any_sample_shape():
     dv_rtn = np.stack([np.einsum("i...,i...->...", res.v_deployed_m_s[..., 0] - res.v_carrier_m_s[..., 0], e)
                        for e in rtn_basis(res.r_carrier_m[..., 0], res.v_carrier_m_s[..., 0])])
     assert np.allclose(dv_rtn, dv1, rtol=0, atol=1e-12)
+    # One release without a sample axis: (3, T) outputs, a scalar status, the batch's numbers.
+    one = propagate_release(r0, v0, dv1[:, 1, 2], 150.0, np.zeros(3), t_out, ForceModel(zonal_degree=0))
+    assert all(a.shape == (3, 4) for a in one) and one.status.shape == ()
+    assert np.array_equal(one.r_deployed_m, res.r_deployed_m[:, 1, 2])
 
 
 def test_zero_impulse_same_ballistic_coefficient_relative_state_stays_zero():

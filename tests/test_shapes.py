@@ -79,6 +79,9 @@ NOT_ARRAY_FUNCTIONS = {
     "SafesepError", "InputError", "InfeasibleDesignError", "CarrierOrbit",
     "Mission", "default_mission", "load_mission", "mission_from_dict",
     "Design", "Check", "design_separation", "carrier_orbit", "delta_b_m2_kg", "status",
+    # Numerical propagation: single, 1-D and 2-D batches are tested in test_propagation.py
+    # (a million 33 h releases would take minutes).
+    "ForceModel", "ReleaseStates", "propagate_release",
 }
 
 
