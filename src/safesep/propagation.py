@@ -41,6 +41,8 @@ import numpy as np
 from . import status
 from .constants import J_ZONAL, MU_EARTH_M3_S2, OMEGA_EARTH_RAD_S, R_EARTH_M
 from .errors import InputError
+from .kepler import wrap_pi
+from .meanelements import j2_secular_rates, mean_elements_from_cartesian
 from .roe import rtn_basis
 
 __all__ = [
@@ -52,6 +54,8 @@ __all__ = [
     "drag_acceleration",
     "rtn_to_inertial",
     "specific_energy",
+    "argument_of_latitude",
+    "find_time_of_argument_of_latitude",
     "MAX_ZONAL_DEGREE",
 ]
 
@@ -200,12 +204,13 @@ _PARS = ("b_carrier_m2_kg", "b_deployed_m2_kg", "rho_ref_kg_m3", "h_ref_m", "inv
          "omega_rad_s")
 
 
-def _equations(hy, zonal_degree, drag, exponential):
-    """Right-hand side of both bodies as heyoka expressions (state order rc, vc, rd, vd)."""
+def _equations(hy, zonal_degree, drag, exponential, bodies=2):
+    """Right-hand side of both bodies (or of the carrier alone) as heyoka expressions
+    (state order rc, vc, rd, vd)."""
     names = ["x_c", "y_c", "z_c", "vx_c", "vy_c", "vz_c", "x_d", "y_d", "z_d", "vx_d", "vy_d", "vz_d"]
-    var = hy.make_vars(*names)
+    var = hy.make_vars(*names[:6 * bodies])
     eqs = []
-    for body in range(2):
+    for body in range(bodies):
         x, y, z, vx, vy, vz = var[6 * body:6 * body + 6]
         u = zonal_potential((x, y, z), zonal_degree, hy.sqrt)
         acc = [hy.diff(u, x), hy.diff(u, y), hy.diff(u, z)]
@@ -219,26 +224,26 @@ def _equations(hy, zonal_degree, drag, exponential):
     return eqs
 
 
-def _template(forces, tol, batch_size):
-    key = (forces.zonal_degree, forces.drag, forces.drag and forces.exponential, tol, batch_size)
+def _template(forces, tol, batch_size, bodies=2):
+    key = (forces.zonal_degree, forces.drag, forces.drag and forces.exponential, tol, batch_size, bodies)
     with _CACHE_LOCK:
         ta = _CACHE.get(key)
         if ta is None:
             import heyoka as hy
 
-            eqs = _equations(hy, *key[:3])
-            init = np.zeros((12, batch_size))
-            init[0] = init[6] = R_EARTH_M + 500e3
-            init[4] = init[10] = 7600.0
+            eqs = _equations(hy, *key[:3], bodies=bodies)
+            init = np.zeros((6 * bodies, batch_size))
+            init[0::6] = R_EARTH_M + 500e3
+            init[4::6] = 7600.0
             n_pars = len(_PARS) if forces.drag else 0
             ta = hy.taylor_adaptive_batch(eqs, init, tol=tol, pars=np.zeros((n_pars, batch_size)))
             _CACHE[key] = ta
     return key, ta
 
 
-def _integrator(forces, tol, batch_size):
+def _integrator(forces, tol, batch_size, bodies=2):
     """A private copy of the cached integrator for the calling thread."""
-    key, ta = _template(forces, tol, batch_size)
+    key, ta = _template(forces, tol, batch_size, bodies)
     mine = getattr(_LOCAL, "integrators", None)
     if mine is None:
         mine = _LOCAL.integrators = {}
@@ -254,45 +259,74 @@ def _pars(forces, batch_size):
     return np.repeat(np.array(values, dtype=float)[:, None], batch_size, axis=1)
 
 
+#: The last phase of every lane ends this long after the last output time [s], whatever the
+#: other lanes of its batch need, so that a sample's steps never depend on its batch-mates.
+_TAIL_S = 1.0
+
+
+def _phase_grid(start, requested, end):
+    """heyoka grids (width, bs) for one phase: lane j starts at its current time ``start[j]``
+    (heyoka's rule), visits its ``requested[j]`` times (increasing, in [start, end)) and pads
+    strictly increasing points up to exactly ``end[j]``. Returns the grid and, per lane, the grid
+    index of each requested time."""
+    bs = len(requested)
+    inner = [req[req > start[j]] for j, req in enumerate(requested)]
+    width = max(len(x) for x in inner) + 2
+    grid = np.empty((width, bs))
+    index = []
+    for j in range(bs):
+        k = len(inner[j])
+        grid[0, j] = start[j]
+        grid[1:k + 1, j] = inner[j]
+        prev = inner[j][-1] if k else start[j]
+        grid[k + 1:, j] = np.linspace(prev, end[j], width - k)[1:]
+        n_at_start = len(requested[j]) - k
+        index.append(np.concatenate([np.zeros(n_at_start, dtype=int), np.arange(1, k + 1)]))
+    return grid, index
+
+
 def _run_chunk(forces, tol, y0, t2, dv2_rtn, t_out):
     """Propagate one batch (lanes = samples): returns states (T, 12, bs) and an ok mask (bs,)."""
     import heyoka as hy
 
     bs = y0.shape[1]
     ta = _integrator(forces, tol, bs)
+    y0 = y0.copy()
+    # A burn at t = 0 is applied to the initial state (after the deployer impulse was computed).
+    at_zero = t2 == 0.0
+    if np.any(at_zero):
+        dv0 = rtn_to_inertial(dv2_rtn, y0[0:3], y0[3:6])
+        y0[3:6] = np.where(at_zero, y0[3:6] + dv0, y0[3:6])
+    t_last = t_out[-1]
+    burn = (t2 > 0.0) & (t2 <= t_last)
+    end1 = np.where(burn, t2, t_last)
+    ok = np.ones(bs, dtype=bool)
+    out = np.empty((t_out.size, 12, bs))
+
     ta.set_time(np.zeros(bs))
     ta.state[:] = y0
     if forces.drag:
         ta.pars[:] = _pars(forces, bs)
-    t_last = t_out[-1]
-    burn = t2 <= t_last
-    t_stop1 = np.minimum(t2, t_last)
-    ok = np.ones(bs, dtype=bool)
-
-    co1 = ta.propagate_until(t_stop1, c_output=True)[0]
+    # Phase 1: outputs strictly before the burn (or before the last output time), ending exactly
+    # at the burn (or at the last output time).
+    counts = (t_out[:, None] < end1[None, :]).sum(axis=0)
+    grid, index = _phase_grid(np.zeros(bs), [t_out[:c] for c in counts], end1)
+    states = ta.propagate_grid(grid)[1]
     ok &= np.array([res[0] == hy.taylor_outcome.time_limit for res in ta.propagate_res])
+    for j in range(bs):
+        out[:counts[j], :, j] = states[index[j], :, j]
     state = np.array(ta.state)
     rc, vc = state[0:3], state[3:6]
     dv = rtn_to_inertial(dv2_rtn, rc, vc)
     state[3:6] = np.where(burn, vc + dv, vc)
-    after_burn = state.copy()
     ta.state[:] = state
-    co2 = ta.propagate_until(np.full(bs, t_last), c_output=True)[0]
+    # Phase 2: the remaining outputs (a time equal to t2 gets the state just after the burn),
+    # every lane ending at the same time after the last output.
+    grid, index = _phase_grid(end1, [t_out[c:] for c in counts], np.full(bs, t_last + _TAIL_S))
+    states = ta.propagate_grid(grid)[1]
     ok &= np.array([res[0] == hy.taylor_outcome.time_limit for res in ta.propagate_res])
-
-    grid = np.broadcast_to(t_out[:, None], (t_out.size, bs))
-    before = grid < t2[None, :]
-    out = np.empty((t_out.size, 12, bs))
-    if co1 is not None:
-        out[:] = co1(np.minimum(grid, t_stop1[None, :]))
-    if co2 is not None:
-        late = co2(np.maximum(grid, t_stop1[None, :]))
-        out = np.where(before[:, None, :], out, late)
-    # Exactly at the burn (or where a phase had zero length): the state just after the burn.
-    at_burn = (grid == t_stop1[None, :]) & ~before
-    out = np.where(at_burn[:, None, :], after_burn[None, :, :], out)
-    exact_start = grid == 0.0
-    out = np.where(exact_start[:, None, :] & before[:, None, :], y0[None, :, :], out)
+    for j in range(bs):
+        out[counts[j]:, :, j] = states[index[j], :, j]
     ok &= np.all(np.isfinite(out), axis=(0, 1))
     return out, ok
 
@@ -302,7 +336,8 @@ def _default_threads():
 
 
 def propagate_release(r0_carrier_m, v0_carrier_m_s, dv1_rtn_m_s, t2_s, dv2_carrier_rtn_m_s,
-                      t_out_s, forces=ForceModel(), *, tol=DEFAULT_TOL, threads=None, batch_size=4):
+                      t_out_s, forces=ForceModel(), *, du2_rad=None, u2_kind="mean", tol=DEFAULT_TOL,
+                      threads=None, batch_size=4):
     """Both bodies from the release. At t = 0 the deployed satellite starts at the carrier's state
     plus ``dv1_rtn_m_s`` applied in the carrier's RTN frame at t = 0; the carrier is unchanged at
     t = 0. At t = ``t2_s`` (per sample) the CARRIER receives ``dv2_carrier_rtn_m_s`` [m/s] in its
@@ -317,7 +352,24 @@ def propagate_release(r0_carrier_m, v0_carrier_m_s, dv1_rtn_m_s, t2_s, dv2_carri
     ``status`` attribute ``(...)``: samples that fail are NaN with a code of
     :mod:`safesep.status`, never an exception. ``threads`` (default: up to 2) run batches of
     ``batch_size`` lanes in parallel; results do not depend on either.
+
+    Burn 2 by argument of latitude: pass ``t2_s=None`` and ``du2_rad`` (e.g. k pi): the burn is
+    at the time the carrier's ``u2_kind`` ("mean", the SPEC's rule, or "osculating") argument of
+    latitude has advanced by ``du2_rad`` from t = 0 (:func:`find_time_of_argument_of_latitude`);
+    the times used are in the result's ``t2_s`` attribute.
     """
+    if t2_s is None:
+        if du2_rad is None:
+            raise InputError("du2_rad", None, "rad", "given when t2_s is None (burn 2 by argument of latitude)")
+        t2_s, st2 = find_time_of_argument_of_latitude(r0_carrier_m, v0_carrier_m_s, du2_rad, forces,
+                                                      kind=u2_kind, tol=tol, threads=threads,
+                                                      batch_size=batch_size)
+        result = propagate_release(r0_carrier_m, v0_carrier_m_s, dv1_rtn_m_s, np.where(st2 == 0, t2_s, -1.0),
+                                   dv2_carrier_rtn_m_s, t_out_s, forces, tol=tol, threads=threads,
+                                   batch_size=batch_size)
+        result.status = np.where(st2 == status.OK, result.status, st2).astype(np.uint8)
+        result.t2_s = t2_s
+        return result
     if not isinstance(forces, ForceModel):
         raise InputError("forces", type(forces).__name__, "-", "a safesep.propagation.ForceModel")
     t_out = np.atleast_1d(np.asarray(t_out_s, dtype=float))
@@ -393,4 +445,136 @@ def propagate_release(r0_carrier_m, v0_carrier_m_s, dv1_rtn_m_s, t2_s, dv2_carri
 
     result = _Release(part(0), part(3), part(6), part(9))
     result.status = st.reshape(shape)
+    result.t2_s = t2.reshape(shape)
     return result
+
+
+# ----------------------------------------------------------------------------------------
+# Burn 2 by argument of latitude: event detection on the carrier's dense output.
+
+def argument_of_latitude(r_m, v_m_s, kind="mean", j2=None):
+    """Argument of latitude [rad] in [0, 2 pi) of ECI states ``(3, ...)``: ``kind="mean"`` is
+    argp + M of the mean elements (:mod:`safesep.meanelements`, with ``j2``, default J2);
+    ``kind="osculating"`` is the angle of the position from the ascending node (argp + true
+    anomaly of the osculating orbit).
+
+    >>> import numpy as np
+    >>> round(float(np.degrees(argument_of_latitude(np.array([0.0, 0.0, 7e6]), np.array([0.0, -7500.0, 0.0]),
+    ...                                             "osculating"))), 9)
+    90.0
+    """
+    r = np.asarray(r_m, dtype=float)
+    v = np.asarray(v_m_s, dtype=float)
+    if kind == "mean":
+        from .constants import J2_EARTH
+
+        kep = mean_elements_from_cartesian(r, v, J2_EARTH if j2 is None else j2)
+        return (kep[4] + kep[5]) % (2.0 * np.pi)
+    if kind != "osculating":
+        raise InputError("kind", kind, "-", "'mean' or 'osculating'")
+    h = np.cross(r, v, axis=0)
+    h = h / np.sqrt(np.sum(h * h, axis=0))
+    node = np.stack([-h[1], h[0], np.zeros_like(h[0])])
+    nn = np.sqrt(node[0] ** 2 + node[1] ** 2)
+    node = np.where(nn > 1e-12, node / np.where(nn > 1e-12, nn, 1.0), np.array([1.0, 0.0, 0.0]).reshape((3,) + (1,) * (r.ndim - 1)))
+    m = np.cross(h, node, axis=0)
+    return np.arctan2(np.sum(r * m, axis=0), np.sum(r * node, axis=0)) % (2.0 * np.pi)
+
+
+def _carrier_until(forces, tol, t0, y0, t1):
+    """Carrier-only batch from (t0, y0) (per lane) to t1: state (6, bs) and an ok mask."""
+    import heyoka as hy
+
+    bs = y0.shape[1]
+    ta = _integrator(forces, tol, bs, bodies=1)
+    ta.set_time(t0)
+    ta.state[:] = y0
+    if forces.drag:
+        ta.pars[:] = _pars(forces, bs)
+    ta.propagate_until(t1)
+    ok = np.array([res[0] == hy.taylor_outcome.time_limit for res in ta.propagate_res])
+    return np.array(ta.state), ok
+
+
+def find_time_of_argument_of_latitude(r0_carrier_m, v0_carrier_m_s, delta_u_rad, forces=ForceModel(), *,
+                                      kind="mean", tol=DEFAULT_TOL, threads=None, batch_size=4,
+                                      time_tol_s=1e-6, block=256):
+    """Time [s] at which the carrier, free from t = 0 (state ``(3, ...)``), has advanced its
+    argument of latitude by ``delta_u_rad`` (``(...)``, > 0, e.g. k pi for burn 2): the root of
+    u(t) - u(0) - delta_u found by Newton iteration on the integrator's dense output (Taylor
+    polynomials, accurate to the integration tolerance), to ``time_tol_s``.
+
+    ``kind="mean"`` (default, the SPEC's rule for burn 2) uses the MEAN argument of latitude of
+    :func:`argument_of_latitude`, ``"osculating"`` the osculating one. Under J2 the mean u does
+    not advance at n: the first guess is delta_u / (dargp/dt + dM/dt) from the J2 secular rates.
+    Mean elements use J2 only, also with J3..J6 in the force model; J2 = 0 for a point mass.
+    Returns ``(t_s, status)``, each ``(...)``; failures are NaN and ``status.BAD_BURN_TIME``.
+    """
+    from .constants import J2_EARTH
+
+    if kind not in ("mean", "osculating"):
+        raise InputError("kind", kind, "-", "'mean' or 'osculating'")
+    r0 = np.asarray(r0_carrier_m, dtype=float)
+    v0 = np.asarray(v0_carrier_m_s, dtype=float)
+    du = np.asarray(delta_u_rad, dtype=float)
+    shape = np.broadcast_shapes(r0.shape[1:], v0.shape[1:], du.shape)
+    n = int(np.prod(shape, dtype=np.int64))
+    lead = lambda a: a.reshape((3,) + (1,) * (len(shape) - (a.ndim - 1)) + a.shape[1:])  # noqa: E731
+    r0 = np.broadcast_to(lead(r0), (3,) + shape).reshape(3, n)
+    v0 = np.broadcast_to(lead(v0), (3,) + shape).reshape(3, n)
+    du = np.broadcast_to(du, shape).reshape(n)
+    j2 = J2_EARTH if forces.zonal_degree >= 2 else 0.0
+
+    st = np.zeros(n, dtype=np.uint8)
+    finite = np.all(np.isfinite(np.concatenate([r0, v0, du[None]])), axis=0)
+    st[~finite] = status.NON_FINITE
+    st[finite & ~(du > 0.0)] = status.BAD_BURN_TIME
+    good = np.flatnonzero(st == status.OK)
+    t_found = np.full(n, np.nan)
+    if good.size:
+        kep0 = mean_elements_from_cartesian(r0[:, good], v0[:, good], j2)
+        rates = j2_secular_rates(kep0, j2)
+        rate = rates[1] + rates[2]
+        u_start = argument_of_latitude(r0[:, good], v0[:, good], kind, j2)
+        t_guess = du[good] / rate
+        t_hi = t_guess * 1.01 + 600.0  # room for drag and the osculating u's wobble
+        bs = int(batch_size)
+        chunk_starts = list(range(0, good.size, bs))
+        blocks = [chunk_starts[i:i + block] for i in range(0, len(chunk_starts), block)]
+
+        def work(starts):
+            lo, hi = starts[0], min(starts[-1] + bs, good.size)
+            lanes = [np.minimum(np.arange(s0, s0 + bs), good.size - 1) for s0 in starts]
+            time = [np.zeros(bs) for _ in starts]
+            state = [np.concatenate([r0[:, good[idx]], v0[:, good[idx]]]) for idx in lanes]
+            ok = np.ones(hi - lo, dtype=bool)
+            t = t_guess[lo:hi].copy()
+            converged = np.zeros(hi - lo, dtype=bool)
+            for _ in range(12):
+                # Move every lane from where it is to its current estimate (Newton steps are short).
+                for c, idx in enumerate(lanes):
+                    target = np.clip(t[idx - lo], 0.0, t_hi[idx])
+                    state[c], lane_ok = _carrier_until(forces, tol, time[c], state[c], target)
+                    time[c] = target
+                    ok[idx - lo] &= lane_ok
+                y = np.concatenate(state, axis=1)[:, :hi - lo]
+                u = argument_of_latitude(y[:3], y[3:], kind, j2)
+                resid = wrap_pi(u - (u_start[lo:hi] + du[good[lo:hi]]))
+                step = resid / rate[lo:hi]
+                t = t - step
+                converged = np.abs(step) < time_tol_s
+                if np.all(converged | ~ok):
+                    break
+            inside = (t >= 0.0) & (t <= t_hi[lo:hi])
+            return lo, hi, np.where(ok & converged & inside, t, np.nan)
+
+        n_threads = _default_threads() if threads is None else max(1, int(threads))
+        if n_threads == 1 or len(blocks) <= 1:
+            results = list(map(work, blocks))
+        else:
+            with ThreadPoolExecutor(max_workers=n_threads) as pool:
+                results = list(pool.map(work, blocks))
+        for lo, hi, t in results:
+            t_found[good[lo:hi]] = t
+        st[good[~np.isfinite(t_found[good])]] = status.BAD_BURN_TIME
+    return t_found.reshape(shape), st.reshape(shape)
