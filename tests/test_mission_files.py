@@ -81,7 +81,7 @@ def test_a_following_example_exists_and_is_feasible():
 # --- bad mission files: the exact messages -------------------------------------------------------
 
 CARRIER_KEYS = "name, altitude_m, inclination_deg, eccentricity, raan_deg, mass_kg, area_m2, drag_coefficient"
-TOP_KEYS = "name, carrier, deployed, deployer, constraints, aim, errors, drag, montecarlo"
+TOP_KEYS = "name, carrier, deployed, deployer, constraints, aim, errors, drag, montecarlo, dynamics"
 
 BAD_FILES = [
     ("wrong_type_number", '[carrier]\naltitude_m = "high"\n',
@@ -121,6 +121,18 @@ BAD_FILES = [
      "{path}: carrier.eccentricity = 0.05: must be in [0, 0.01)"),
     ("configuration_unknown", '[constraints]\nconfiguration = "behind"\n',
      "{path}: constraints.configuration = 'behind': must be one of 'leading' or 'following'"),
+    ("scale_height_zero", '[dynamics]\ndensity_model = "exponential"\nrho_ref_kg_m3 = 1e-12\nh_ref_m = 5e5\n'
+     'scale_height_m = 0.0\n',
+     "{path}: dynamics.scale_height_m = 0.0 m: must be in (0, 1e+06] m"),
+    ("exponential_values_missing", '[dynamics]\ndensity_model = "exponential"\nrho_ref_kg_m3 = 1e-12\n',
+     "{path}: dynamics.h_ref_m is missing: dynamics.density_model = 'exponential' needs rho_ref_kg_m3, h_ref_m "
+     "and scale_height_m (h_ref_m in m)"),
+    ("zonal_degree_one", "[dynamics]\nzonal_degree = 1\n",
+     "{path}: dynamics.zonal_degree = 1: must be 0 (point mass) or 2..6 (J2..J6)"),
+    ("zonal_degree_too_high", "[dynamics]\nzonal_degree = 8\n",
+     "{path}: dynamics.zonal_degree = 8: must be in [0, 6]"),
+    ("density_model_unknown", '[dynamics]\ndensity_model = "nrlmsise"\n',
+     "{path}: dynamics.density_model = 'nrlmsise': must be one of 'constant' or 'exponential'"),
 ]
 
 

@@ -111,6 +111,36 @@ class Drag(_Section):
     density_kg_m3: float = Field(1e-12, ge=0.0, le=1e-6, description="atmospheric density rho [kg/m^3]")
 
 
+class Dynamics(_Section):
+    """Forces of the nonlinear (numerical) propagation, :mod:`safesep.propagation`. The paper's
+    setting is the default: J2, constant density ([drag] density_kg_m3), atmosphere at rest.
+    Drag acts when [drag] enabled is true, on each body with its own B = c_D A / m."""
+
+    zonal_degree: int = Field(2, ge=0, le=6, json_schema_extra={"unit": "-"},
+                              description="gravity field: 0 point mass, 2 J2, up to 6 (J2..J6) [-]")
+    density_model: Literal["constant", "exponential"] = Field(
+        "constant", description="'constant' ([drag] density_kg_m3, the paper's) or 'exponential' "
+        "(rho_ref_kg_m3 at h_ref_m, scale_height_m)")
+    rho_ref_kg_m3: Optional[float] = Field(None, gt=0.0, le=1e-3, json_schema_extra={"unit": "kg/m^3"},
+                                           description="exponential model: density at h_ref_m [kg/m^3]")
+    h_ref_m: Optional[float] = Field(None, ge=0.0, le=2e6, json_schema_extra={"unit": "m"},
+                                     description="exponential model: reference altitude above R_E [m]")
+    scale_height_m: Optional[float] = Field(None, gt=0.0, le=1e6, json_schema_extra={"unit": "m"},
+                                            description="exponential model: density scale height [m]")
+    rotating_atmosphere: bool = Field(False, description="atmosphere co-rotating with the Earth (omega_E about z)")
+
+    @model_validator(mode="after")
+    def _complete(self):
+        if self.zonal_degree == 1:
+            raise ValueError("dynamics.zonal_degree = 1: must be 0 (point mass) or 2..6 (J2..J6)")
+        if self.density_model == "exponential":
+            for name, unit in (("rho_ref_kg_m3", "kg/m^3"), ("h_ref_m", "m"), ("scale_height_m", "m")):
+                if getattr(self, name) is None:
+                    raise ValueError(f"dynamics.{name} is missing: dynamics.density_model = 'exponential' "
+                                     f"needs rho_ref_kg_m3, h_ref_m and scale_height_m ({name} in {unit})")
+        return self
+
+
 class MonteCarlo(_Section):
     """Monte Carlo settings."""
 
@@ -137,6 +167,7 @@ class Mission(_Section):
     errors: Errors = Errors()
     drag: Drag = Drag()
     montecarlo: MonteCarlo = MonteCarlo()
+    dynamics: Dynamics = Dynamics()
 
     def replace(self, **sections):
         """Copy with some values changed: ``m.replace(montecarlo={"p_m_s": 0.0})``."""

@@ -56,6 +56,9 @@ __all__ = [
     "specific_energy",
     "argument_of_latitude",
     "find_time_of_argument_of_latitude",
+    "force_model",
+    "carrier_mean_elements",
+    "carrier_initial_state",
     "MAX_ZONAL_DEGREE",
 ]
 
@@ -578,3 +581,59 @@ def find_time_of_argument_of_latitude(r0_carrier_m, v0_carrier_m_s, delta_u_rad,
             t_found[good[lo:hi]] = t
         st[good[~np.isfinite(t_found[good])]] = status.BAD_BURN_TIME
     return t_found.reshape(shape), st.reshape(shape)
+
+
+# ----------------------------------------------------------------------------------------
+# From a mission file.
+
+def force_model(mission, drag=None, zonal_degree=None):
+    """The :class:`ForceModel` of a mission: [dynamics] (gravity, density model, rotation),
+    [drag] (on/off, constant density) and each body's B = c_D A / m. ``drag`` and
+    ``zonal_degree`` override the mission's (e.g. ``--forces j2``).
+
+    >>> from safesep.mission import default_mission
+    >>> f = force_model(default_mission())
+    >>> f.zonal_degree, f.drag, f.rho_ref_kg_m3, f.scale_height_m, round(f.b_deployed_m2_kg - f.b_carrier_m2_kg, 4)
+    (2, True, 1e-12, inf, 0.0151)
+    """
+    from .drag import ballistic_drag_coefficient
+
+    dyn = mission.dynamics
+    c, d = mission.carrier, mission.deployed
+    exponential = dyn.density_model == "exponential"
+    return ForceModel(
+        zonal_degree=dyn.zonal_degree if zonal_degree is None else int(zonal_degree),
+        drag=mission.drag.enabled if drag is None else bool(drag),
+        rho_ref_kg_m3=dyn.rho_ref_kg_m3 if exponential else mission.drag.density_kg_m3,
+        h_ref_m=dyn.h_ref_m if exponential else ForceModel.h_ref_m,
+        scale_height_m=dyn.scale_height_m if exponential else math.inf,
+        rotating_atmosphere=dyn.rotating_atmosphere,
+        b_carrier_m2_kg=ballistic_drag_coefficient(c.drag_coefficient, c.area_m2, c.mass_kg),
+        b_deployed_m2_kg=ballistic_drag_coefficient(d.drag_coefficient, d.area_m2, d.mass_kg),
+    )
+
+
+def carrier_mean_elements(mission):
+    """The carrier's MEAN elements at the release ``(6,)``: a = R_E + altitude, e, i, RAAN,
+    argp = 0 and M = u1 (so the mean argument of latitude is u1)."""
+    c = mission.carrier
+    return np.array([R_EARTH_M + c.altitude_m, c.eccentricity, math.radians(c.inclination_deg),
+                     math.radians(c.raan_deg), 0.0, math.radians(mission.deployer.u1_deg)])
+
+
+def carrier_initial_state(mission, forces=None):
+    """ECI position [m] and velocity [m/s] ``(3,)`` of the carrier at the release: the osculating
+    state whose mean elements (J2 map of :mod:`safesep.meanelements`; Keplerian for a point
+    mass) are :func:`carrier_mean_elements`.
+
+    >>> from safesep.mission import default_mission
+    >>> r0, v0 = carrier_initial_state(default_mission())
+    >>> round(float(np.degrees(argument_of_latitude(r0, v0))), 9)
+    88.0
+    """
+    from .constants import J2_EARTH
+    from .meanelements import cartesian_from_mean_elements
+
+    forces = force_model(mission) if forces is None else forces
+    j2 = J2_EARTH if forces.zonal_degree >= 2 else 0.0
+    return cartesian_from_mean_elements(carrier_mean_elements(mission), j2)
