@@ -141,3 +141,19 @@ def test_input_errors_name_the_field():
     r0, v0 = carrier_state()
     with pytest.raises(InputError, match=r"^t_out_s = 10 s: must be a non-empty 1-D array"):
         propagate_release(r0, v0, np.zeros(3), 0.0, np.zeros(3), np.array([10.0, 5.0]), ForceModel())
+
+
+def test_per_sample_ballistic_coefficients_override_the_force_model():
+    """A batch with dispersed B gives, sample by sample, the run with that B in the ForceModel."""
+    r0, v0 = carrier_state()
+    b_d = np.array([0.01, 0.023, 0.04])
+    t_out = np.array([0.0, 20000.0])
+    f = ForceModel(drag=True, b_carrier_m2_kg=0.0079)
+    res = propagate_release(r0, v0, np.array([0.0, -0.1, 0.0]), 5000.0, np.array([0.0, 0.1, 0.0]), t_out, f,
+                            b_deployed_m2_kg=b_d)
+    for j, b in enumerate(b_d):
+        one = propagate_release(r0, v0, np.array([0.0, -0.1, 0.0]), 5000.0, np.array([0.0, 0.1, 0.0]), t_out,
+                                ForceModel(drag=True, b_carrier_m2_kg=0.0079, b_deployed_m2_kg=b))
+        assert np.array_equal(res.r_deployed_m[:, j], one.r_deployed_m)
+    with pytest.raises(InputError, match=r"^b_deployed_m2_kg = -0.01 m\^2/kg: must be >= 0"):
+        propagate_release(r0, v0, np.zeros(3), 1.0, np.zeros(3), t_out, f, b_deployed_m2_kg=-0.01)

@@ -255,11 +255,17 @@ def _integrator(forces, tol, batch_size, bodies=2):
     return mine[key]
 
 
-def _pars(forces, batch_size):
+def _pars(forces, batch_size, b_carrier=None, b_deployed=None):
+    """Runtime parameters (len(_PARS), bs); per-lane ballistic coefficients override the model's."""
     inv_h = 1.0 / forces.scale_height_m if forces.exponential else 0.0
     values = (forces.b_carrier_m2_kg, forces.b_deployed_m2_kg, forces.rho_ref_kg_m3, forces.h_ref_m, inv_h,
               forces.omega_atmosphere_rad_s)
-    return np.repeat(np.array(values, dtype=float)[:, None], batch_size, axis=1)
+    pars = np.repeat(np.array(values, dtype=float)[:, None], batch_size, axis=1)
+    if b_carrier is not None:
+        pars[0] = b_carrier
+    if b_deployed is not None:
+        pars[1] = b_deployed
+    return pars
 
 
 #: The last phase of every lane ends this long after the last output time [s], whatever the
@@ -288,7 +294,7 @@ def _phase_grid(start, requested, end):
     return grid, index
 
 
-def _run_chunk(forces, tol, y0, t2, dv2_rtn, t_out):
+def _run_chunk(forces, tol, y0, t2, dv2_rtn, t_out, b_lanes):
     """Propagate one batch (lanes = samples): returns states (T, 12, bs) and an ok mask (bs,)."""
     import heyoka as hy
 
@@ -309,7 +315,7 @@ def _run_chunk(forces, tol, y0, t2, dv2_rtn, t_out):
     ta.set_time(np.zeros(bs))
     ta.state[:] = y0
     if forces.drag:
-        ta.pars[:] = _pars(forces, bs)
+        ta.pars[:] = _pars(forces, bs, *b_lanes)
     # Phase 1: outputs strictly before the burn (or before the last output time), ending exactly
     # at the burn (or at the last output time).
     counts = (t_out[:, None] < end1[None, :]).sum(axis=0)
@@ -339,8 +345,8 @@ def _default_threads():
 
 
 def propagate_release(r0_carrier_m, v0_carrier_m_s, dv1_rtn_m_s, t2_s, dv2_carrier_rtn_m_s,
-                      t_out_s, forces=ForceModel(), *, du2_rad=None, u2_kind="mean", tol=DEFAULT_TOL,
-                      threads=None, batch_size=4):
+                      t_out_s, forces=ForceModel(), *, du2_rad=None, u2_kind="mean",
+                      b_carrier_m2_kg=None, b_deployed_m2_kg=None, tol=DEFAULT_TOL, threads=None, batch_size=4):
     """Both bodies from the release. At t = 0 the deployed satellite starts at the carrier's state
     plus ``dv1_rtn_m_s`` applied in the carrier's RTN frame at t = 0; the carrier is unchanged at
     t = 0. At t = ``t2_s`` (per sample) the CARRIER receives ``dv2_carrier_rtn_m_s`` [m/s] in its
@@ -360,15 +366,19 @@ def propagate_release(r0_carrier_m, v0_carrier_m_s, dv1_rtn_m_s, t2_s, dv2_carri
     at the time the carrier's ``u2_kind`` ("mean", the SPEC's rule, or "osculating") argument of
     latitude has advanced by ``du2_rad`` from t = 0 (:func:`find_time_of_argument_of_latitude`);
     the times used are in the result's ``t2_s`` attribute.
+
+    ``b_carrier_m2_kg``, ``b_deployed_m2_kg``: optional per-sample ballistic coefficients
+    ``(...)`` [m^2/kg] (dispersed dB) in place of the force model's (used when ``forces.drag``).
     """
     if t2_s is None:
         if du2_rad is None:
             raise InputError("du2_rad", None, "rad", "given when t2_s is None (burn 2 by argument of latitude)")
         t2_s, st2 = find_time_of_argument_of_latitude(r0_carrier_m, v0_carrier_m_s, du2_rad, forces,
-                                                      kind=u2_kind, tol=tol, threads=threads,
-                                                      batch_size=batch_size)
+                                                      kind=u2_kind, b_carrier_m2_kg=b_carrier_m2_kg, tol=tol,
+                                                      threads=threads, batch_size=batch_size)
         result = propagate_release(r0_carrier_m, v0_carrier_m_s, dv1_rtn_m_s, np.where(st2 == 0, t2_s, -1.0),
-                                   dv2_carrier_rtn_m_s, t_out_s, forces, tol=tol, threads=threads,
+                                   dv2_carrier_rtn_m_s, t_out_s, forces, b_carrier_m2_kg=b_carrier_m2_kg,
+                                   b_deployed_m2_kg=b_deployed_m2_kg, tol=tol, threads=threads,
                                    batch_size=batch_size)
         result.status = np.where(st2 == status.OK, result.status, st2).astype(np.uint8)
         result.t2_s = t2_s
@@ -389,17 +399,26 @@ def propagate_release(r0_carrier_m, v0_carrier_m_s, dv1_rtn_m_s, t2_s, dv2_carri
                       ("dv2_carrier_rtn_m_s", dv2)):
         if arr.ndim < 1 or arr.shape[0] != 3:
             raise InputError(name, arr.shape[0] if arr.ndim else arr, "-", "an array of shape (3, ...)")
-    shape = np.broadcast_shapes(r0.shape[1:], v0.shape[1:], dv1.shape[1:], dv2.shape[1:], t2.shape)
+    b_shapes = [np.shape(b) for b in (b_carrier_m2_kg, b_deployed_m2_kg) if b is not None]
+    shape = np.broadcast_shapes(r0.shape[1:], v0.shape[1:], dv1.shape[1:], dv2.shape[1:], t2.shape, *b_shapes)
     n = int(np.prod(shape, dtype=np.int64))
+
     def flat(a):
         lead = (1,) * (len(shape) - (a.ndim - 1))  # trailing sample axes broadcast, numpy-style
         return np.broadcast_to(a.reshape((3,) + lead + a.shape[1:]), (3,) + shape).reshape(3, n)
 
     r0, v0, dv1, dv2 = (flat(a) for a in (r0, v0, dv1, dv2))
     t2 = np.broadcast_to(t2, shape).reshape(n)
+    b_given = [b is not None for b in (b_carrier_m2_kg, b_deployed_m2_kg)]
+    b_arr = [np.broadcast_to(np.asarray(b, dtype=float), shape).reshape(n) if b is not None else np.zeros(n)
+             for b in (b_carrier_m2_kg, b_deployed_m2_kg)]
 
     st = np.zeros(n, dtype=np.uint8)
-    finite = np.all(np.isfinite(np.concatenate([r0, v0, dv1, dv2, t2[None]])), axis=0)
+    finite = np.all(np.isfinite(np.concatenate([r0, v0, dv1, dv2, t2[None], b_arr[0][None], b_arr[1][None]])),
+                    axis=0)
+    for name, b in zip(("b_carrier_m2_kg", "b_deployed_m2_kg"), b_arr):
+        if np.any(b < 0.0):
+            raise InputError(name, b[b < 0.0][0], "m^2/kg", ">= 0")
     st[~finite] = status.NON_FINITE
     st[finite & (t2 < 0.0)] = status.BAD_BURN_TIME
     rn = np.sqrt(np.sum(np.where(finite, r0, 0.0) ** 2, axis=0))
@@ -418,7 +437,9 @@ def propagate_release(r0_carrier_m, v0_carrier_m_s, dv1_rtn_m_s, t2_s, dv2_carri
     def work(start):
         idx = np.arange(start, start + bs)
         idx = np.minimum(idx, good.size - 1)  # pad the last batch with copies of its last sample
-        states, ok = _run_chunk(forces, tol, y0[:, idx], t2[good[idx]], dv2[:, good[idx]], t_out)
+        lanes = good[idx]
+        b_lanes = tuple(b[lanes] if given else None for b, given in zip(b_arr, b_given))
+        states, ok = _run_chunk(forces, tol, y0[:, idx], t2[lanes], dv2[:, lanes], t_out, b_lanes)
         return start, states, ok
 
     n_threads = _default_threads() if threads is None else max(1, int(threads))
@@ -484,7 +505,7 @@ def argument_of_latitude(r_m, v_m_s, kind="mean", j2=None):
     return np.arctan2(np.sum(r * m, axis=0), np.sum(r * node, axis=0)) % (2.0 * np.pi)
 
 
-def _carrier_until(forces, tol, t0, y0, t1):
+def _carrier_until(forces, tol, t0, y0, t1, b_carrier=None):
     """Carrier-only batch from (t0, y0) (per lane) to t1: state (6, bs) and an ok mask."""
     import heyoka as hy
 
@@ -493,15 +514,15 @@ def _carrier_until(forces, tol, t0, y0, t1):
     ta.set_time(t0)
     ta.state[:] = y0
     if forces.drag:
-        ta.pars[:] = _pars(forces, bs)
+        ta.pars[:] = _pars(forces, bs, b_carrier)
     ta.propagate_until(t1)
     ok = np.array([res[0] == hy.taylor_outcome.time_limit for res in ta.propagate_res])
     return np.array(ta.state), ok
 
 
 def find_time_of_argument_of_latitude(r0_carrier_m, v0_carrier_m_s, delta_u_rad, forces=ForceModel(), *,
-                                      kind="mean", tol=DEFAULT_TOL, threads=None, batch_size=4,
-                                      time_tol_s=1e-6, block=256):
+                                      kind="mean", b_carrier_m2_kg=None, tol=DEFAULT_TOL, threads=None,
+                                      batch_size=4, time_tol_s=1e-6, block=256):
     """Time [s] at which the carrier, free from t = 0 (state ``(3, ...)``), has advanced its
     argument of latitude by ``delta_u_rad`` (``(...)``, > 0, e.g. k pi for burn 2): the root of
     u(t) - u(0) - delta_u found by Newton iteration on the integrator's dense output (Taylor
@@ -511,6 +532,7 @@ def find_time_of_argument_of_latitude(r0_carrier_m, v0_carrier_m_s, delta_u_rad,
     :func:`argument_of_latitude`, ``"osculating"`` the osculating one. Under J2 the mean u does
     not advance at n: the first guess is delta_u / (dargp/dt + dM/dt) from the J2 secular rates.
     Mean elements use J2 only, also with J3..J6 in the force model; J2 = 0 for a point mass.
+    ``b_carrier_m2_kg`` (optional, ``(...)``) is the carrier's per-sample ballistic coefficient.
     Returns ``(t_s, status)``, each ``(...)``; failures are NaN and ``status.BAD_BURN_TIME``.
     """
     from .constants import J2_EARTH
@@ -520,12 +542,15 @@ def find_time_of_argument_of_latitude(r0_carrier_m, v0_carrier_m_s, delta_u_rad,
     r0 = np.asarray(r0_carrier_m, dtype=float)
     v0 = np.asarray(v0_carrier_m_s, dtype=float)
     du = np.asarray(delta_u_rad, dtype=float)
-    shape = np.broadcast_shapes(r0.shape[1:], v0.shape[1:], du.shape)
+    shape = np.broadcast_shapes(r0.shape[1:], v0.shape[1:], du.shape,
+                                np.shape(b_carrier_m2_kg) if b_carrier_m2_kg is not None else ())
     n = int(np.prod(shape, dtype=np.int64))
     lead = lambda a: a.reshape((3,) + (1,) * (len(shape) - (a.ndim - 1)) + a.shape[1:])  # noqa: E731
     r0 = np.broadcast_to(lead(r0), (3,) + shape).reshape(3, n)
     v0 = np.broadcast_to(lead(v0), (3,) + shape).reshape(3, n)
     du = np.broadcast_to(du, shape).reshape(n)
+    b_c = None if b_carrier_m2_kg is None else np.broadcast_to(np.asarray(b_carrier_m2_kg, dtype=float),
+                                                                 shape).reshape(n)
     j2 = J2_EARTH if forces.zonal_degree >= 2 else 0.0
 
     st = np.zeros(n, dtype=np.uint8)
@@ -557,7 +582,8 @@ def find_time_of_argument_of_latitude(r0_carrier_m, v0_carrier_m_s, delta_u_rad,
                 # Move every lane from where it is to its current estimate (Newton steps are short).
                 for c, idx in enumerate(lanes):
                     target = np.clip(t[idx - lo], 0.0, t_hi[idx])
-                    state[c], lane_ok = _carrier_until(forces, tol, time[c], state[c], target)
+                    b_lane = None if b_c is None else b_c[good[idx]]
+                    state[c], lane_ok = _carrier_until(forces, tol, time[c], state[c], target, b_lane)
                     time[c] = target
                     ok[idx - lo] &= lane_ok
                 y = np.concatenate(state, axis=1)[:, :hi - lo]
