@@ -139,7 +139,7 @@ def test_input_errors_name_the_field():
     with pytest.raises(InputError, match=r"^forces.b_deployed_m2_kg = -1 m\^2/kg: must be in \[0, 100\]"):
         ForceModel(b_deployed_m2_kg=-1.0)
     r0, v0 = carrier_state()
-    with pytest.raises(InputError, match=r"^t_out_s = 10 s: must be a non-empty 1-D array"):
+    with pytest.raises(InputError, match=r"^t_out_s = 10 s: must be a non-empty array \(T,\) or \(..., T\) of times"):
         propagate_release(r0, v0, np.zeros(3), 0.0, np.zeros(3), np.array([10.0, 5.0]), ForceModel())
 
 
@@ -157,3 +157,20 @@ def test_per_sample_ballistic_coefficients_override_the_force_model():
         assert np.array_equal(res.r_deployed_m[:, j], one.r_deployed_m)
     with pytest.raises(InputError, match=r"^b_deployed_m2_kg = -0.01 m\^2/kg: must be >= 0"):
         propagate_release(r0, v0, np.zeros(3), 1.0, np.zeros(3), t_out, f, b_deployed_m2_kg=-0.01)
+
+
+def test_output_times_per_sample_give_the_shared_grid_results():
+    """Per-sample output times (E2 = t2, E24 = t2 + 24 h): each sample's states equal those of a
+    run with that sample's times as the shared grid."""
+    r0, v0 = carrier_state()
+    t2 = np.array([8000.0, 8600.0])
+    t_out = np.stack([t2, t2 + 86400.0], axis=-1)
+    dv1, dv2 = np.array([-1.3, -0.16, 0.44]), np.array([1.3, -0.16, 0.0])
+    res = propagate_release(r0, v0, dv1, t2, dv2, t_out, ForceModel())
+    assert res.r_carrier_m.shape == (3, 2, 2)
+    for j in range(2):
+        one = propagate_release(r0, v0, dv1, t2[j], dv2, t_out[j], ForceModel())
+        assert np.array_equal(res.r_deployed_m[:, j], one.r_deployed_m)
+        assert np.array_equal(res.v_carrier_m_s[:, j], one.v_carrier_m_s)
+    res = propagate_release(r0, v0, dv1, t2, dv2, np.array([[np.nan, 1.0], [0.0, 1.0]]), ForceModel())
+    assert res.status.tolist() == [status.NON_FINITE, status.OK]

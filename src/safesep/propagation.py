@@ -295,7 +295,8 @@ def _phase_grid(start, requested, end):
 
 
 def _run_chunk(forces, tol, y0, t2, dv2_rtn, t_out, b_lanes):
-    """Propagate one batch (lanes = samples): returns states (T, 12, bs) and an ok mask (bs,)."""
+    """Propagate one batch (lanes = samples; ``t_out`` is (bs, T)): returns states (T, 12, bs) and an
+    ok mask (bs,)."""
     import heyoka as hy
 
     bs = y0.shape[1]
@@ -306,11 +307,12 @@ def _run_chunk(forces, tol, y0, t2, dv2_rtn, t_out, b_lanes):
     if np.any(at_zero):
         dv0 = rtn_to_inertial(dv2_rtn, y0[0:3], y0[3:6])
         y0[3:6] = np.where(at_zero, y0[3:6] + dv0, y0[3:6])
-    t_last = t_out[-1]
+    n_out = t_out.shape[1]
+    t_last = t_out[:, -1]
     burn = (t2 > 0.0) & (t2 <= t_last)
     end1 = np.where(burn, t2, t_last)
     ok = np.ones(bs, dtype=bool)
-    out = np.empty((t_out.size, 12, bs))
+    out = np.empty((n_out, 12, bs))
 
     ta.set_time(np.zeros(bs))
     ta.state[:] = y0
@@ -318,8 +320,8 @@ def _run_chunk(forces, tol, y0, t2, dv2_rtn, t_out, b_lanes):
         ta.pars[:] = _pars(forces, bs, *b_lanes)
     # Phase 1: outputs strictly before the burn (or before the last output time), ending exactly
     # at the burn (or at the last output time).
-    counts = (t_out[:, None] < end1[None, :]).sum(axis=0)
-    grid, index = _phase_grid(np.zeros(bs), [t_out[:c] for c in counts], end1)
+    counts = (t_out < end1[:, None]).sum(axis=1)
+    grid, index = _phase_grid(np.zeros(bs), [t_out[j, :c] for j, c in enumerate(counts)], end1)
     states = ta.propagate_grid(grid)[1]
     ok &= np.array([res[0] == hy.taylor_outcome.time_limit for res in ta.propagate_res])
     for j in range(bs):
@@ -331,7 +333,7 @@ def _run_chunk(forces, tol, y0, t2, dv2_rtn, t_out, b_lanes):
     ta.state[:] = state
     # Phase 2: the remaining outputs (a time equal to t2 gets the state just after the burn),
     # every lane ending at the same time after the last output.
-    grid, index = _phase_grid(end1, [t_out[c:] for c in counts], np.full(bs, t_last + _TAIL_S))
+    grid, index = _phase_grid(end1, [t_out[j, c:] for j, c in enumerate(counts)], t_last + _TAIL_S)
     states = ta.propagate_grid(grid)[1]
     ok &= np.array([res[0] == hy.taylor_outcome.time_limit for res in ta.propagate_res])
     for j in range(bs):
@@ -356,7 +358,8 @@ def propagate_release(r0_carrier_m, v0_carrier_m_s, dv1_rtn_m_s, t2_s, dv2_carri
 
     ``r0_carrier_m``, ``v0_carrier_m_s``, ``dv1_rtn_m_s``, ``dv2_carrier_rtn_m_s``: ``(3, ...)``;
     ``t2_s``: ``(...)`` [s]; ``t_out_s``: ``(T,)`` seconds from the release, increasing, >= 0 (a
-    time equal to t2 gives the state just AFTER the burn). Returns :class:`ReleaseStates`
+    time equal to t2 gives the state just AFTER the burn), or ``(..., T)`` times per sample (e.g.
+    E2 = t2 and E24 = t2 + 24 h; a sample with non-finite times is flagged NON_FINITE). Returns :class:`ReleaseStates`
     ``(r_carrier_m, v_carrier_m_s, r_deployed_m, v_deployed_m_s)``, each ``(3, ..., T)``, with a
     ``status`` attribute ``(...)``: samples that fail are NaN with a code of
     :mod:`safesep.status`, never an exception. ``threads`` (default: up to 2) run batches of
@@ -386,10 +389,13 @@ def propagate_release(r0_carrier_m, v0_carrier_m_s, dv1_rtn_m_s, t2_s, dv2_carri
     if not isinstance(forces, ForceModel):
         raise InputError("forces", type(forces).__name__, "-", "a safesep.propagation.ForceModel")
     t_out = np.atleast_1d(np.asarray(t_out_s, dtype=float))
-    if t_out.ndim != 1 or t_out.size == 0 or not np.all(np.isfinite(t_out)) or t_out[0] < 0.0 \
-            or np.any(np.diff(t_out) <= 0.0):
-        raise InputError("t_out_s", t_out.flat[0] if t_out.size else float("nan"), "s",
-                         "a non-empty 1-D array of finite times >= 0, strictly increasing")
+    rows = t_out.reshape(-1, t_out.shape[-1]) if t_out.size else t_out.reshape(0, 0)
+    fin = np.all(np.isfinite(rows), axis=-1)
+    bad_rows = fin & ((rows[:, 0] < 0.0) | np.any(np.diff(rows, axis=-1) <= 0.0, axis=-1))
+    if t_out.size == 0 or (t_out.ndim == 1 and not np.all(fin)) or np.any(bad_rows):
+        first = rows[bad_rows][0, 0] if np.any(bad_rows) else (t_out.flat[0] if t_out.size else float("nan"))
+        raise InputError("t_out_s", first, "s",
+                         "a non-empty array (T,) or (..., T) of times >= 0, strictly increasing")
     r0 = np.asarray(r0_carrier_m, dtype=float)
     v0 = np.asarray(v0_carrier_m_s, dtype=float)
     dv1 = np.asarray(dv1_rtn_m_s, dtype=float)
@@ -400,8 +406,11 @@ def propagate_release(r0_carrier_m, v0_carrier_m_s, dv1_rtn_m_s, t2_s, dv2_carri
         if arr.ndim < 1 or arr.shape[0] != 3:
             raise InputError(name, arr.shape[0] if arr.ndim else arr, "-", "an array of shape (3, ...)")
     b_shapes = [np.shape(b) for b in (b_carrier_m2_kg, b_deployed_m2_kg) if b is not None]
-    shape = np.broadcast_shapes(r0.shape[1:], v0.shape[1:], dv1.shape[1:], dv2.shape[1:], t2.shape, *b_shapes)
+    shape = np.broadcast_shapes(r0.shape[1:], v0.shape[1:], dv1.shape[1:], dv2.shape[1:], t2.shape,
+                                t_out.shape[:-1], *b_shapes)
     n = int(np.prod(shape, dtype=np.int64))
+    n_out = t_out.shape[-1]
+    t_rows = np.broadcast_to(t_out, shape + (n_out,)).reshape(n, n_out)
 
     def flat(a):
         lead = (1,) * (len(shape) - (a.ndim - 1))  # trailing sample axes broadcast, numpy-style
@@ -414,8 +423,8 @@ def propagate_release(r0_carrier_m, v0_carrier_m_s, dv1_rtn_m_s, t2_s, dv2_carri
              for b in (b_carrier_m2_kg, b_deployed_m2_kg)]
 
     st = np.zeros(n, dtype=np.uint8)
-    finite = np.all(np.isfinite(np.concatenate([r0, v0, dv1, dv2, t2[None], b_arr[0][None], b_arr[1][None]])),
-                    axis=0)
+    finite = np.all(np.isfinite(np.concatenate([r0, v0, dv1, dv2, t2[None], b_arr[0][None], b_arr[1][None],
+                                                t_rows.T])), axis=0)
     for name, b in zip(("b_carrier_m2_kg", "b_deployed_m2_kg"), b_arr):
         if np.any(b < 0.0):
             raise InputError(name, b[b < 0.0][0], "m^2/kg", ">= 0")
@@ -429,7 +438,7 @@ def propagate_release(r0_carrier_m, v0_carrier_m_s, dv1_rtn_m_s, t2_s, dv2_carri
     y0[0:3] = y0[6:9] = r0[:, good]
     y0[3:6] = v0[:, good]
     y0[9:12] = v0[:, good] + rtn_to_inertial(dv1[:, good], r0[:, good], v0[:, good])
-    out = np.full((t_out.size, 12, n), np.nan)
+    out = np.full((n_out, 12, n), np.nan)
 
     bs = int(batch_size)
     starts = range(0, good.size, bs)
@@ -439,7 +448,7 @@ def propagate_release(r0_carrier_m, v0_carrier_m_s, dv1_rtn_m_s, t2_s, dv2_carri
         idx = np.minimum(idx, good.size - 1)  # pad the last batch with copies of its last sample
         lanes = good[idx]
         b_lanes = tuple(b[lanes] if given else None for b, given in zip(b_arr, b_given))
-        states, ok = _run_chunk(forces, tol, y0[:, idx], t2[lanes], dv2[:, lanes], t_out, b_lanes)
+        states, ok = _run_chunk(forces, tol, y0[:, idx], t2[lanes], dv2[:, lanes], t_rows[lanes], b_lanes)
         return start, states, ok
 
     n_threads = _default_threads() if threads is None else max(1, int(threads))
@@ -465,7 +474,7 @@ def propagate_release(r0_carrier_m, v0_carrier_m_s, dv1_rtn_m_s, t2_s, dv2_carri
     out[:, :, st != status.OK] = np.nan
 
     def part(lo):
-        return np.moveaxis(out[:, lo:lo + 3], 0, -1).reshape((3,) + shape + (t_out.size,))
+        return np.moveaxis(out[:, lo:lo + 3], 0, -1).reshape((3,) + shape + (n_out,))
 
     result = _Release(part(0), part(3), part(6), part(9))
     result.status = st.reshape(shape)
