@@ -65,9 +65,10 @@ __all__ = [
 #: Highest zonal degree of the gravity model (J2..J6, :data:`safesep.constants.J_ZONAL`).
 MAX_ZONAL_DEGREE = 6
 
-#: Default relative/absolute tolerance of the Taylor integrator [-] (heyoka's default: machine
-#: epsilon would be 2.2e-16; 1e-15 keeps each body within millimetres over 33 h).
-DEFAULT_TOL = 1e-15
+#: Default tolerance of the Taylor integrator [-] (heyoka's own default is machine epsilon).
+#: Measured on dispersed BIROS/AVANTI releases (J2 + drag, 33 h) against tol = 1e-15: 21 um in
+#: each body's position, 11 um in the relative position, for 25 % less time than 1e-15.
+DEFAULT_TOL = 1e-13
 
 
 @dataclass(frozen=True)
