@@ -176,3 +176,33 @@ def test_burn_2_option_of_propagate_release_and_bad_inputs(mission):
     assert np.array_equal(res.r_carrier_m[:, 0], ref.r_carrier_m)
     with pytest.raises(Exception, match=r"^kind = 'true': must be 'mean' or 'osculating'"):
         find_time_of_argument_of_latitude(r0, v0, 1.0, forces, kind="true")
+
+
+def true_to_mean_anomaly(f, e):
+    big_e = 2.0 * np.arctan(np.sqrt((1.0 - e) / (1.0 + e)) * np.tan(f / 2.0))
+    return big_e - e * np.sin(big_e)
+
+
+def test_full_map_reproduces_an_independent_implementation_of_schaub_junkins_appendix_f():
+    """Basilisk's orbitalMotion unit test (clMeanOscMap, Schaub & Junkins App. F, mean -> osc)
+    with R_E = 300, J2 = 1e-3: a = 1000, e = 0.2, i = 0.2, raan = 0.15, argp = 0.5, f = 0.2 gives
+    a = 1000.0754644201595, e = 0.2001778685290863, i = 0.2000033396073895,
+    raan = 0.1500725649930369, argp = 0.5001185731572934, f = 0.1998231572626196."""
+    e = 0.2
+    kep = np.array([1000.0, e, 0.2, 0.15, 0.5, true_to_mean_anomaly(0.2, e)])
+    out = brouwer_lyddane_map(kep, +1.0, j2=1e-3, r_e_m=300.0, long_period=True)
+    expected = np.array([1000.07546442015950560744386166334152, 0.20017786852908628358882481279579,
+                         0.20000333960738947425284095515963, 0.15007256499303692209856819772540,
+                         0.50011857315729335571319325026707, true_to_mean_anomaly(0.19982315726261962174348241205735,
+                                                                                  0.20017786852908628358882481279579)])
+    np.testing.assert_allclose(out, expected, rtol=1e-12, atol=1e-12)
+
+
+def test_short_period_map_has_no_critical_inclination_singularity():
+    """At the critical inclination (1 - 5 cos^2 i = 0) the full map divides by zero; safesep's
+    short-period map stays finite and its inverse exact."""
+    inc = math.acos(math.sqrt(0.2))
+    mean = np.array([A_M, 1e-4, inc, 1.0, 2.0, 3.0])
+    osc = mean_to_osculating(mean)
+    assert np.all(np.isfinite(osc))
+    assert abs(osculating_to_mean(osc)[0] - A_M) < one_micrometre
