@@ -206,3 +206,22 @@ def test_short_period_map_has_no_critical_inclination_singularity():
     osc = mean_to_osculating(mean)
     assert np.all(np.isfinite(osc))
     assert abs(osculating_to_mean(osc)[0] - A_M) < one_micrometre
+
+
+def test_compositions_broadcast_over_batches(rng):
+    """Shapes of the Cartesian compositions: one state, (N,) and (10, 20) batches; each sample of
+    a batch equals its single-state result."""
+    from safesep.kepler import keplerian_to_cartesian
+    for shape in ((), (7,), (10, 20)):
+        mean = np.stack(np.broadcast_arrays(*(x for x in (
+            rng.uniform(6.8e6, 7.2e6, shape), rng.uniform(0, 0.005, shape), rng.uniform(0.5, 2.5, shape),
+            rng.uniform(0, 6, shape), rng.uniform(0, 6, shape), rng.uniform(0, 6, shape)))))
+        r, v = keplerian_to_cartesian(mean)
+        assert mean_elements_from_cartesian(r, v).shape == (6,) + shape
+        assert mean_roe_from_cartesian(r, v, r[..., ::-1] if shape else r, v[..., ::-1] if shape else v).shape \
+            == (6,) + shape
+        assert argument_of_latitude(r, v).shape == shape
+        assert argument_of_latitude(r, v, "osculating").shape == shape
+        if shape == (10, 20):
+            one = mean_elements_from_cartesian(r[:, 3, 4], v[:, 3, 4])
+            assert np.array_equal(mean_elements_from_cartesian(r, v)[:, 3, 4], one)

@@ -71,6 +71,10 @@ CASES = {
                             lambda s: {"rt_m": s, "rn_m": s, "u_rad": s, "status": s}),
     "within_camera_fov": (lambda g, s: ((aroe(g, s), np.radians(6.8), np.radians(9.15)), {}), lambda s: s),
     "radar_separable": (lambda g, s: ((aroe(g, s), 5000.0), {}), lambda s: s),
+    "mean_to_osculating": (lambda g, s: ((kep(g, s),), {}), lambda s: (6,) + s),
+    "osculating_to_mean": (lambda g, s: ((kep(g, s),), {}), lambda s: (6,) + s),
+    "cartesian_from_mean_elements": (lambda g, s: ((kep(g, s),), {}), lambda s: ((3,) + s, (3,) + s)),
+    "j2_secular_rates": (lambda g, s: ((kep(g, s),), {}), lambda s: (3,) + s),
 }
 
 #: Public names of safesep.api that are not array functions (scalars, mission, design, types).
@@ -81,7 +85,11 @@ NOT_ARRAY_FUNCTIONS = {
     "Design", "Check", "design_separation", "carrier_orbit", "delta_b_m2_kg", "status",
     # Numerical propagation: single, 1-D and 2-D batches are tested in test_propagation.py
     # (a million 33 h releases would take minutes).
-    "ForceModel", "ReleaseStates", "propagate_release",
+    "ForceModel", "ReleaseStates", "propagate_release", "find_time_of_argument_of_latitude",
+    "force_model", "carrier_mean_elements", "carrier_initial_state",
+    # Compositions of cartesian_to_keplerian and osculating_to_mean (both above): their batch
+    # shapes are tested in test_meanelements.py, without 10^6 samples each.
+    "mean_elements_from_cartesian", "mean_roe_from_cartesian", "argument_of_latitude",
 }
 
 

@@ -17,7 +17,10 @@ from .drag import ballistic_drag_coefficient, drag_scale_m, drag_roe_m
 from .mission import Mission, default_mission, load_mission, mission_from_dict
 from .design import Design, Check, design_separation, carrier_orbit, delta_b_m2_kg
 from .safety import min_rn_distance, nearest_tn_crossing, within_camera_fov, radar_separable
-from .propagation import ForceModel, ReleaseStates, propagate_release
+from .propagation import (ForceModel, ReleaseStates, propagate_release, find_time_of_argument_of_latitude,
+                          argument_of_latitude, force_model, carrier_mean_elements, carrier_initial_state)
+from .meanelements import (mean_to_osculating, osculating_to_mean, mean_elements_from_cartesian,
+                           cartesian_from_mean_elements, mean_roe_from_cartesian, j2_secular_rates)
 from . import status
 
 __all__ = [
@@ -33,6 +36,9 @@ __all__ = [
     "Mission", "default_mission", "load_mission", "mission_from_dict",
     "Design", "Check", "design_separation", "carrier_orbit", "delta_b_m2_kg",
     "min_rn_distance", "nearest_tn_crossing", "within_camera_fov", "radar_separable",
-    "ForceModel", "ReleaseStates", "propagate_release",
+    "ForceModel", "ReleaseStates", "propagate_release", "find_time_of_argument_of_latitude",
+    "argument_of_latitude", "force_model", "carrier_mean_elements", "carrier_initial_state",
+    "mean_to_osculating", "osculating_to_mean", "mean_elements_from_cartesian", "cartesian_from_mean_elements",
+    "mean_roe_from_cartesian", "j2_secular_rates",
     "status",
 ]
