@@ -174,3 +174,22 @@ def test_output_times_per_sample_give_the_shared_grid_results():
         assert np.array_equal(res.v_carrier_m_s[:, j], one.v_carrier_m_s)
     res = propagate_release(r0, v0, dv1, t2, dv2, np.array([[np.nan, 1.0], [0.0, 1.0]]), ForceModel())
     assert res.status.tolist() == [status.NON_FINITE, status.OK]
+
+
+def test_a_body_that_reenters_within_the_horizon_is_flagged_not_integrated():
+    """Exponential atmosphere (H = 60 km, 1e-12 kg/m^3 at 515 km): at 200 km the picosatellite's
+    lifetime is ~2.5 days, so a 4-day horizon flags REENTERED (no hang in ever smaller steps), a
+    shorter horizon integrates, and the estimate matches the propagated decay (measured: 121 km at
+    90 % of the estimated lifetime, 107 km at 97 %, 102 km at 99 %)."""
+    from safesep.propagation import orbital_lifetime_s
+    r0, v0 = keplerian_to_cartesian(np.array([R_EARTH_M + 200e3, 0.0, 1.7, 0.0, 0.0, 0.0]))
+    f = ForceModel(zonal_degree=0, drag=True, scale_height_m=60e3, h_ref_m=515e3, rho_ref_kg_m3=1e-12,
+                   b_carrier_m2_kg=0.0, b_deployed_m2_kg=0.023)
+    life = float(orbital_lifetime_s(R_EARTH_M + 200e3, 0.023, f))
+    assert 2.0 * 86400 < life < 3.0 * 86400
+    res = propagate_release(r0, v0, np.zeros(3), 1e9, np.zeros(3), np.array([0.0, 4 * 86400.0]), f)
+    assert res.status == status.REENTERED and np.all(np.isnan(res.r_deployed_m))
+    res = propagate_release(r0, v0, np.zeros(3), 1e9, np.zeros(3), np.array([0.0, 0.97 * life]), f)
+    assert res.status == status.OK
+    h_end = np.linalg.norm(res.r_deployed_m[:, -1]) - R_EARTH_M
+    assert 100e3 < h_end < 115e3

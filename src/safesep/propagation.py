@@ -56,6 +56,8 @@ __all__ = [
     "specific_energy",
     "argument_of_latitude",
     "find_time_of_argument_of_latitude",
+    "orbital_lifetime_s",
+    "REENTRY_ALTITUDE_M",
     "force_model",
     "carrier_mean_elements",
     "carrier_initial_state",
@@ -180,6 +182,36 @@ def drag_acceleration(r_m, v_m_s, b_m2_kg, rho_kg_m3, omega_rad_s=0.0, sqrt=np.s
     wz = v_m_s[2]
     k = -0.5 * rho_kg_m3 * b_m2_kg * sqrt(wx * wx + wy * wy + wz * wz)
     return k * wx, k * wy, k * wz
+
+
+#: Altitude [m] below which a body counts as re-entered (von Karman line).
+REENTRY_ALTITUDE_M = 100e3
+
+
+def orbital_lifetime_s(radius_m, b_m2_kg, forces, h_end_m=REENTRY_ALTITUDE_M):
+    """Estimated time [s] for drag to bring a circular orbit of radius ``radius_m`` down to
+    ``h_end_m``: t = integral da / (rho(h) B sqrt(mu a)) of the circular decay rate
+    da/dt = -rho B sqrt(mu a) (King-Hele, Satellite Orbits in an Atmosphere, 1987, Eq. 3.6 for e = 0),
+    with the force model's density. inf without drag or with B = 0; broadcasts.
+
+    >>> f = ForceModel(drag=True, scale_height_m=60e3, h_ref_m=515e3, rho_ref_kg_m3=1e-12)
+    >>> round(float(orbital_lifetime_s(R_EARTH_M + 200e3, 0.023, f)) / 86400, 1)   # days
+    2.5
+    """
+    r = np.asarray(radius_m, dtype=float)
+    b = np.asarray(b_m2_kg, dtype=float)
+    shape = np.broadcast_shapes(r.shape, b.shape)
+    if not forces.drag:
+        return np.full(shape, np.inf)
+    a_end = R_EARTH_M + h_end_m
+    frac = np.linspace(0.0, 1.0, 257)
+    a = a_end + np.multiply.outer(np.maximum(r - a_end, 0.0), frac)  # (..., 257) from a_end up to r
+    inv_h = 1.0 / forces.scale_height_m if forces.exponential else 0.0
+    rho = density_kg_m3(a - R_EARTH_M, forces.rho_ref_kg_m3, forces.h_ref_m, inv_h) * np.ones_like(a)
+    integrand = 1.0 / (rho * np.sqrt(MU_EARTH_M3_S2 * a))
+    t_per_b = np.trapezoid(integrand, a, axis=-1)
+    with np.errstate(divide="ignore"):
+        return np.broadcast_to(np.where(b > 0.0, t_per_b / np.where(b > 0.0, b, 1.0), np.inf), shape).copy()
 
 
 def specific_energy(r_m, v_m_s, degree=2):
@@ -432,7 +464,14 @@ def propagate_release(r0_carrier_m, v0_carrier_m_s, dv1_rtn_m_s, t2_s, dv2_carri
     st[~finite] = status.NON_FINITE
     st[finite & (t2 < 0.0)] = status.BAD_BURN_TIME
     rn = np.sqrt(np.sum(np.where(finite, r0, 0.0) ** 2, axis=0))
-    st[(st == status.OK) & (rn <= R_EARTH_M)] = status.REENTERED
+    st[(st == status.OK) & (rn <= R_EARTH_M + REENTRY_ALTITUDE_M)] = status.REENTERED
+    # A body that drag brings below the re-entry altitude within the horizon is flagged before
+    # integrating (the density grows without bound below it: the steps would shrink forever).
+    if forces.drag:
+        horizon = np.where(finite, t_rows[:, -1], 0.0)
+        for b, given, b_model in zip(b_arr, b_given, (forces.b_carrier_m2_kg, forces.b_deployed_m2_kg)):
+            life = orbital_lifetime_s(rn, np.where(finite, b, 0.0) if given else b_model, forces)
+            st[(st == status.OK) & (life <= horizon)] = status.REENTERED
 
     good = np.flatnonzero(st == status.OK)
     y0 = np.zeros((12, good.size))
@@ -470,7 +509,7 @@ def propagate_release(r0_carrier_m, v0_carrier_m_s, dv1_rtn_m_s, t2_s, dv2_carri
             pool.shutdown()
 
     rad = np.sqrt(np.minimum(np.sum(out[:, 0:3] ** 2, axis=1), np.sum(out[:, 6:9] ** 2, axis=1)))
-    fell = (st == status.OK) & np.any(~(rad > R_EARTH_M), axis=0)
+    fell = (st == status.OK) & np.any(~(rad > R_EARTH_M + REENTRY_ALTITUDE_M), axis=0)
     st[fell] = status.REENTERED
     out[:, :, st != status.OK] = np.nan
 

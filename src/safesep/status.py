@@ -22,7 +22,7 @@ NO_CROSSING = np.uint8(2)
 NON_FINITE = np.uint8(3)
 #: The numerical integration of this sample failed (non-finite state, step size collapse).
 INTEGRATION_FAILED = np.uint8(4)
-#: A body of this sample fell below the Earth's equatorial radius during the propagation.
+#: A body of this sample is (or drag brings it within the horizon) below 100 km altitude.
 REENTERED = np.uint8(5)
 #: The burn time of this sample is before the release (t2 < 0) or was not found.
 BAD_BURN_TIME = np.uint8(6)
@@ -33,7 +33,7 @@ _TEXT = {
     2: "no crossing of the T-N plane before the second maneuver",
     3: "non-finite input",
     4: "numerical integration failed",
-    5: "re-entered (below the Earth's equatorial radius)",
+    5: "re-entered (below 100 km altitude within the horizon)",
     6: "burn time before the release or not found",
 }
 
