@@ -191,6 +191,7 @@ def main(argv=None):
                       b_deployed_m2_kg=b_d[:8], threads=args.threads)
 
     t = time.perf_counter()
+    cpu = time.process_time()
     t2, st2 = find_time_of_argument_of_latitude(r0[:, None], v0[:, None], np.full(n, 3 * np.pi), forces,
                                                 threads=args.threads)
     t_event = time.perf_counter() - t
@@ -199,12 +200,14 @@ def main(argv=None):
     res = propagate_release(r0[:, None], v0[:, None], dv1, t2, dv2, t_out, forces, b_deployed_m2_kg=b_d,
                             threads=args.threads)
     t_prop = time.perf_counter() - t
+    cpu = time.process_time() - cpu
     wall = t_event + t_prop
     per_release = wall / n
+    per_release_cpu = cpu / n
     ok = int(np.sum(res.status == 0))
     print(f"safesep (heyoka Taylor, batch 4, tol 1e-13): {n} releases, 33 h, J2 + drag, both impulses, "
           f"burn 2 at mean u1 + 3 pi: {wall:.1f} s wall ({t_event:.1f} s event search + {t_prop:.1f} s "
-          f"propagation), {per_release * 1e3:.3f} ms per release, {ok} ok"
+          f"propagation), {per_release * 1e3:.3f} ms per release ({per_release_cpu * 1e3:.3f} ms CPU), {ok} ok"
           + ("" if n >= 100_000 else f"; 10^5 releases -> {per_release * 1e5:.0f} s at this rate"))
 
     # The candidate: numba RK8 fixed step, both bodies with the same steps, same releases.
@@ -222,16 +225,35 @@ def main(argv=None):
     import numba
 
     numba.set_num_threads(max(1, min(args.threads, numba.config.NUMBA_NUM_THREADS)))
-    for h in (60.0, 30.0):
+    for h in (240.0, 180.0, 120.0, 60.0):
         t = time.perf_counter()
+        cpu = time.process_time()
         out = run(y0.copy(), t2[:m].copy(), dv2_rows, HORIZON_S, h, b_c, b_d[:m].copy(), forces.rho_ref_kg_m3)
         dt = (time.perf_counter() - t) / m
+        dt_cpu = (time.process_time() - cpu) / m
         err_abs = max(np.max(np.linalg.norm(out[:, 0:3] - ref_c, axis=1)),
                       np.max(np.linalg.norm(out[:, 6:9] - ref_d, axis=1)))
         err_rel = np.max(np.linalg.norm((out[:, 6:9] - out[:, 0:3]) - (ref_d - ref_c), axis=1))
         print(f"candidate numba RK8 fixed step h = {h:.0f} s: {dt * 1e3:.3f} ms per release "
-              f"({dt / per_release:.1f}x safesep's), vs Taylor at 33 h: absolute {err_abs:.3g} m, "
+              f"({dt_cpu * 1e3:.3f} ms CPU; {dt_cpu / per_release_cpu:.2f}x safesep's CPU), vs Taylor at 33 h: "
+              f"absolute {err_abs:.3g} m, "
               f"relative {err_rel:.3g} m (burn 2 at the same t2)")
+
+    # safesep at a looser tolerance on the same subset: the equal-accuracy comparison.
+    for tol in (1e-10,):
+        propagate_release(r0, v0, dv1[:, :4], t2[:4], dv2[:, :4], t_out[:4], forces, b_deployed_m2_kg=b_d[:4],
+                          threads=args.threads, tol=tol)
+        t = time.perf_counter()
+        cpu = time.process_time()
+        loose = propagate_release(r0[:, None], v0[:, None], dv1[:, :m], t2[:m], dv2[:, :m], t_out[:m], forces,
+                                  b_deployed_m2_kg=b_d[:m], threads=args.threads, tol=tol)
+        dt = (time.perf_counter() - t) / m
+        dt_cpu = (time.process_time() - cpu) / m
+        lc, ld = loose.r_carrier_m[:, :, 2].T, loose.r_deployed_m[:, :, 2].T
+        err_abs = max(np.max(np.linalg.norm(lc - ref_c, axis=1)), np.max(np.linalg.norm(ld - ref_d, axis=1)))
+        err_rel = np.max(np.linalg.norm((ld - lc) - (ref_d - ref_c), axis=1))
+        print(f"safesep at tol {tol:g} (propagation only): {dt * 1e3:.3f} ms per release ({dt_cpu * 1e3:.3f} ms CPU), "
+              f"vs tol 1e-13 at 33 h: absolute {err_abs:.3g} m, relative {err_rel:.3g} m")
 
     # Orekit on a few of the same releases.
     if args.orekit > 0:
