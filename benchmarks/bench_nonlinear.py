@@ -205,7 +205,7 @@ def main(argv=None):
     per_release = wall / n
     per_release_cpu = cpu / n
     ok = int(np.sum(res.status == 0))
-    print(f"safesep (heyoka Taylor, batch 4, tol 1e-13): {n} releases, 33 h, J2 + drag, both impulses, "
+    print(f"safesep (heyoka Taylor, batch 8, tol 1e-13): {n} releases, 33 h, J2 + drag, both impulses, "
           f"burn 2 at mean u1 + 3 pi: {wall:.1f} s wall ({t_event:.1f} s event search + {t_prop:.1f} s "
           f"propagation), {per_release * 1e3:.3f} ms per release ({per_release_cpu * 1e3:.3f} ms CPU), {ok} ok"
           + ("" if n >= 100_000 else f"; 10^5 releases -> {per_release * 1e5:.0f} s at this rate"))

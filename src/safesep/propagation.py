@@ -381,7 +381,7 @@ def _default_threads():
 
 def propagate_release(r0_carrier_m, v0_carrier_m_s, dv1_rtn_m_s, t2_s, dv2_carrier_rtn_m_s,
                       t_out_s, forces=ForceModel(), *, du2_rad=None, u2_kind="mean",
-                      b_carrier_m2_kg=None, b_deployed_m2_kg=None, tol=DEFAULT_TOL, threads=None, batch_size=4):
+                      b_carrier_m2_kg=None, b_deployed_m2_kg=None, tol=DEFAULT_TOL, threads=None, batch_size=8):
     """Both bodies from the release. At t = 0 the deployed satellite starts at the carrier's state
     plus ``dv1_rtn_m_s`` applied in the carrier's RTN frame at t = 0; the carrier is unchanged at
     t = 0. At t = ``t2_s`` (per sample) the CARRIER receives ``dv2_carrier_rtn_m_s`` [m/s] in its
@@ -571,7 +571,7 @@ def _carrier_until(forces, tol, t0, y0, t1, b_carrier=None):
 
 def find_time_of_argument_of_latitude(r0_carrier_m, v0_carrier_m_s, delta_u_rad, forces=ForceModel(), *,
                                       kind="mean", b_carrier_m2_kg=None, tol=DEFAULT_TOL, threads=None,
-                                      batch_size=4, time_tol_s=1e-6, block=256):
+                                      batch_size=8, time_tol_s=1e-6, block=256):
     """Time [s] at which the carrier, free from t = 0 (state ``(3, ...)``), has advanced its
     argument of latitude by ``delta_u_rad`` (``(...)``, > 0, e.g. k pi for burn 2): the root of
     u(t) - u(0) - delta_u found by Newton iteration on the integrator's dense output (Taylor
