@@ -7,9 +7,9 @@ N = r x v/|r x v|, T = N x R). Time is in seconds from the release (t = 0, the d
 
 Integrator: heyoka's Taylor method in batch (SIMD) mode, chosen by measurement (see
 ``benchmarks/bench_nonlinear.py``). The carrier and the deployed satellite are the two halves of
-ONE 12-dimensional ODE system, so they take the same steps: the truncation error of the two
-bodies is the same smooth function of nearby states and cancels in their difference, and the
-metre-level relative motion is kept to far better than a millimetre.
+ONE 12-dimensional ODE system, so they take the same steps and their errors are those of nearby
+states on the same step sequence: over 33 h the relative position is within 11 um of a 1e-15
+tolerance run (21 um for each body), and round-off stays below micrometres (tests).
 
 Shape rule: vectors ``(3, ...)`` (components first, then any sample shape), outputs
 ``(3, ..., T)`` for ``T`` output times.
@@ -22,7 +22,7 @@ Shape rule: vectors ``(3, ...)`` (components first, then any sample shape), outp
 ...                                    ForceModel(zonal_degree=0))
 >>> rc.shape
 (3, 1, 2)
->>> float(np.linalg.norm(vd[:, 0, 0] - vc[:, 0, 0])).__round__(12)
+>>> round(float(np.linalg.norm(vd[:, 0, 0] - vc[:, 0, 0])), 12)   # the deployer impulse [m/s]
 0.01
 """
 
@@ -379,6 +379,18 @@ def _default_threads():
     return max(1, min(2, os.cpu_count() or 1))
 
 
+_POOLS = {}
+
+
+def _pool(n_threads):
+    """A lasting thread pool per size: its threads keep their integrator copies between calls
+    (heyoka releases the GIL while it integrates)."""
+    with _CACHE_LOCK:
+        if n_threads not in _POOLS:
+            _POOLS[n_threads] = ThreadPoolExecutor(max_workers=n_threads, thread_name_prefix="safesep-propagation")
+        return _POOLS[n_threads]
+
+
 def propagate_release(r0_carrier_m, v0_carrier_m_s, dv1_rtn_m_s, t2_s, dv2_carrier_rtn_m_s,
                       t_out_s, forces=ForceModel(), *, du2_rad=None, u2_kind="mean",
                       b_carrier_m2_kg=None, b_deployed_m2_kg=None, tol=DEFAULT_TOL, threads=None, batch_size=8):
@@ -492,21 +504,13 @@ def propagate_release(r0_carrier_m, v0_carrier_m_s, dv1_rtn_m_s, t2_s, dv2_carri
         return start, states, ok
 
     n_threads = _default_threads() if threads is None else max(1, int(threads))
-    if n_threads == 1 or len(starts) <= 1:
-        results = map(work, starts)
-    else:
-        pool = ThreadPoolExecutor(max_workers=n_threads)
-        results = pool.map(work, starts)
-    try:
-        for start, states, ok in results:
-            m = min(bs, good.size - start)
-            lanes = good[start:start + m]
-            out[:, :, lanes] = states[:, :, :m]
-            bad = lanes[~ok[:m]]
-            st[bad] = status.INTEGRATION_FAILED
-    finally:
-        if n_threads > 1 and len(starts) > 1:
-            pool.shutdown()
+    results = map(work, starts) if n_threads == 1 or len(starts) <= 1 else _pool(n_threads).map(work, starts)
+    for start, states, ok in results:
+        m = min(bs, good.size - start)
+        lanes = good[start:start + m]
+        out[:, :, lanes] = states[:, :, :m]
+        bad = lanes[~ok[:m]]
+        st[bad] = status.INTEGRATION_FAILED
 
     rad = np.sqrt(np.minimum(np.sum(out[:, 0:3] ** 2, axis=1), np.sum(out[:, 6:9] ** 2, axis=1)))
     fell = (st == status.OK) & np.any(~(rad > R_EARTH_M + REENTRY_ALTITUDE_M), axis=0)
@@ -650,8 +654,7 @@ def find_time_of_argument_of_latitude(r0_carrier_m, v0_carrier_m_s, delta_u_rad,
         if n_threads == 1 or len(blocks) <= 1:
             results = list(map(work, blocks))
         else:
-            with ThreadPoolExecutor(max_workers=n_threads) as pool:
-                results = list(pool.map(work, blocks))
+            results = list(_pool(n_threads).map(work, blocks))
         for lo, hi, t in results:
             t_found[good[lo:hi]] = t
         st[good[~np.isfinite(t_found[good])]] = status.BAD_BURN_TIME
