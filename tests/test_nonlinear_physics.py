@@ -89,3 +89,22 @@ def test_nonlinear_agrees_with_the_linear_model_to_second_order(design):
     assert errors[0] > 1.0  # metres at the paper's impulses: the linear model is not exact
     ratios = np.array(errors[:-1]) / np.array(errors[1:])
     assert np.all((ratios > 3.9) & (ratios < 4.1)), (errors, ratios)
+
+
+def test_burn_2_at_k_pi_over_n_instead_of_the_mean_u2_leaves_metres_in_ade(mission, design):
+    """SPEC: under J2, burn 2 timed at k pi / n misses u2 by about a degree and leaves 15-40 m in
+    a de. J2 only, the paper's impulses: the mean a de vectors right after the two burns differ
+    by 15.3 m (asserted 10-40 m), while a da, a dix, a diy (no J2 drift in a burn's timing) agree."""
+    from safesep.propagation import find_time_of_argument_of_latitude, force_model
+    forces = force_model(mission, drag=False)
+    r0, v0 = carrier_initial_state(mission, forces)
+    t2, _ = find_time_of_argument_of_latitude(r0, v0, design.k * math.pi, forces)
+    aroe = []
+    for t in (float(t2), design.k * math.pi / design.n_rad_s):
+        res = propagate_release(r0, v0, np.array(design.dv1_rtn_m_s), t, np.array(design.dv2_carrier_burn_rtn_m_s),
+                                np.array([t + 1.0]), forces)
+        aroe.append(mean_roe_from_cartesian(res.r_deployed_m, res.v_deployed_m_s, res.r_carrier_m,
+                                            res.v_carrier_m_s)[:, 0] * design.a_m)
+    diff = aroe[1] - aroe[0]
+    assert 10.0 < math.hypot(diff[2], diff[3]) < 40.0
+    assert abs(diff[0]) < 0.1 and abs(diff[4]) < 0.1 and abs(diff[5]) < 0.1

@@ -121,12 +121,14 @@ class Dynamics(_Section):
     density_model: Literal["constant", "exponential"] = Field(
         "constant", description="'constant' ([drag] density_kg_m3, the paper's) or 'exponential' "
         "(rho_ref_kg_m3 at h_ref_m, scale_height_m)")
-    rho_ref_kg_m3: Optional[float] = Field(None, gt=0.0, le=1e-3, json_schema_extra={"unit": "kg/m^3"},
-                                           description="exponential model: density at h_ref_m [kg/m^3]")
-    h_ref_m: Optional[float] = Field(None, ge=0.0, le=2e6, json_schema_extra={"unit": "m"},
-                                     description="exponential model: reference altitude above R_E [m]")
-    scale_height_m: Optional[float] = Field(None, gt=0.0, le=1e6, json_schema_extra={"unit": "m"},
-                                            description="exponential model: density scale height [m]")
+    # The exponential model's values (Vallado, Fundamentals of Astrodynamics, Table 8-4, 500-600 km);
+    # a file that chooses "exponential" must give all three.
+    rho_ref_kg_m3: float = Field(6.967e-13, gt=0.0, le=1e-3, json_schema_extra={"unit": "kg/m^3"},
+                                 description="exponential model: density at h_ref_m [kg/m^3]")
+    h_ref_m: float = Field(500e3, ge=0.0, le=2e6, json_schema_extra={"unit": "m"},
+                           description="exponential model: reference altitude above R_E [m]")
+    scale_height_m: float = Field(63822.0, gt=0.0, le=1e6, json_schema_extra={"unit": "m"},
+                                  description="exponential model: density scale height [m]")
     rotating_atmosphere: bool = Field(False, description="atmosphere co-rotating with the Earth (omega_E about z)")
 
     @model_validator(mode="after")
@@ -135,7 +137,7 @@ class Dynamics(_Section):
             raise ValueError("dynamics.zonal_degree = 1: must be 0 (point mass) or 2..6 (J2..J6)")
         if self.density_model == "exponential":
             for name, unit in (("rho_ref_kg_m3", "kg/m^3"), ("h_ref_m", "m"), ("scale_height_m", "m")):
-                if getattr(self, name) is None:
+                if name not in self.model_fields_set:
                     raise ValueError(f"dynamics.{name} is missing: dynamics.density_model = 'exponential' "
                                      f"needs rho_ref_kg_m3, h_ref_m and scale_height_m ({name} in {unit})")
         return self
