@@ -59,6 +59,7 @@ __all__ = [
     "orbital_lifetime_s",
     "REENTRY_ALTITUDE_M",
     "force_model",
+    "check_lifetime",
     "carrier_mean_elements",
     "carrier_initial_state",
     "MAX_ZONAL_DEGREE",
@@ -715,3 +716,28 @@ def carrier_initial_state(mission, forces=None):
     forces = force_model(mission) if forces is None else forces
     j2 = J2_EARTH if forces.zonal_degree >= 2 else 0.0
     return cartesian_from_mean_elements(carrier_mean_elements(mission), j2)
+
+
+def check_lifetime(mission, horizon_s, forces=None):
+    """Raise :class:`InputError` (one line naming carrier.altitude_m) if drag would bring the
+    carrier or the deployed satellite below 100 km before ``horizon_s`` [s] after the release
+    (the circular estimate of :func:`orbital_lifetime_s`, from the mission's mean altitude); a
+    CLI checks this up front so that no sample of a batch re-enters.
+
+    >>> from safesep.mission import default_mission
+    >>> m = default_mission().replace(carrier={"altitude_m": 150e3}, dynamics={"density_model": "exponential"})
+    >>> check_lifetime(m, 33 * 3600.0)   # no error: 49 h for the picosatellite
+    >>> check_lifetime(m, 60 * 3600.0)
+    Traceback (most recent call last):
+    ...
+    safesep.errors.InputError: carrier.altitude_m = 150000 m: must be high enough for both bodies to stay above 100 km for the 60.0 h horizon (the deployed satellite re-enters in about 49.0 h)
+    """
+    forces = force_model(mission) if forces is None else forces
+    radius = R_EARTH_M + mission.carrier.altitude_m
+    for name, b in (("carrier", forces.b_carrier_m2_kg), ("deployed satellite", forces.b_deployed_m2_kg)):
+        life = float(orbital_lifetime_s(radius, b, forces))
+        if life <= horizon_s:
+            raise InputError("carrier.altitude_m", mission.carrier.altitude_m, "m",
+                             f"high enough for both bodies to stay above {REENTRY_ALTITUDE_M / 1e3:.0f} km for the "
+                             f"{horizon_s / 3600.0:.1f} h horizon (the {name} re-enters in about "
+                             f"{life / 3600.0:.1f} h)")
