@@ -86,7 +86,7 @@ NOT_ARRAY_FUNCTIONS = {
     # Numerical propagation: single, 1-D and 2-D batches are tested in test_propagation.py
     # (a million 33 h releases would take minutes).
     "ForceModel", "ReleaseStates", "propagate_release", "find_time_of_argument_of_latitude",
-    "force_model", "carrier_mean_elements", "carrier_initial_state",
+    "force_model", "check_lifetime", "carrier_mean_elements", "carrier_initial_state",
     # Compositions of cartesian_to_keplerian and osculating_to_mean (both above): their batch
     # shapes are tested in test_meanelements.py, without 10^6 samples each.
     "mean_elements_from_cartesian", "mean_roe_from_cartesian", "argument_of_latitude",

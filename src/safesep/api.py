@@ -18,7 +18,8 @@ from .mission import Mission, default_mission, load_mission, mission_from_dict
 from .design import Design, Check, design_separation, carrier_orbit, delta_b_m2_kg
 from .safety import min_rn_distance, nearest_tn_crossing, within_camera_fov, radar_separable
 from .propagation import (ForceModel, ReleaseStates, propagate_release, find_time_of_argument_of_latitude,
-                          argument_of_latitude, force_model, carrier_mean_elements, carrier_initial_state)
+                          argument_of_latitude, force_model, check_lifetime, carrier_mean_elements,
+                          carrier_initial_state)
 from .meanelements import (mean_to_osculating, osculating_to_mean, mean_elements_from_cartesian,
                            cartesian_from_mean_elements, mean_roe_from_cartesian, j2_secular_rates)
 from . import status
@@ -37,7 +38,7 @@ __all__ = [
     "Design", "Check", "design_separation", "carrier_orbit", "delta_b_m2_kg",
     "min_rn_distance", "nearest_tn_crossing", "within_camera_fov", "radar_separable",
     "ForceModel", "ReleaseStates", "propagate_release", "find_time_of_argument_of_latitude",
-    "argument_of_latitude", "force_model", "carrier_mean_elements", "carrier_initial_state",
+    "argument_of_latitude", "force_model", "check_lifetime", "carrier_mean_elements", "carrier_initial_state",
     "mean_to_osculating", "osculating_to_mean", "mean_elements_from_cartesian", "cartesian_from_mean_elements",
     "mean_roe_from_cartesian", "j2_secular_rates",
     "status",
