@@ -108,3 +108,20 @@ def test_burn_2_at_k_pi_over_n_instead_of_the_mean_u2_leaves_metres_in_ade(missi
     diff = aroe[1] - aroe[0]
     assert 10.0 < math.hypot(diff[2], diff[3]) < 40.0
     assert abs(diff[0]) < 0.1 and abs(diff[4]) < 0.1 and abs(diff[5]) < 0.1
+
+
+def test_co_rotating_atmosphere_slows_the_decay_of_a_prograde_equatorial_orbit():
+    """Atmosphere co-rotating at omega_E: on a prograde circular equatorial orbit the drag acts on
+    v - omega_E a, and dE/dt = -0.5 rho B (v - omega a)^2 v gives the decay rate of the
+    atmosphere at rest times (1 - omega_E a / v)^2 = 0.872 at 515 km; 0.1 % (point mass)."""
+    from safesep.constants import OMEGA_EARTH_RAD_S
+    kep = np.array([A_M, 0.0, 0.0, 0.0, 0.0, 0.0])
+    r0, v0 = keplerian_to_cartesian(kep)
+    t = np.linspace(0.0, 86400.0, 97)
+    slopes = []
+    for rotating in (False, True):
+        forces = ForceModel(zonal_degree=0, drag=True, b_carrier_m2_kg=B_DEPLOYED, rotating_atmosphere=rotating)
+        res = propagate_release(r0, v0, np.zeros(3), 1e9, np.zeros(3), t, forces)
+        slopes.append(np.polyfit(t, cartesian_to_keplerian(res.r_carrier_m, res.v_carrier_m_s)[0], 1)[0])
+    expected = (1.0 - OMEGA_EARTH_RAD_S * A_M / V_M_S) ** 2
+    assert abs(slopes[1] / slopes[0] / expected - 1.0) < 1e-3
