@@ -307,25 +307,26 @@ def _pars(forces, batch_size, b_carrier=None, b_deployed=None):
 _TAIL_S = 1.0
 
 
-def _phase_grid(start, requested, end):
-    """heyoka grids (width, bs) for one phase: lane j starts at its current time ``start[j]``
-    (heyoka's rule), visits its ``requested[j]`` times (increasing, in [start, end)) and pads
-    strictly increasing points up to exactly ``end[j]``. Returns the grid and, per lane, the grid
-    index of each requested time."""
-    bs = len(requested)
-    inner = [req[req > start[j]] for j, req in enumerate(requested)]
-    width = max(len(x) for x in inner) + 2
-    grid = np.empty((width, bs))
-    index = []
-    for j in range(bs):
-        k = len(inner[j])
-        grid[0, j] = start[j]
-        grid[1:k + 1, j] = inner[j]
-        prev = inner[j][-1] if k else start[j]
-        grid[k + 1:, j] = np.linspace(prev, end[j], width - k)[1:]
-        n_at_start = len(requested[j]) - k
-        index.append(np.concatenate([np.zeros(n_at_start, dtype=int), np.arange(1, k + 1)]))
-    return grid, index
+def _phase_grid(start, times, requested, end):
+    """heyoka grid (width, bs) of one phase: lane j starts at its current time ``start[j]``
+    (heyoka's rule), visits its ``requested`` output times (``times`` (bs, T) increasing, the
+    requested ones a contiguous block in [start, end)) and pads strictly increasing points up to
+    exactly ``end[j]``. Returns the grid and, for every output time (T, bs), its grid row (0 for
+    a time equal to the start; rows of times not requested are meaningless)."""
+    bs, n_out = times.shape
+    lanes = np.arange(bs)
+    inner = requested & (times > start[:, None])
+    k = inner.sum(axis=1)
+    first = np.where(k > 0, np.argmax(inner, axis=1), 0)
+    width = int(k.max()) + 2
+    p = np.arange(width)[:, None]
+    inner_vals = times[lanes[None, :], np.clip(first[None, :] + p - 1, 0, n_out - 1)]
+    prev = np.where(k > 0, times[lanes, np.clip(first + k - 1, 0, n_out - 1)], start)
+    pad = prev[None, :] + (end - prev)[None, :] * ((p - k[None, :]) / (width - 1 - k)[None, :])
+    grid = np.where(p == 0, start[None, :], np.where(p <= k[None, :], inner_vals, pad))
+    grid[-1] = end
+    rows = np.where(inner.T, np.arange(n_out)[:, None] - first[None, :] + 1, 0)
+    return grid, rows
 
 
 def _run_chunk(forces, tol, y0, t2, dv2_rtn, t_out, b_lanes):
@@ -334,6 +335,7 @@ def _run_chunk(forces, tol, y0, t2, dv2_rtn, t_out, b_lanes):
     import heyoka as hy
 
     bs = y0.shape[1]
+    lanes = np.arange(bs)[None, :]
     ta = _integrator(forces, tol, bs)
     y0 = y0.copy()
     # A burn at t = 0 is applied to the initial state (after the deployer impulse was computed).
@@ -341,12 +343,10 @@ def _run_chunk(forces, tol, y0, t2, dv2_rtn, t_out, b_lanes):
     if np.any(at_zero):
         dv0 = rtn_to_inertial(dv2_rtn, y0[0:3], y0[3:6])
         y0[3:6] = np.where(at_zero, y0[3:6] + dv0, y0[3:6])
-    n_out = t_out.shape[1]
     t_last = t_out[:, -1]
     burn = (t2 > 0.0) & (t2 <= t_last)
     end1 = np.where(burn, t2, t_last)
-    ok = np.ones(bs, dtype=bool)
-    out = np.empty((n_out, 12, bs))
+    time_limit = hy.taylor_outcome.time_limit
 
     ta.set_time(np.zeros(bs))
     ta.state[:] = y0
@@ -354,24 +354,20 @@ def _run_chunk(forces, tol, y0, t2, dv2_rtn, t_out, b_lanes):
         ta.pars[:] = _pars(forces, bs, *b_lanes)
     # Phase 1: outputs strictly before the burn (or before the last output time), ending exactly
     # at the burn (or at the last output time).
-    counts = (t_out < end1[:, None]).sum(axis=1)
-    grid, index = _phase_grid(np.zeros(bs), [t_out[j, :c] for j, c in enumerate(counts)], end1)
-    states = ta.propagate_grid(grid)[1]
-    ok &= np.array([res[0] == hy.taylor_outcome.time_limit for res in ta.propagate_res])
-    for j in range(bs):
-        out[:counts[j], :, j] = states[index[j], :, j]
+    before = t_out < end1[:, None]
+    grid, rows = _phase_grid(np.zeros(bs), t_out, before, end1)
+    early = ta.propagate_grid(grid)[1][rows, :, lanes]  # (T, bs, 12)
+    ok = np.array([res[0] == time_limit for res in ta.propagate_res])
     state = np.array(ta.state)
     rc, vc = state[0:3], state[3:6]
-    dv = rtn_to_inertial(dv2_rtn, rc, vc)
-    state[3:6] = np.where(burn, vc + dv, vc)
+    state[3:6] = np.where(burn, vc + rtn_to_inertial(dv2_rtn, rc, vc), vc)
     ta.state[:] = state
     # Phase 2: the remaining outputs (a time equal to t2 gets the state just after the burn),
-    # every lane ending at the same time after the last output.
-    grid, index = _phase_grid(end1, [t_out[j, c:] for j, c in enumerate(counts)], t_last + _TAIL_S)
-    states = ta.propagate_grid(grid)[1]
-    ok &= np.array([res[0] == hy.taylor_outcome.time_limit for res in ta.propagate_res])
-    for j in range(bs):
-        out[counts[j]:, :, j] = states[index[j], :, j]
+    # every lane ending at the same time after its last output.
+    grid, rows = _phase_grid(end1, t_out, ~before, t_last + _TAIL_S)
+    late = ta.propagate_grid(grid)[1][rows, :, lanes]
+    ok &= np.array([res[0] == time_limit for res in ta.propagate_res])
+    out = np.where(before.T[:, :, None], early, late).transpose(0, 2, 1)
     ok &= np.all(np.isfinite(out), axis=(0, 1))
     return out, ok
 
