@@ -86,15 +86,22 @@ def test_carrier_burn_at_t2_in_its_rtn_frame_and_output_at_t2_is_after_the_burn(
     assert np.max(np.abs(res.r_deployed_m[..., 3] - res.r_carrier_m[..., 3])) > 1.0
 
 
-def test_energy_conserved_with_j2_only():
-    """Inertial, time-invariant, axisymmetric field: v^2/2 - U is constant (any zonal degree)."""
+@pytest.mark.parametrize("degree", [2, 6])
+def test_energy_conserved_with_zonal_gravity(degree):
+    """Inertial, time-invariant, axisymmetric field: v^2/2 - U is constant (J2 only, and J2..J6:
+    the integrated acceleration is the gradient of zonal_potential)."""
     r0, v0 = carrier_state()
     t_out = np.linspace(0.0, 33 * 3600.0, 200)
-    res = propagate_release(r0, v0, np.array([-1.3, -0.16, 0.44]), 1e9, np.zeros(3), t_out, ForceModel())
+    res = propagate_release(r0, v0, np.array([-1.3, -0.16, 0.44]), 1e9, np.zeros(3), t_out,
+                            ForceModel(zonal_degree=degree))
     for r, v in ((res.r_carrier_m, res.v_carrier_m_s), (res.r_deployed_m, res.v_deployed_m_s)):
-        energy = specific_energy(r, v, 2)
+        energy = specific_energy(r, v, degree)
         # 1e-11 relative: about 0.1 mm in semi-major axis over 33 h (J2 changes a by km).
         assert np.max(np.abs(energy / energy[0] - 1.0)) < 1e-11
+    # The wrong field (J2 only) for a J2..J6 run is not conserved at that level.
+    if degree == 6:
+        wrong = specific_energy(res.r_carrier_m, res.v_carrier_m_s, 2)
+        assert np.max(np.abs(wrong / wrong[0] - 1.0)) > 1e-9
 
 
 def test_zonal_potential_matches_closed_form_j2():
@@ -104,6 +111,10 @@ def test_zonal_potential_matches_closed_form_j2():
     s = r[2] / rn
     closed = MU_EARTH_M3_S2 / rn * (1 - J2_EARTH * (R_EARTH_M / rn) ** 2 * (1.5 * s * s - 0.5))
     assert np.allclose(zonal_potential(r, 2), closed, rtol=1e-15, atol=0)
+    # J3 term with P3 = (5 s^3 - 3 s) / 2 (Vallado Eq. 8-21).
+    from safesep.constants import J3_EARTH
+    closed3 = closed - MU_EARTH_M3_S2 / rn * J3_EARTH * (R_EARTH_M / rn) ** 3 * 0.5 * (5 * s ** 3 - 3 * s)
+    assert np.allclose(zonal_potential(r, 3), closed3, rtol=1e-15, atol=0)
 
 
 def test_failed_samples_flagged_not_raised():
