@@ -204,3 +204,31 @@ def test_a_body_that_reenters_within_the_horizon_is_flagged_not_integrated():
     assert res.status == status.OK
     h_end = np.linalg.norm(res.r_deployed_m[:, -1]) - R_EARTH_M
     assert 100e3 < h_end < 115e3
+
+
+def test_trajectory_minima_from_a_coarse_grid_match_a_fine_one():
+    """The paper's first impulse, J2 + drag, over one orbit after the first half orbit: the refined
+    minima from 30 s samples equal those of 1 s samples to 1 mm (3-D distance, 2.8 km) and 0.1 m
+    (R-N distance, 3 m, where R and N pass zero almost together)."""
+    from safesep.propagation import trajectory_minima
+    r0, v0 = carrier_state()
+    period = 2 * math.pi / N_RAD_S
+    f = ForceModel(drag=True, b_carrier_m2_kg=0.0079, b_deployed_m2_kg=0.023)
+    dv1 = np.array([-1.329250, -0.162718, 0.441269])
+    coarse = np.arange(0.5 * period, 1.5 * period, 30.0)
+    fine = np.arange(0.5 * period, 1.5 * period, 1.0)
+    minima = []
+    for t in (coarse, fine):
+        res = propagate_release(r0, v0, dv1, 1e9, np.zeros(3), t, f)
+        minima.append(trajectory_minima(res.r_carrier_m, res.v_carrier_m_s, res.r_deployed_m, t))
+    (d3c, t3c, rnc, trnc), (d3f, t3f, rnf, trnf) = minima
+    assert 100.0 < d3f < 10000.0 and 0.0 <= rnf < d3f
+    assert abs(d3c - d3f) < 1e-3 and abs(rnc - rnf) < 0.1
+    assert abs(t3c - t3f) < 2.0 and abs(trnc - trnf) < 2.0
+    # Batches of any shape: (3, 2, 1, T) states give (2, 1) minima, the samples' own results.
+    from safesep.propagation import trajectory_minima as tm
+    rc, vc, rd = (np.stack([x, x], axis=1)[:, :, None] for x in (res.r_carrier_m, res.v_carrier_m_s,
+                                                                   res.r_deployed_m))
+    batch = tm(rc, vc, rd, fine)
+    assert all(np.shape(x) == (2, 1) for x in batch)
+    assert np.allclose(batch[0], d3f, rtol=0, atol=1e-9)

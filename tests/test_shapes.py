@@ -90,6 +90,8 @@ NOT_ARRAY_FUNCTIONS = {
     # Compositions of cartesian_to_keplerian and osculating_to_mean (both above): their batch
     # shapes are tested in test_meanelements.py, without 10^6 samples each.
     "mean_elements_from_cartesian", "mean_roe_from_cartesian", "argument_of_latitude",
+    # Minima along sampled trajectories (3, ..., T): batch shapes tested in test_propagation.py.
+    "trajectory_minima",
 }
 
 

@@ -19,7 +19,7 @@ from .design import Design, Check, design_separation, carrier_orbit, delta_b_m2_
 from .safety import min_rn_distance, nearest_tn_crossing, within_camera_fov, radar_separable
 from .propagation import (ForceModel, ReleaseStates, propagate_release, find_time_of_argument_of_latitude,
                           argument_of_latitude, force_model, check_lifetime, carrier_mean_elements,
-                          carrier_initial_state)
+                          carrier_initial_state, trajectory_minima)
 from .meanelements import (mean_to_osculating, osculating_to_mean, mean_elements_from_cartesian,
                            cartesian_from_mean_elements, mean_roe_from_cartesian, j2_secular_rates)
 from . import status
@@ -39,6 +39,7 @@ __all__ = [
     "min_rn_distance", "nearest_tn_crossing", "within_camera_fov", "radar_separable",
     "ForceModel", "ReleaseStates", "propagate_release", "find_time_of_argument_of_latitude",
     "argument_of_latitude", "force_model", "check_lifetime", "carrier_mean_elements", "carrier_initial_state",
+    "trajectory_minima",
     "mean_to_osculating", "osculating_to_mean", "mean_elements_from_cartesian", "cartesian_from_mean_elements",
     "mean_roe_from_cartesian", "j2_secular_rates",
     "status",
