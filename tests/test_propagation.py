@@ -232,3 +232,20 @@ def test_trajectory_minima_from_a_coarse_grid_match_a_fine_one():
     batch = tm(rc, vc, rd, fine)
     assert all(np.shape(x) == (2, 1) for x in batch)
     assert np.allclose(batch[0], d3f, rtol=0, atol=1e-9)
+
+
+def _propagate_in_child(_):
+    r0, v0 = carrier_state()
+    res = propagate_release(r0[:, None], v0[:, None], np.zeros((3, 20)), 100.0, np.zeros(3), np.array([0.0, 60.0]),
+                            ForceModel(zonal_degree=0), threads=2)
+    return float(res.r_carrier_m[0, 0, -1])
+
+
+def test_a_forked_worker_propagates_after_the_parent_did():
+    """The parent's thread pool does not exist in a forked child: the child builds its own
+    (no deadlock), and gets the parent's numbers."""
+    import multiprocessing as mp
+    parent = _propagate_in_child(None)
+    with mp.get_context("fork").Pool(1) as pool:
+        child = pool.map_async(_propagate_in_child, [0]).get(timeout=120)[0]  # a deadlock fails here
+    assert child == parent

@@ -421,6 +421,17 @@ def _default_threads():
 _POOLS = {}
 
 
+def _after_fork_in_child():
+    """A forked child has none of the parent's pool threads and may inherit a held lock: start
+    afresh (the compiled integrators are kept, they are plain memory)."""
+    global _CACHE_LOCK
+    _POOLS.clear()
+    _CACHE_LOCK = threading.Lock()
+
+
+os.register_at_fork(after_in_child=_after_fork_in_child)
+
+
 def _pool(n_threads):
     """A lasting thread pool per size: its threads keep their integrator copies between calls
     (heyoka releases the GIL while it integrates)."""
