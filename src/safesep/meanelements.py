@@ -6,9 +6,9 @@ propagation starts from the osculating state whose mean elements they are
 (:func:`mean_to_osculating`), and the ROE compared with the linear model are mean ROE
 (:func:`mean_roe_from_cartesian`), never osculating ones.
 
-The map is Brouwer-Lyddane's first-order J2 short-period (and long-period) mapping as written
-by Schaub & Junkins, Analytical Mechanics of Space Systems (AIAA, 2nd ed. 2009 and later),
-Appendix F, Eqs. (F.7)-(F.22): :func:`brouwer_lyddane_map`. It is written in the nonsingular
+The map is Brouwer-Lyddane's first-order J2 mapping as written by Schaub & Junkins, Analytical Mechanics of Space Systems (AIAA, 2nd ed. 2009 and later),
+Appendix F, Eqs. (F.7)-(F.22): :func:`brouwer_lyddane_map`, by default with its short-period
+terms only (the long-period ones are an option). It is written in the nonsingular
 combinations (e + de) e^{iM}, e dM and sin(i/2) e^{i Omega} of Eqs. (F.14)-(F.21), so it holds
 for the near-circular carrier (e -> 0). Mean -> osculating is the map itself; osculating ->
 mean is its numerical inverse (a fixed-point iteration started from the first-order inverse
@@ -44,7 +44,6 @@ __all__ = [
     "cartesian_from_mean_elements",
     "mean_roe_from_cartesian",
     "j2_secular_rates",
-    "mean_argument_of_latitude",
 ]
 
 
@@ -239,12 +238,6 @@ def mean_roe_from_cartesian(r_deployed_m, v_deployed_m_s, r_carrier_m, v_carrier
     multiply by the carrier's mean a (``mean_elements_from_cartesian(...)[0]``) for metres."""
     return roe_from_keplerian(mean_elements_from_cartesian(r_deployed_m, v_deployed_m_s, j2),
                               mean_elements_from_cartesian(r_carrier_m, v_carrier_m_s, j2))
-
-
-def mean_argument_of_latitude(r_m, v_m_s, j2=J2_EARTH):
-    """Mean argument of latitude u = argp + M of the mean elements [rad], in [0, 2 pi)."""
-    kep = mean_elements_from_cartesian(r_m, v_m_s, j2)
-    return (kep[4] + kep[5]) % (2.0 * np.pi)
 
 
 def j2_secular_rates(kep_mean, j2=J2_EARTH, mu_m3_s2=MU_EARTH_M3_S2, r_e_m=R_EARTH_M):
