@@ -74,6 +74,10 @@ CASES = {
     "reduced_tangential_m_s": (lambda g, s: ((g.uniform(-0.2, 0.2, s), g.uniform(0, 0.1, s)), {}), lambda s: s),
     "executed_impulse": (lambda g, s: ((g.uniform(0.7, 1.3, s), *g.normal(0, 1e-4, (3,) + s), *vec3(g, s)), {}),
                          lambda s: (s, s, s)),
+    "mean_to_osculating": (lambda g, s: ((kep(g, s),), {}), lambda s: (6,) + s),
+    "osculating_to_mean": (lambda g, s: ((kep(g, s),), {}), lambda s: (6,) + s),
+    "cartesian_from_mean_elements": (lambda g, s: ((kep(g, s),), {}), lambda s: ((3,) + s, (3,) + s)),
+    "j2_secular_rates": (lambda g, s: ((kep(g, s),), {}), lambda s: (3,) + s),
 }
 
 #: Public names of safesep.api that are not array functions (scalars, mission, design, types).
@@ -83,6 +87,15 @@ NOT_ARRAY_FUNCTIONS = {
     "Mission", "default_mission", "load_mission", "mission_from_dict",
     "Design", "Check", "design_separation", "carrier_orbit", "delta_b_m2_kg", "status",
     "Propagation", "keplerian_propagation", "draw_dispersions", "Model",
+    # Numerical propagation: single, 1-D and 2-D batches are tested in test_propagation.py
+    # (a million 33 h releases would take minutes).
+    "ForceModel", "ReleaseStates", "propagate_release", "find_time_of_argument_of_latitude",
+    "force_model", "check_lifetime", "carrier_mean_elements", "carrier_initial_state",
+    # Compositions of cartesian_to_keplerian and osculating_to_mean (both above): their batch
+    # shapes are tested in test_meanelements.py, without 10^6 samples each.
+    "mean_elements_from_cartesian", "mean_roe_from_cartesian", "argument_of_latitude",
+    # Minima along sampled trajectories (3, ..., T): batch shapes tested in test_propagation.py.
+    "trajectory_minima",
 }
 
 

@@ -21,6 +21,11 @@ from .execution import reduced_tangential_m_s, executed_impulse
 from .transitions import Propagation, keplerian_propagation
 from .rng import draw_dispersions
 from .model import Model
+from .propagation import (ForceModel, ReleaseStates, propagate_release, find_time_of_argument_of_latitude,
+                          argument_of_latitude, force_model, check_lifetime, carrier_mean_elements,
+                          carrier_initial_state, trajectory_minima)
+from .meanelements import (mean_to_osculating, osculating_to_mean, mean_elements_from_cartesian,
+                           cartesian_from_mean_elements, mean_roe_from_cartesian, j2_secular_rates)
 from . import status
 
 __all__ = [
@@ -38,5 +43,10 @@ __all__ = [
     "min_rn_distance", "nearest_tn_crossing", "within_camera_fov", "radar_separable",
     "reduced_tangential_m_s", "executed_impulse", "Propagation", "keplerian_propagation", "draw_dispersions",
     "Model",
+    "ForceModel", "ReleaseStates", "propagate_release", "find_time_of_argument_of_latitude",
+    "argument_of_latitude", "force_model", "check_lifetime", "carrier_mean_elements", "carrier_initial_state",
+    "trajectory_minima",
+    "mean_to_osculating", "osculating_to_mean", "mean_elements_from_cartesian", "cartesian_from_mean_elements",
+    "mean_roe_from_cartesian", "j2_secular_rates",
     "status",
 ]
