@@ -58,7 +58,9 @@ def test_example_sets_every_key_with_a_comment(path):
             assert isinstance(data.get("name"), str)
             continue
         assert section in data, section
-        assert set(data[section]) == set(model.annotation.model_fields), section
+        fields = model.annotation.model_fields
+        optional = {k for k, f in fields.items() if f.default is None}  # absent means "none" (TOML has no null)
+        assert set(fields) - optional <= set(data[section]) <= set(fields), section
     comments = [line for line in path.read_text(encoding="utf-8").splitlines() if "#" in line]
     assert len(comments) >= 10
 

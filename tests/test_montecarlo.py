@@ -296,15 +296,14 @@ def test_per_sample_output_matches_the_subsample(mission, tmp_path):
 
 
 def test_probabilities_carry_counts_and_wilson_intervals(paper_run):
-    from safesep.stats import clopper_pearson_interval
+    from safesep.stats import wilson_interval
 
     for event, prob in paper_run.probabilities.items():
         assert prob.samples == PAPER_SAMPLES
         assert prob.estimate == prob.count / PAPER_SAMPLES
         lo, hi = prob.ci95
         assert lo <= prob.estimate <= hi
-        cp = clopper_pearson_interval(prob.count, prob.samples)
-        assert cp[0] <= lo + 1e-4 and hi <= cp[1] + 1e-4  # Wilson lies within the exact interval, about
+        assert prob.ci95 == wilson_interval(prob.count, prob.samples)  # the intervals themselves: tests/test_stats.py
 
 
 @pytest.mark.parametrize("kwargs, message", [

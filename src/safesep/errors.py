@@ -8,7 +8,7 @@ the field, its unit and the allowed range.
 'carrier.altitude_m = -5 m: must be > 0'
 """
 
-__all__ = ["SafesepError", "InputError", "InfeasibleDesignError"]
+__all__ = ["SafesepError", "InputError", "InfeasibleDesignError", "OutputError", "fmt_value"]
 
 
 class SafesepError(Exception):
@@ -45,9 +45,27 @@ class InfeasibleDesignError(SafesepError):
         super().__init__(f"infeasible design, {constraint}: {message}")
 
 
-def _fmt(value):
+class OutputError(SafesepError):
+    """An output that cannot be written (a folder in the way, a full disk); the message is one
+    line naming the option and the path, and says what was kept."""
+
+
+def fmt_value(value):
+    """A user's value as messages show it: whole numbers in full, other numbers with 6
+    significant digits and no negative zero, anything else as its repr.
+
+    >>> fmt_value(2**63), fmt_value(-0.0), fmt_value(0.1 + 0.2), fmt_value("x")
+    ('9223372036854775808', '0', '0.3', "'x'")
+    """
+    if isinstance(value, bool):
+        return repr(value)
+    if isinstance(value, int):
+        return str(value)
     try:
         v = float(value)
     except (TypeError, ValueError):
         return repr(value)
-    return f"{v:.6g}"
+    return f"{v + 0.0:.6g}"
+
+
+_fmt = fmt_value

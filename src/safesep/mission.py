@@ -19,9 +19,13 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 from .errors import InputError
 
-__all__ = ["Mission", "default_mission", "load_mission", "mission_from_dict", "DEFAULT_MISSION_TOML"]
+__all__ = ["Mission", "default_mission", "load_mission", "mission_from_dict", "DEFAULT_MISSION_TOML",
+           "unit_of", "field_info", "bounds_text", "SECTIONS"]
 
 DEFAULT_MISSION_TOML = "biros_avanti.toml"
+
+#: Sections of a mission file, in the order reports show them.
+SECTIONS = ("carrier", "deployed", "deployer", "constraints", "aim", "errors", "drag", "montecarlo", "acceptance")
 
 
 class _Section(BaseModel):
@@ -31,45 +35,46 @@ class _Section(BaseModel):
 class Carrier(_Section):
     """The maneuvering carrier and its near-circular orbit."""
 
-    name: str = "BIROS"
-    altitude_m: float = Field(515e3, ge=150e3, le=40000e3, description="altitude above R_E [m]")
-    inclination_deg: float = Field(97.4, ge=0.0, le=180.0, description="inclination [deg]")
-    eccentricity: float = Field(0.0, ge=0.0, lt=0.01, description="eccentricity [-] (near-circular model)")
-    raan_deg: float = Field(0.0, ge=0.0, lt=360.0, description="right ascension of the ascending node [deg]")
-    mass_kg: float = Field(140.0, ge=1e-3, le=1e6, description="mass [kg]")
-    area_m2: float = Field(0.48, ge=1e-6, le=1e3, description="drag cross-section [m^2] (0.8 m x 0.6 m)")
-    drag_coefficient: float = Field(2.3, gt=0.0, le=10.0, description="drag coefficient c_D [-]")
+    name: str = Field("BIROS", max_length=200, description="carrier name", json_schema_extra={"unit": "-"})
+    altitude_m: float = Field(515e3, ge=150e3, le=40000e3, description="altitude above R_E", json_schema_extra={"unit": "m"})
+    inclination_deg: float = Field(97.4, ge=0.0, le=180.0, description="inclination", json_schema_extra={"unit": "deg"})
+    eccentricity: float = Field(0.0, ge=0.0, lt=0.01, description="eccentricity (near-circular model)", json_schema_extra={"unit": "-"})
+    raan_deg: float = Field(0.0, ge=0.0, lt=360.0, description="right ascension of the ascending node", json_schema_extra={"unit": "deg"})
+    mass_kg: float = Field(140.0, ge=1e-3, le=1e6, description="mass", json_schema_extra={"unit": "kg"})
+    area_m2: float = Field(0.48, ge=1e-6, le=1e3, description="drag cross-section (0.8 m x 0.6 m)", json_schema_extra={"unit": "m^2"})
+    drag_coefficient: float = Field(2.3, gt=0.0, le=10.0, description="drag coefficient c_D", json_schema_extra={"unit": "-"})
 
 
 class Deployed(_Section):
     """The released satellite (no orbit control)."""
 
-    name: str = "picosatellite"
-    mass_kg: float = Field(1.0, ge=1e-3, le=1e4, description="mass [kg]")
-    area_m2: float = Field(0.01, ge=1e-6, le=1e2, description="drag cross-section [m^2] (0.1 m x 0.1 m)")
-    drag_coefficient: float = Field(2.3, gt=0.0, le=10.0, description="drag coefficient c_D [-]")
+    name: str = Field("picosatellite", max_length=200, description="released satellite name",
+                      json_schema_extra={"unit": "-"})
+    mass_kg: float = Field(1.0, ge=1e-3, le=1e4, description="mass", json_schema_extra={"unit": "kg"})
+    area_m2: float = Field(0.01, ge=1e-6, le=1e2, description="drag cross-section (0.1 m x 0.1 m)", json_schema_extra={"unit": "m^2"})
+    drag_coefficient: float = Field(2.3, gt=0.0, le=10.0, description="drag coefficient c_D", json_schema_extra={"unit": "-"})
 
 
 class Deployer(_Section):
     """The spring deployer (POD): first impulse, magnitude fixed, direction free."""
 
-    dv_m_s: float = Field(1.41, gt=0.0, le=20.0, description="impulse magnitude delta-v [m/s]")
+    dv_m_s: float = Field(1.41, gt=0.0, le=20.0, description="impulse magnitude delta-v", json_schema_extra={"unit": "m/s"})
     error_fraction: float = Field(0.1, gt=0.0, lt=1.0,
-                                  description="design error e~ as a fraction of dv [-] (Eq. 11)")
-    u1_deg: float = Field(88.0, ge=0.0, lt=360.0, description="separation mean argument of latitude u1 [deg]")
+                                  description="design error e~ as a fraction of dv (Eq. 11)", json_schema_extra={"unit": "-"})
+    u1_deg: float = Field(88.0, ge=0.0, lt=360.0, description="separation mean argument of latitude u1", json_schema_extra={"unit": "deg"})
 
 
 class Constraints(_Section):
     """Operative constraints of Table 1."""
 
     configuration: Literal["leading", "following"] = Field(
-        "leading", description="deployed satellite leading (anti-parallel e/i) or following (parallel)")
-    adlambda_min_m: float = Field(5000.0, gt=0.0, le=1e6, description="radar separability, min a dlambda_F [m]")
-    adlambda_max_m: float = Field(10000.0, gt=0.0, le=1e6, description="camera detectability, max a dlambda_F [m]")
-    camera_half_fov_r_deg: float = Field(6.8, gt=0.0, lt=90.0, description="camera half FOV, radial [deg]")
-    camera_half_fov_n_deg: float = Field(9.15, gt=0.0, lt=90.0, description="camera half FOV, normal [deg]")
-    min_rn_distance_m: float = Field(150.0, gt=0.0, le=1e5, description="minimum R-N distance [m]")
-    evaporation_m: float = Field(50000.0, gt=0.0, le=1e8, description="evaporation distance, a dlambda [m]")
+        "leading", description="deployed satellite leading (anti-parallel e/i) or following (parallel)", json_schema_extra={"unit": "-"})
+    adlambda_min_m: float = Field(5000.0, gt=0.0, le=1e6, description="radar separability, min a dlambda_F", json_schema_extra={"unit": "m"})
+    adlambda_max_m: float = Field(10000.0, gt=0.0, le=1e6, description="camera detectability, max a dlambda_F", json_schema_extra={"unit": "m"})
+    camera_half_fov_r_deg: float = Field(6.8, gt=0.0, lt=90.0, description="camera half FOV, radial", json_schema_extra={"unit": "deg"})
+    camera_half_fov_n_deg: float = Field(9.15, gt=0.0, lt=90.0, description="camera half FOV, normal", json_schema_extra={"unit": "deg"})
+    min_rn_distance_m: float = Field(150.0, gt=0.0, le=1e5, description="minimum R-N distance", json_schema_extra={"unit": "m"})
+    evaporation_m: float = Field(50000.0, gt=0.0, le=1e8, description="evaporation distance, a dlambda", json_schema_extra={"unit": "m"})
 
     @model_validator(mode="after")
     def _window(self):
@@ -82,10 +87,10 @@ class Constraints(_Section):
 class Aim(_Section):
     """Aimed final relative orbit (Eq. 16) and the maneuver spacing k (Eq. 15)."""
 
-    ade_m: float = Field(590.0, gt=0.0, le=1e6, description="aimed a de_F [m]")
-    adi_m: float = Field(400.0, gt=0.0, le=1e6, description="aimed a di_F [m]")
+    ade_m: float = Field(590.0, gt=0.0, le=1e6, description="aimed a de_F", json_schema_extra={"unit": "m"})
+    adi_m: float = Field(400.0, gt=0.0, le=1e6, description="aimed a di_F", json_schema_extra={"unit": "m"})
     k: Optional[int] = Field(3, ge=1, le=999, description="half revolutions between the maneuvers, odd; "
-                             "omit for the largest admissible")
+                             "omit for the largest admissible", json_schema_extra={"unit": "-"})
 
     @model_validator(mode="after")
     def _odd(self):
@@ -97,38 +102,63 @@ class Aim(_Section):
 class Errors(_Section):
     """Dispersions of the Monte Carlo (Eq. 23) and the design's error level."""
 
-    sigma_f1: float = Field(0.1, ge=0.0, le=1.0, description="deployer performance factor f1 standard deviation [-]")
-    sigma_f2: float = Field(0.05, ge=0.0, le=1.0, description="thruster performance factor f2 standard deviation [-]")
-    attitude_sigma_arcsec: float = Field(30.0, ge=0.0, le=36000.0, description="attitude error standard deviation per axis [arcsec]")
-    delta_b_sigma_fraction: float = Field(0.2, ge=0.0, le=2.0, description="relative standard deviation of dB [-]")
-    p_sigma_level: float = Field(3.0, gt=0.0, le=10.0, description="n-sigma under-performance for p (Eqs. 21-22) [-]")
+    sigma_f1: float = Field(0.1, ge=0.0, le=1.0, description="deployer performance factor f1 standard deviation", json_schema_extra={"unit": "-"})
+    sigma_f2: float = Field(0.05, ge=0.0, le=1.0, description="thruster performance factor f2 standard deviation", json_schema_extra={"unit": "-"})
+    attitude_sigma_arcsec: float = Field(30.0, ge=0.0, le=36000.0, description="attitude error standard deviation per axis", json_schema_extra={"unit": "arcsec"})
+    delta_b_sigma_fraction: float = Field(0.2, ge=0.0, le=2.0, description="relative standard deviation of dB", json_schema_extra={"unit": "-"})
+    p_sigma_level: float = Field(3.0, gt=0.0, le=10.0, description="n-sigma under-performance for p (Eqs. 21-22)", json_schema_extra={"unit": "-"})
 
 
 class Drag(_Section):
     """Differential drag, Eqs. (24)-(25)."""
 
-    enabled: bool = True
-    density_kg_m3: float = Field(1e-12, ge=0.0, le=1e-6, description="atmospheric density rho [kg/m^3]")
+    enabled: bool = Field(True, description="differential drag on", json_schema_extra={"unit": "-"})
+    density_kg_m3: float = Field(1e-12, ge=0.0, le=1e-6, description="atmospheric density rho", json_schema_extra={"unit": "kg/m^3"})
 
 
 class MonteCarlo(_Section):
     """Monte Carlo settings."""
 
-    samples: int = Field(100_000, ge=1, le=10**10, description="number of samples [-]")
-    seed: int = Field(2015, ge=0, lt=2**63, description="random seed [-]")
-    p_m_s: float = Field(0.055, ge=0.0, le=10.0, description="drift-reduction parameter |p| [m/s]")
-    e24_hours: float = Field(24.0, gt=0.0, le=1000.0, description="E24 epoch after the second maneuver [h]")
-    chunk_size: int = Field(65536, ge=1024, le=2**24, description="samples per chunk [-]")
-    p_grid_start_m_s: float = Field(0.0, ge=0.0, le=10.0, description="p sweep start [m/s]")
-    p_grid_stop_m_s: float = Field(0.12, ge=0.0, le=10.0, description="p sweep stop [m/s]")
-    p_grid_count: int = Field(121, ge=2, le=100_000, description="p sweep values [-]")
-    evaporation_weight: float = Field(1.0, ge=0.0, le=1e6, description="weight of evaporation in the risk sum [-]")
+    samples: int = Field(100_000, ge=1, le=10**10, description="number of samples", json_schema_extra={"unit": "-"})
+    seed: int = Field(2015, ge=0, lt=2**63, description="random seed", json_schema_extra={"unit": "-"})
+    p_m_s: float = Field(0.055, ge=0.0, le=10.0, description="drift-reduction parameter |p|", json_schema_extra={"unit": "m/s"})
+    e24_hours: float = Field(24.0, gt=0.0, le=1000.0, description="E24 epoch after the second maneuver", json_schema_extra={"unit": "h"})
+    chunk_size: int = Field(65536, ge=1024, le=2**24, description="samples per chunk", json_schema_extra={"unit": "-"})
+    p_grid_start_m_s: float = Field(0.0, ge=0.0, le=10.0, description="p sweep start", json_schema_extra={"unit": "m/s"})
+    p_grid_stop_m_s: float = Field(0.12, ge=0.0, le=10.0, description="p sweep stop", json_schema_extra={"unit": "m/s"})
+    p_grid_count: int = Field(121, ge=2, le=100_000, description="p sweep values", json_schema_extra={"unit": "-"})
+    evaporation_weight: float = Field(1.0, ge=0.0, le=1e6, description="weight of evaporation in the risk sum", json_schema_extra={"unit": "-"})
+
+    @model_validator(mode="after")
+    def _grid(self):
+        if self.p_grid_stop_m_s <= self.p_grid_start_m_s:
+            raise ValueError(f"montecarlo.p_grid_stop_m_s = {self.p_grid_stop_m_s:g} m/s: must be greater than "
+                             f"montecarlo.p_grid_start_m_s = {self.p_grid_start_m_s:g} m/s")
+        return self
+
+
+class Acceptance(_Section):
+    """Acceptance thresholds of the report's verdict (default: the paper's 0.1 % per event) and
+    the waivers a mission may state."""
+
+    approach_max: float = Field(0.001, ge=0.0, le=1.0, description="largest acceptable probability of approach at E2",
+                                json_schema_extra={"unit": "-"})
+    evaporation_max: float = Field(0.001, ge=0.0, le=1.0,
+                                   description="largest acceptable probability of evaporation at E24",
+                                   json_schema_extra={"unit": "-"})
+    visibility_max: float = Field(0.001, ge=0.0, le=1.0,
+                                  description="largest acceptable probability of leaving the camera's view at E2",
+                                  json_schema_extra={"unit": "-"})
+    eq22_lower_bound_waiver: Optional[str] = Field(
+        None, min_length=1, max_length=500, description="why |p| may lie below the lower bound of Eq. (22); "
+        "without a reason that check fails", json_schema_extra={"unit": "-"})
 
 
 class Mission(_Section):
     """A whole mission description (all sections optional: defaults are BIROS/AVANTI)."""
 
-    name: str = "BIROS/AVANTI picosatellite release (Wermuth, Gaias, D'Amico 2015)"
+    name: str = Field("BIROS/AVANTI picosatellite release (Wermuth, Gaias, D'Amico 2015)", max_length=200,
+                      description="mission name", json_schema_extra={"unit": "-"})
     carrier: Carrier = Carrier()
     deployed: Deployed = Deployed()
     deployer: Deployer = Deployer()
@@ -137,6 +167,7 @@ class Mission(_Section):
     errors: Errors = Errors()
     drag: Drag = Drag()
     montecarlo: MonteCarlo = MonteCarlo()
+    acceptance: Acceptance = Acceptance()
 
     def replace(self, **sections):
         """Copy with some values changed: ``m.replace(montecarlo={"p_m_s": 0.0})``."""
@@ -149,13 +180,26 @@ class Mission(_Section):
         return mission_from_dict(data)
 
 
-def _units_of(loc):
-    field = loc[-1] if loc else ""
-    for suffix, unit in (("_m_s", "m/s"), ("_m2_kg", "m^2/kg"), ("_kg_m3", "kg/m^3"), ("_m2", "m^2"),
-                         ("_kg", "kg"), ("_deg", "deg"), ("_arcsec", "arcsec"), ("_hours", "h"), ("_m", "m")):
-        if str(field).endswith(suffix):
-            return unit
-    return "-"
+def field_info(loc):
+    """The pydantic ``FieldInfo`` of the mission field at ``loc`` (keys), or None."""
+    model = Mission
+    try:
+        for part in loc[:-1]:
+            model = model.model_fields[part].annotation
+        return model.model_fields[loc[-1]]
+    except (KeyError, AttributeError, IndexError):
+        return None
+
+
+def unit_of(loc):
+    """Unit of the mission field at ``loc``, from its ``json_schema_extra`` ("-" if none).
+
+    >>> unit_of(("deployer", "dv_m_s")), unit_of(("aim", "k")), unit_of(("nowhere",))
+    ('m/s', '-', '-')
+    """
+    info = field_info(tuple(str(p) for p in loc))
+    extra = getattr(info, "json_schema_extra", None) or {}
+    return extra.get("unit", "-")
 
 
 #: What a wrong-typed value must be, by pydantic error type.
@@ -187,7 +231,7 @@ def _one_line(exc: ValidationError, source: str) -> str:
     field = ".".join(loc) if loc else "mission"
     kind = err["type"]
     ctx = err.get("ctx") or {}
-    unit = _units_of(loc)
+    unit = unit_of(loc)
     unit_txt = "" if unit == "-" else f" {unit}"
     value = _show(err.get("input"))
     if kind == "extra_forbidden":
@@ -217,18 +261,12 @@ def _one_line(exc: ValidationError, source: str) -> str:
     return f"{source}: {field} = {value}: {err['msg'].lower()}" + (f" (unit {unit})" if unit != "-" else "")
 
 
-def _bounds_of(loc):
-    """Text of the whole allowed range of a field, e.g. 'in [150000, 4e+07]'."""
-    model = Mission
-    try:
-        for part in loc[:-1]:
-            model = model.model_fields[part].annotation
-        info = model.model_fields[loc[-1]]
-    except (KeyError, AttributeError):
-        return None
+def bounds_text(info):
+    """Text of a field's whole allowed range from its pydantic bounds, e.g. 'in [150000, 4e+07]'
+    (None without both bounds)."""
     lo = hi = None
     lo_open = hi_open = False
-    for meta in info.metadata:
+    for meta in getattr(info, "metadata", ()):
         for name in ("gt", "ge", "lt", "le"):
             val = getattr(meta, name, None)
             if val is None:
@@ -239,7 +277,15 @@ def _bounds_of(loc):
                 hi, hi_open = val, name == "lt"
     if lo is None or hi is None:
         return None
-    return f"in {'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}"
+    return f"in {'(' if lo_open else '['}{_num(lo)}, {_num(hi)}{')' if hi_open else ']'}"
+
+
+def _num(x):
+    return str(x) if isinstance(x, int) else f"{x:g}"
+
+
+def _bounds_of(loc):
+    return bounds_text(field_info(loc))
 
 
 def mission_from_dict(data: dict, source: str = "mission") -> Mission:

@@ -42,9 +42,10 @@ class RunBundle:
 
 
 def run_all(mission: Mission | None = None, *, samples=None, seed=None, workers=None, scheduler=None,
-            p_grid=None, progress=False) -> RunBundle:
+            p_grid=None, progress=False, samples_path=None) -> RunBundle:
     """Design ``mission`` and run its three Monte Carlo cases and the p sweep (same seed and
-    therefore the same dispersion samples in every case)."""
+    therefore the same dispersion samples in every case). ``samples_path`` (.npy) receives the
+    per-sample outcomes of the nominal run (the report's export and per-sample statistics)."""
     mission = default_mission() if mission is None else mission
     design = design_separation(mission)
     mc = mission.montecarlo
@@ -55,6 +56,7 @@ def run_all(mission: Mission | None = None, *, samples=None, seed=None, workers=
     runs = {
         "design_check": run_montecarlo(no_drag, p_m_s=design.p_3sigma_m_s, design=design_separation(no_drag), **common),
         "no_reduction": run_montecarlo(mission, p_m_s=0.0, design=design, **common),
-        "nominal": run_montecarlo(mission, p_m_s=mc.p_m_s, design=design, p_grid=p_grid, **common),
+        "nominal": run_montecarlo(mission, p_m_s=mc.p_m_s, design=design, p_grid=p_grid,
+                                  samples_path=samples_path, **common),
     }
     return RunBundle(mission, design, runs, runs["nominal"].sweep)

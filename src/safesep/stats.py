@@ -15,39 +15,52 @@ import math
 import numpy as np
 from scipy import stats as _sps
 
-__all__ = ["Probability", "wilson_interval", "clopper_pearson_interval", "Summary", "PERCENTILES"]
+__all__ = ["Probability", "wilson_interval", "clopper_pearson_interval", "mcnemar_exact", "Summary", "PERCENTILES"]
 
 _Z95 = float(_sps.norm.ppf(0.975))
 
 
-def wilson_interval(count, samples, z=_Z95):
-    """Wilson score interval [lo, hi] of a binomial proportion (default 95 %).
+def _interval(count, samples, level, method):
+    count, samples = int(count), int(samples)
+    if samples <= 0 or not 0 <= count <= samples:
+        return [float("nan"), float("nan")]
+    ci = _sps.binomtest(count, samples).proportion_ci(confidence_level=level, method=method)
+    return [float(ci.low), float(ci.high)]
+
+
+def wilson_interval(count, samples, level=0.95):
+    """Wilson score interval [lo, hi] of a binomial proportion (default 95 %), by
+    ``scipy.stats.binomtest(...).proportion_ci(method="wilson")``; NaN where ``count`` is
+    not in [0, samples].
 
     >>> [round(x, 5) for x in wilson_interval(0, 100000)]
     [0.0, 4e-05]
     """
-    if samples <= 0:
-        return [float("nan"), float("nan")]
-    phat = count / samples
-    z2 = z * z
-    den = 1.0 + z2 / samples
-    centre = (phat + z2 / (2.0 * samples)) / den
-    half = z * math.sqrt(phat * (1.0 - phat) / samples + z2 / (4.0 * samples * samples)) / den
-    lo = 0.0 if count == 0 else max(0.0, centre - half)
-    hi = 1.0 if count == samples else min(1.0, centre + half)
-    return [lo, hi]
+    return _interval(count, samples, level, "wilson")
 
 
 def clopper_pearson_interval(count, samples, level=0.95):
-    """Exact (Clopper-Pearson) interval [lo, hi] of a binomial proportion.
+    """Exact (Clopper-Pearson) interval [lo, hi] of a binomial proportion, by
+    ``scipy.stats.binomtest(...).proportion_ci(method="exact")``.
 
     >>> [round(x, 6) for x in clopper_pearson_interval(0, 100000)]
     [0.0, 3.7e-05]
     """
-    alpha = 1.0 - level
-    lo = 0.0 if count == 0 else float(_sps.beta.ppf(alpha / 2, count, samples - count + 1))
-    hi = 1.0 if count == samples else float(_sps.beta.ppf(1 - alpha / 2, count + 1, samples - count))
-    return [lo, hi]
+    return _interval(count, samples, level, "exact")
+
+
+def mcnemar_exact(only_a, only_b):
+    """Exact McNemar test of two paired proportions on the same samples: the two-sided
+    binomial test of the discordant counts (``only_a`` samples with the event under A but not
+    B, ``only_b`` the reverse) against 1/2. Returns the p-value (1 without discordant samples).
+
+    >>> round(mcnemar_exact(18, 0), 6), mcnemar_exact(3, 3), mcnemar_exact(0, 0)
+    (8e-06, 1.0, 1.0)
+    """
+    only_a, only_b = int(only_a), int(only_b)
+    if only_a + only_b == 0:
+        return 1.0
+    return float(_sps.binomtest(only_a, only_a + only_b, 0.5).pvalue)
 
 
 @dataclass(frozen=True)
