@@ -11,7 +11,7 @@ import math
 import sys
 
 from .design import design_separation, Design
-from .errors import SafesepError, InputError, InfeasibleDesignError
+from .errors import SafesepError, InputError, InfeasibleDesignError, fmt_value
 from .mission import load_mission
 from .jsonout import dumps
 
@@ -110,23 +110,57 @@ def build_parser():
 
 
 def _fmt_vec(v, digits=6):
-    return "(" + ", ".join(f"{x:+.{digits}f}" for x in v) + ")"
+    return "(" + ", ".join(f"{x + 0.0:+.{digits}f}" for x in v) + ")"
 
 
-def _crossing_line(d):
+#: Decimals of a check's numbers by unit (the resolution the design is stated to).
+_DECIMALS = {"m": 1, "m/s": 4}
+DASH = "\u2014"  # where JSON has null
+
+
+def fmt_quantity(x, unit="-"):
+    """A number for the text output: no float noise, no negative zero, "none" for infinity
+    (nothing to cross) and a dash for a missing value.
+
+    >>> fmt_quantity(0.0792001, "m/s"), fmt_quantity(-0.0), fmt_quantity(float("inf"), "m"), fmt_quantity(None)
+    ('0.0792', '0', 'none', '—')
+    """
+    if x is None or (isinstance(x, float) and math.isnan(x)):
+        return DASH
+    if isinstance(x, bool):
+        return "yes" if x else "no"
+    if isinstance(x, int):
+        return str(x)
+    if math.isinf(x):
+        return "none"
+    d = _DECIMALS.get(unit)
+    text = f"{x:.{d}f}" if d is not None else f"{x:.6g}"
+    return "0" if float(text) == 0.0 else text
+
+
+def _margin(x, unit):
+    text = fmt_quantity(x, unit)
+    return text if text in ("none", DASH, "0") or text.startswith("-") else "+" + text
+
+
+def _crossing_line(d, mission):
+    level = f"{mission.errors.p_sigma_level:g} sigma"
     if d.nearest_tn_crossing_m is None:
         return "nearest T-N crossing (Figure 9): none before the second maneuver"
-    return (f"nearest T-N crossing (Figure 9): {d.nearest_tn_crossing_m:.1f} m nominal, "
-            f"{d.nearest_tn_crossing_3sigma_m:.1f} m at 3 sigma under-performance")
+    at = (f"{d.nearest_tn_crossing_3sigma_m:.1f} m at {level} under-performance"
+          if d.nearest_tn_crossing_3sigma_m is not None else f"none at {level} under-performance")
+    return f"nearest T-N crossing (Figure 9): {d.nearest_tn_crossing_m:.1f} m nominal, {at}"
 
 
 def design_text(d: Design, mission) -> str:
+    from .verdict import design_checks
+
     b = d.bounds_m
     lines = [
         f"mission: {mission.name}",
         f"carrier orbit: a = {d.a_m:.1f} m, n = {d.n_rad_s:.6e} rad/s, v = {d.v_m_s:.2f} m/s",
         f"configuration: {d.configuration} ({'anti-parallel' if d.configuration == 'leading' else 'parallel'} e/i, "
-        f"eta = {math.degrees(d.eta_rad):.0f} deg), u1 = {math.degrees(d.u1_rad):.2f} deg",
+        f"eta = {math.degrees(d.eta_rad) + 0.0:.0f} deg), u1 = {math.degrees(d.u1_rad) + 0.0:.2f} deg",
         "",
         "Table 2 bounds of the aimed relative orbit [m]:",
         f"  a dlambda  {b['adlambda'][0]:10.2f} .. {b['adlambda'][1]:10.2f}",
@@ -142,15 +176,19 @@ def design_text(d: Design, mission) -> str:
         "admissible k (Eq. 15) and a dlambda_F (Eq. 14): "
         + ", ".join(f"k = {k}: {v:.1f} m" for k, v in d.adlambda_f_m.items()) + f"; chosen k = {d.k}",
         f"p range (Eq. 22): {d.p_range_m_s[0]:.7f} <= |p| < {d.p_range_m_s[1]:.7f} m/s; "
-        f"3 sigma p = {d.p_3sigma_m_s:.7f} m/s",
+        f"{mission.errors.p_sigma_level:g} sigma p = {d.p_3sigma_m_s:.7f} m/s",
         f"dB = {d.delta_b_m2_kg:.4f} m^2/kg, drag scale dB rho v^2/n^2 = {d.drag_scale_m:.4f} m",
-        _crossing_line(d),
+        _crossing_line(d, mission),
         "",
-        "Table 1 checks (p = {:g} m/s):".format(mission.montecarlo.p_m_s),
+        f"Table 1 and Eq. (22) checks (p = {fmt_value(mission.montecarlo.p_m_s)} m/s):",
     ]
-    for c in d.checks:
-        lines.append(f"  {'PASS' if c.passed else 'FAIL'}  {c.identifier:<13} {c.description}: "
-                     f"{c.value:.6g} vs {c.limit:.6g} {c.unit} (margin {c.margin:+.6g})")
+    for c in design_checks(d, mission):
+        unit = "" if c["unit"] == "-" else f" {c['unit']}"
+        lines.append(f"  {c['status']:<6} {c['identifier']:<13} {c['description']}: "
+                     f"{fmt_quantity(c['value'], c['unit'])} vs {fmt_quantity(c['limit'], c['unit'])}{unit} "
+                     f"(margin {_margin(c['margin'], c['unit'])})")
+        if c["waiver"]:
+            lines.append(f"         waived: {c['waiver']}")
     return "\n".join(lines)
 
 
@@ -164,8 +202,35 @@ def cmd_design(args):
     return 0
 
 
+#: Command-line options that override a mission field: option -> (section, key). Their limits
+#: are the schema's (pydantic bounds), checked before any computation.
+OVERRIDES = {"samples": ("montecarlo", "samples"), "seed": ("montecarlo", "seed"), "p": ("montecarlo", "p_m_s"),
+             "chunk_size": ("montecarlo", "chunk_size")}
+
+
+def _check_overrides(args, mission):
+    """An :class:`InputError` naming the option when a value breaks its mission field's bounds."""
+    from pydantic import ValidationError
+
+    from .mission import bounds_text, field_info, unit_of
+
+    for attr, (section, key) in OVERRIDES.items():
+        value = getattr(args, attr, None)
+        if value is None:
+            continue
+        model = type(getattr(mission, section))
+        try:
+            model.model_validate({**getattr(mission, section).model_dump(), key: value})
+        except ValidationError as exc:
+            info = field_info((section, key))
+            allowed = bounds_text(info) or exc.errors()[0]["msg"].lower()
+            raise InputError("--" + attr.replace("_", "-"), value, unit_of((section, key)),
+                             f"{allowed} (as {section}.{key})") from None
+
+
 def _mission_for_run(args):
     mission = load_mission(args.mission)
+    _check_overrides(args, mission)
     if getattr(args, "no_drag", False):
         mission = mission.replace(drag={"enabled": False})
     return mission
@@ -196,26 +261,37 @@ def _new_file(path):
     return path
 
 
+def _cell(x, width, decimals=2):
+    if x is None or (isinstance(x, float) and not math.isfinite(x)):
+        return f"{DASH:>{width}}"
+    return f"{x + 0.0:>{width}.{decimals}f}"
+
+
 def montecarlo_text(r) -> str:
     lines = [f"mission: {r.mission_name}",
-             f"samples: {r.samples}, seed: {r.seed}, |p| = {r.p_m_s:g} m/s", "",
+             f"samples: {r.samples}, seed: {r.seed}, |p| = {fmt_value(r.p_m_s)} m/s", "",
              f"{'event':<26} {'count':>9} {'probability':>12}   95 % interval (Wilson)"]
     for name, pr in r.probabilities.items():
         lines.append(f"{name:<26} {pr.count:>9d} {100 * pr.estimate:>11.4f}%   "
                      f"[{100 * pr.ci95[0]:.4f}, {100 * pr.ci95[1]:.4f}] %")
     lines += ["", f"{'outcome [m]':<26} {'mean':>10} {'std':>10} {'min':>10} {'p50':>10} {'max':>10}"]
     for q, s in r.summaries.items():
-        lines.append(f"{q:<26} {s['mean']:>10.2f} {s['std']:>10.2f} {s['min']:>10.2f} "
-                     f"{s.get('p50', float('nan')):>10.2f} {s['max']:>10.2f}")
+        lines.append(f"{q:<26} " + " ".join(_cell(s.get(k), 10) for k in ("mean", "std", "min", "p50", "max")))
     return "\n".join(lines)
+
+
+def _mission_grid(mission):
+    from .montecarlo import parse_p_grid
+
+    mc = mission.montecarlo  # start < stop is the schema's (the mission file is to blame, not --p-grid)
+    return parse_p_grid(f"{mc.p_grid_start_m_s!r}:{mc.p_grid_stop_m_s!r}:{mc.p_grid_count}")
 
 
 def cmd_sweep(args):
     from .montecarlo import parse_p_grid, run_montecarlo
 
     mission = _mission_for_run(args)
-    mc = mission.montecarlo
-    grid = parse_p_grid(args.p_grid or f"{mc.p_grid_start_m_s}:{mc.p_grid_stop_m_s}:{mc.p_grid_count}")
+    grid = parse_p_grid(args.p_grid) if args.p_grid is not None else _mission_grid(mission)
     result = run_montecarlo(mission, samples=args.samples, seed=args.seed, workers=args.workers,
                             scheduler=args.scheduler, p_grid=grid, progress=True)
     sw = result.sweep
@@ -224,14 +300,15 @@ def cmd_sweep(args):
                      **sw.to_dict()}, indent=2))
         return 0
     lines = [f"mission: {result.mission_name}", f"samples: {result.samples}, seed: {result.seed}", "",
-             "Table 3: probability of approach (E2) and of evaporation (E24), 95 % Wilson intervals",
+             "Table 3: probability of approach (E2) and of evaporation (E24), 95 % Wilson intervals;",
+             "risk: their weighted sum (a sum of two probabilities, so no binomial interval)",
              f"{'|p| [m/s]':>10} {'approach':>24} {'evaporation':>24} {'risk':>9}"]
     for row in sw.rows():
         a, e = row["approach_e2"], row["evaporation_e24"]
-        lines.append(f"{row['p_m_s']:>10.4f} {100 * a.estimate:>7.3f}% [{100 * a.ci95[0]:.3f},{100 * a.ci95[1]:.3f}]"
+        lines.append(f"{row['p_m_s'] + 0.0:>10.4f} {100 * a.estimate:>7.3f}% [{100 * a.ci95[0]:.3f},{100 * a.ci95[1]:.3f}]"
                      f" {100 * e.estimate:>7.3f}% [{100 * e.ci95[0]:.3f},{100 * e.ci95[1]:.3f}] {100 * row['risk']:>8.3f}%")
     lines.append(f"\nminimum risk ({sw.to_dict()['risk_definition']}): {100 * sw.risk[sw.best_index]:.4f} % "
-                 f"at |p| = {sw.best_p_m_s:.4f} m/s")
+                 f"at |p| = {sw.best_p_m_s + 0.0:.4f} m/s")
     print("\n".join(lines))
     return 0
 
@@ -243,42 +320,31 @@ def cmd_schema(args):
     return 0
 
 
+def _say(text):
+    """A progress note on a terminal; silence off one (pipes, files, tests)."""
+    if sys.stderr.isatty():
+        print(f"safesep: {text}", file=sys.stderr, flush=True)
+
+
 def cmd_run(args):
-    import os
-    import shutil
-    import tempfile
-    from pathlib import Path
+    from . import report
+    from .outdir import ReportFolder
 
-    from .pipeline import run_all
-    from .report import require_parquet, write_report
-
-    if args.parquet:
-        require_parquet()
     mission = load_mission(args.mission)
-    out = Path(args.output)
-    if out.exists() and not out.is_dir():
-        raise InputError("--output", str(out), "-", "a folder (a file of that name exists)")
-    if out.is_dir() and any(out.iterdir()) and not args.force:
-        raise InputError("--output", str(out), "-", "a new or empty folder (use --force to replace it)")
+    _check_overrides(args, mission)
+    if args.parquet:
+        report.require_parquet()
     design_separation(mission)  # an infeasible design fails before any folder is made
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".partial", dir=out.parent))
-    try:
-        bundle = run_all(mission, samples=args.samples, seed=args.seed, workers=args.workers,
-                         scheduler=args.scheduler, progress=True)
-        write_report(bundle, tmp, parquet=args.parquet)
-        if out.exists():
-            old = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".old", dir=out.parent))
-            os.replace(out, old / out.name)
-            os.replace(tmp, out)
-            shutil.rmtree(old)
-            if args.force:
-                print(f"safesep: replaced the previous contents of {out} (--force)", file=sys.stderr)
-        else:
-            os.replace(tmp, out)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
+    folder = ReportFolder(args.output, force=args.force)  # the path is checked here, before computing
+    with folder:
+        _say(f"running the design check, the p = 0 case and the mission's p with its sweep "
+             f"({args.samples or mission.montecarlo.samples} samples each) ...")
+        report.run_and_write(mission, folder.partial, samples=args.samples, seed=args.seed, workers=args.workers,
+                             scheduler=args.scheduler, parquet=args.parquet, progress=True, say=_say)
+        folder.commit()
+    if folder.replaced:
+        print(f"safesep: replaced the previous contents of {folder.out} (--force)", file=sys.stderr)
+    out = folder.out
     print(f"report written to {out / 'report.html'} (numbers in {out / 'summary.json'})")
     return 0
 

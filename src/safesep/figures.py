@@ -67,8 +67,13 @@ VISIBILITY = "#2471a3"  # visibility limits
 WINDOW = "#1e8449"  # along-track window
 
 
-def _figure(width_in, height_in):
-    return Figure(figsize=(width_in, height_in), layout="constrained")
+#: Width of every figure [in]: at the PNG's 120 dpi, 1080 px, shown at its natural size in the
+#: report's 1100 px column (fonts of 8-10 pt come out at 13-17 px).
+FIG_WIDTH_IN = 9.0
+
+
+def _figure(height_in):
+    return Figure(figsize=(FIG_WIDTH_IN, height_in), layout="constrained")
 
 
 def sample_caption(result, shown, method="hexbin"):
@@ -77,16 +82,19 @@ def sample_caption(result, shown, method="hexbin"):
 
     >>> class R: samples, subsample_stride = 100000, 1
     >>> sample_caption(R, 100000)
-    'every 1st of 100000 samples (100000 shown), hexbin density (log count)'
-    >>> sample_caption(R, 100000, method="points")
-    'every 1st of 100000 samples (100000 shown), small translucent points'
+    'all 100000 samples, hexbin density (log count)'
+    >>> R.subsample_stride = 5
+    >>> sample_caption(R, 20000, method="points")
+    'every 5th of 100000 samples (20000 shown), small translucent points'
     """
     stride = int(result.subsample_stride)
+    which = (f"all {int(result.samples)} samples" if stride == 1 else
+             f"every {_ordinal(stride)} of {int(result.samples)} samples ({int(shown)} shown)")
     if method == "points":
         how = "small translucent points"
     else:
         how = "hexbin density (log count)" if shown >= DENSITY_FROM else "points"
-    return f"every {_ordinal(stride)} of {int(result.samples)} samples ({int(shown)} shown), {how}"
+    return f"{which}, {how}"
 
 
 def _ordinal(k):
@@ -164,7 +172,7 @@ def figure_trajectory(design: Design, mission: Mission, p_m_s=None, revolutions_
     tan_r = math.tan(math.radians(con.camera_half_fov_r_deg))
     tan_n = math.tan(math.radians(con.camera_half_fov_n_deg))
     with matplotlib.rc_context(STYLE):
-        fig = _figure(12.5, 4.6)
+        fig = _figure(3.9)
         ax_rn, ax_rt, ax_nt = fig.subplots(1, 3, gridspec_kw={"width_ratios": [1.0, 1.5, 1.5]})
         t_far = look * max(np.max(np.abs(rb[1])), np.max(np.abs(ra[1])), con.adlambda_max_m) * 1.05
         t_line = np.array([0.0, t_far])
@@ -217,7 +225,7 @@ def figure_ada_adlambda(result, mission: Mission, title=""):
     sign = 1.0 if con.configuration == "leading" else -1.0
     e24 = mission.montecarlo.e24_hours
     with matplotlib.rc_context(STYLE):
-        fig = _figure(12.5, 4.9)
+        fig = _figure(4.6)
         axes = fig.subplots(1, 2, sharey=True)
         shown, collections = 0, []
         for ax, epoch, label in ((axes[0], "e2", "E2: right after the 2nd maneuver"),
@@ -230,6 +238,10 @@ def figure_ada_adlambda(result, mission: Mission, title=""):
                                 (con.adlambda_max_m, "camera detectability", "--")):
                 ax.axvline(sign * x, color=WINDOW, lw=1.8, ls=ls, label=f"{text}, {sign * x:g} m")
             ax.axhline(0.0, color=LIMIT, lw=0.9, ls=":", label=f"{LABEL['ada']} = 0 (drift reversal)")
+            if epoch == "e24":  # the E24 events: evaporation and overtaken
+                ax.axvline(sign * con.evaporation_m, color=LIMIT, lw=1.6, ls="-.",
+                           label=f"evaporation, {LABEL['adlambda']} = {sign * con.evaporation_m:g} m")
+                ax.axvline(0.0, color="0.25", lw=1.4, ls=(0, (1, 1)), label=f"overtaken, {LABEL['adlambda']} = 0")
             ax.set(xlabel=f"{LABEL['adlambda']} [m]", title=label)
         if collections:
             vmax = max(float(np.max(c.get_array())) for c in collections)
@@ -253,11 +265,11 @@ def figure_ada_adlambda(result, mission: Mission, title=""):
 
 
 def figure_ade_adi(result, design: Design, mission: Mission):
-    """Figure 7: a de against a di at E2 with the safety limit (the minimum R-N distance,
+    """Figure 7: a de against a di at E2 with the safety limit (the minimum R–N distance,
     in R and in N) and the visibility limits (Table 2's maxima, Eq. 12)."""
     con = mission.constraints
     with matplotlib.rc_context(STYLE):
-        fig = _figure(7.4, 5.6)
+        fig = _figure(6.2)
         ax = fig.subplots()
         shown, _ = _density(fig, ax, _sub(result, "adi_e2"), _sub(result, "ade_e2"))
         ax.axhline(con.min_rn_distance_m, color=LIMIT, lw=1.4, label=f"safety, {con.min_rn_distance_m:g} m (R and N)")
@@ -279,20 +291,20 @@ def figure_ade_adi(result, design: Design, mission: Mission):
 
 
 def figure_min_rn(result, mission: Mission, ada_band_m=None):
-    """Figure 8: minimum R-N distance (Eq. 26) against a da at E2, with the minimum R-N
+    """Figure 8: minimum R–N distance (Eq. 26) against a da at E2, with the minimum R-N
     distance line; the band |a da| <= ``ada_band_m`` (where Eq. 26 applies) is shaded."""
     con = mission.constraints
     with matplotlib.rc_context(STYLE):
-        fig = _figure(7.4, 5.2)
+        fig = _figure(5.4)
         ax = fig.subplots()
         shown, _ = _density(fig, ax, _sub(result, "ada_e2"), _sub(result, "min_rn_e2"))
-        ax.axhline(con.min_rn_distance_m, color=LIMIT, lw=1.4, label=f"minimum R-N distance, {con.min_rn_distance_m:g} m")
+        ax.axhline(con.min_rn_distance_m, color=LIMIT, lw=1.4, label=f"minimum R–N distance, {con.min_rn_distance_m:g} m")
         if ada_band_m:
             ax.axvspan(-ada_band_m, ada_band_m, color=LIMIT, alpha=0.12, lw=0,
                        label=f"|{LABEL['ada']}| <= {ada_band_m:g} m (Eq. 26 holds for {LABEL['ada']} = 0)")
         ax.axvline(0.0, color="0.3", lw=0.8, ls="--")
         ax.set_ylim(bottom=0.0)
-        ax.set(xlabel=f"{LABEL['ada']} at E2 [m]", ylabel="minimum R-N distance, Eq. (26) [m]",
+        ax.set(xlabel=f"{LABEL['ada']} at E2 [m]", ylabel="minimum R–N distance, Eq. (26) [m]",
                title=f"|p| = {result.p_m_s:g} m/s; {sample_caption(result, shown)}")
         ax.legend(loc="lower left")
         fig.suptitle(f"Minimum cross-track distance against the residual {LABEL['ada']} (paper's Figure 8)")
@@ -300,19 +312,19 @@ def figure_min_rn(result, mission: Mission, ada_band_m=None):
 
 
 def figure_tn_crossing(result, design: Design, mission: Mission):
-    """Figure 9: along-track distance |r_T| at the nearest crossing of the T-N plane before
+    """Figure 9: along-track distance |r_T| at the nearest crossing of the T–N plane before
     the second maneuver against the deployer's performance factor f1, with the n-sigma
-    under-performance line (f1 = 1 - n sigma_f1) and the minimum R-N distance. The samples
+    under-performance line (f1 = 1 - n sigma_f1) and the minimum R–N distance. The samples
     lie along a curve, so they are drawn as small translucent points."""
     con, err = mission.constraints, mission.errors
     f1_low = 1.0 - err.p_sigma_level * err.sigma_f1
     with matplotlib.rc_context(STYLE):
-        fig = _figure(7.4, 5.2)
+        fig = _figure(5.4)
         ax = fig.subplots()
         shown, _ = _density(fig, ax, _sub(result, "f1"), _sub(result, "tn_crossing"), method="points")
         ax.axvline(f1_low, color=LIMIT, lw=1.4, ls="--",
-                   label=f"{err.p_sigma_level:g} sigma under-performance, {LABEL['f1']} = {f1_low:g}")
-        ax.axhline(con.min_rn_distance_m, color=LIMIT, lw=1.4, label=f"minimum R-N distance, {con.min_rn_distance_m:g} m")
+                   label=f"{err.p_sigma_level:g}σ under-performance, {LABEL['f1']} = {f1_low:g}")
+        ax.axhline(con.min_rn_distance_m, color=LIMIT, lw=1.4, label=f"minimum R–N distance, {con.min_rn_distance_m:g} m")
         pts = [(1.0, design.nearest_tn_crossing_m, f"design, {LABEL['f1']} = 1"),
                (f1_low, design.nearest_tn_crossing_3sigma_m, f"design, {LABEL['f1']} = {f1_low:g}")]
         for i, (f, d, label) in enumerate(pts):
@@ -320,14 +332,14 @@ def figure_tn_crossing(result, design: Design, mission: Mission):
                 ax.plot([f], [d], marker="D" if i else "o", mfc="w", mec=LIMIT, mew=1.5, ms=7, ls="none",
                         label=f"{label}: {d:.1f} m")
         if shown == 0:
-            ax.text(0.5, 0.5, "no crossing of the T-N plane before the 2nd maneuver", transform=ax.transAxes,
+            ax.text(0.5, 0.5, "no crossing of the T–N plane before the 2nd maneuver", transform=ax.transAxes,
                     ha="center", va="center")
         ax.set_ylim(bottom=0.0)
         ax.set(xlabel=f"deployer performance factor {LABEL['f1']} [-]",
-               ylabel=f"|{LABEL['rT']}| at the nearest T-N crossing [m]",
+               ylabel=f"|{LABEL['rT']}| at the nearest T–N crossing [m]",
                title=f"{sample_caption(result, shown, method='points')}")
         ax.legend(loc="upper left")
-        fig.suptitle("Nearest crossing of the T-N plane before the 2nd maneuver (paper's Figure 9)")
+        fig.suptitle("Nearest crossing of the T–N plane before the 2nd maneuver (paper's Figure 9)")
     return fig
 
 
@@ -352,16 +364,17 @@ def figure_risk(table3: dict, p_configured_m_s, p_3sigma_m_s=None, configuration
     p = np.array([r["p_m_s"] for r in rows])
     floor = 0.3 / samples
     with matplotlib.rc_context(STYLE):
-        fig = _figure(12.5, 5.0)
+        fig = _figure(4.8)
         ax_ev, ax_risk = fig.subplots(1, 2, sharey=True)
         curves = ((ax_ev, "approach", f"P(approach): {_approach(configuration)} at E2", "#2471a3", "-"),
                   (ax_ev, "evaporation", "P(evaporation) at E24", "#ca6f1e", "-"),
-                  (ax_risk, "risk", f"risk = {table3['risk_definition']}", "k", "-"))
+                  (ax_risk, "risk", "risk = " + table3['risk_definition'].replace('_e24', '').replace('_e2', ''), "k", "-"))
         for ax, key, label, color, ls in curves:
             est = np.array([r[key]["estimate"] for r in rows])
-            lo = np.array([r[key]["ci95"][0] for r in rows])
-            hi = np.array([r[key]["ci95"][1] for r in rows])
-            ax.fill_between(p, np.maximum(lo, floor), np.maximum(hi, floor), color=color, alpha=0.2, lw=0)
+            if rows[0][key].get("ci95") is not None:  # the risk, a sum of two probabilities, has none
+                lo = np.array([r[key]["ci95"][0] for r in rows])
+                hi = np.array([r[key]["ci95"][1] for r in rows])
+                ax.fill_between(p, np.maximum(lo, floor), np.maximum(hi, floor), color=color, alpha=0.2, lw=0)
             ax.plot(p, np.maximum(est, floor), color=color, lw=1.6, ls=ls, label=label)
         for ax in (ax_ev, ax_risk):
             ax.set_yscale("log")
@@ -369,7 +382,7 @@ def figure_risk(table3: dict, p_configured_m_s, p_3sigma_m_s=None, configuration
             ax.axvline(p_configured_m_s, color="0.2", ls="--", lw=1.2, label=f"configured |p| = {p_configured_m_s:g} m/s")
             ax.axvline(table3["best_p_m_s"], color=LIMIT, lw=1.4, label=f"minimum risk, |p| = {table3['best_p_m_s']:g} m/s")
             if p_3sigma_m_s is not None:
-                ax.axvline(p_3sigma_m_s, color="0.5", ls=":", lw=1.2, label=f"3 sigma |p| (Eq. 22) = {p_3sigma_m_s:.4f} m/s")
+                ax.axvline(p_3sigma_m_s, color="0.5", ls=":", lw=1.2, label=f"lower bound of Eq. (22), |p| = {p_3sigma_m_s:.4f} m/s")
             ax.set_xlabel("drift reduction |p| [m/s]")
         ax_ev.set_ylabel("probability [-]")
         ax_ev.set_title("event probabilities")
@@ -379,7 +392,7 @@ def figure_risk(table3: dict, p_configured_m_s, p_3sigma_m_s=None, configuration
         fig.legend(handles[:2] + h2[:1] + handles[2:], labels[:2] + l2[:1] + labels[2:],
                    loc="outside lower center", ncols=3)
         fig.suptitle(f"Risk against the drift reduction p (paper's Table 3): {samples} samples, exact for each p "
-                     f"of the grid; shaded: 95 % Wilson intervals; zero counts on the lower edge")
+                     f"of the grid;\nshaded: 95 % Wilson intervals (the risk, a sum, has none); zero counts on the lower edge")
     return fig
 
 

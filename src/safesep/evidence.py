@@ -1,0 +1,69 @@
+"""Per-sample evidence of a report run, from the per-sample outcomes the runs wrote (the same
+samples the report's statistics come from, never a second draw):
+
+- the count of samples with ANY of approach (E2) and evaporation (E24), the event whose
+  binomial interval the risk needs (a sum of two counts can exceed the sample count);
+- the paired comparison of two values of p on the same samples: the discordant samples
+  (the event under one p and not the other) and the exact McNemar p-value.
+
+The per-sample event flags are checked against the engine's own counts, so that the two
+never disagree silently.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .stats import Probability, mcnemar_exact
+
+__all__ = ["event_flags", "load_outcomes", "any_event", "paired_comparison", "RISK_EVENTS"]
+
+#: The events the risk of Table 3 combines.
+RISK_EVENTS = ("approach_e2", "evaporation_e24")
+
+
+def load_outcomes(path):
+    """The structured per-sample array written by ``run_montecarlo(samples_path=...)``."""
+    return np.load(path, mmap_mode="r")
+
+
+def event_flags(rows, mission):
+    """Per-sample flags of the risk events: approach = the drift points back to the carrier
+    at E2 (a da > 0 when leading, < 0 when following); evaporation = the along-track
+    separation beyond ``constraints.evaporation_m`` at E24."""
+    want = 1.0 if mission.constraints.configuration == "leading" else -1.0
+    return {"approach_e2": want * np.asarray(rows["ada_e2"]) > 0.0,
+            "evaporation_e24": want * np.asarray(rows["adlambda_e24"]) > mission.constraints.evaporation_m}
+
+
+def _checked(flags, result):
+    """The flags, after checking that they count what the engine counted."""
+    for event, f in flags.items():
+        if int(np.count_nonzero(f)) != result.probabilities[event].count:
+            raise AssertionError(f"per-sample {event} flags disagree with the run's count")
+    return flags
+
+
+def any_event(rows, mission, result):
+    """:class:`Probability` of approach OR evaporation over the samples of ``result``."""
+    flags = _checked(event_flags(rows, mission), result)
+    union = flags["approach_e2"] | flags["evaporation_e24"]
+    return Probability.from_counts(int(np.count_nonzero(union)), union.size)
+
+
+def paired_comparison(rows_a, result_a, rows_b, result_b, mission):
+    """Configured p (A) against another p (B) on the same samples, per event and for "any of
+    the risk events": counts, discordant samples and the exact McNemar p-value."""
+    fa = _checked(event_flags(rows_a, mission), result_a)
+    fb = _checked(event_flags(rows_b, mission), result_b)
+    fa["any"] = fa["approach_e2"] | fa["evaporation_e24"]
+    fb["any"] = fb["approach_e2"] | fb["evaporation_e24"]
+    out = {}
+    for event in ("approach_e2", "evaporation_e24", "any"):
+        a, b = fa[event], fb[event]
+        only_a = int(np.count_nonzero(a & ~b))
+        only_b = int(np.count_nonzero(b & ~a))
+        out[event] = {"count_a": int(np.count_nonzero(a)), "count_b": int(np.count_nonzero(b)),
+                      "only_a": only_a, "only_b": only_b, "p_value": mcnemar_exact(only_a, only_b)}
+    return {"p_a_m_s": float(result_a.p_m_s), "p_b_m_s": float(result_b.p_m_s), "samples": int(result_a.samples),
+            "test": "exact McNemar (two-sided binomial test of the discordant samples)", "events": out}

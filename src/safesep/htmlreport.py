@@ -1,0 +1,100 @@
+"""The report page: ``templates/report.html`` rendered by Jinja2 with autoescape from the
+summary dict alone (every number on the page is in ``summary.json``), the CSS
+(``templates/report.css``) inlined and the figures embedded as PNG data URIs.
+
+>>> env = environment()
+>>> env.from_string("{{ x }}").render(x="<b>")
+'&lt;b&gt;'
+"""
+
+from __future__ import annotations
+
+import base64
+import math
+
+import jinja2
+from markupsafe import Markup, escape
+
+from .numfmt import DASH, fmt_num, fmt_pct
+
+__all__ = ["render_html", "environment", "TABLE3_SHOWN_ROWS", "STATUS_CLASS"]
+
+#: Table 3 rows shown in the HTML (the whole grid is in summary.json).
+TABLE3_SHOWN_ROWS = 13
+
+#: CSS class of each check status.
+STATUS_CLASS = {"PASS": "pass", "FAIL": "fail", "WAIVED": "waived"}
+
+
+def _pct_ci(pr, samples=None):
+    """A probability with its 95 % interval as HTML (a dash where there is no interval)."""
+    n = samples or pr.get("samples") or 1
+    est = fmt_pct(pr["estimate"], n)
+    ci = pr.get("ci95")
+    if not ci or ci[0] is None or (isinstance(ci[0], float) and math.isnan(ci[0])):
+        return Markup("{} <span class=\"ci\">(no binomial interval)</span>").format(est)
+    return Markup("{} <span class=\"ci\">[{}, {}] %</span>").format(est, fmt_pct(ci[0], n, unit=False),
+                                                                   fmt_pct(ci[1], n, unit=False))
+
+
+def _quantity(x, unit="-"):
+    """A check's number: infinity is "none" (nothing to cross)."""
+    if isinstance(x, float) and math.isinf(x):
+        return "none"
+    digits = {"m": 1, "m/s": 4}.get(unit)
+    return fmt_num(x, digits)
+
+
+def _margin(x, unit="-"):
+    text = _quantity(x, unit)
+    return text if text in ("none", DASH, "0") or text.startswith("-") else "+" + text
+
+
+def _unit(u):
+    return {"m^2": "m²", "m^2/kg": "m²/kg", "kg/m^3": "kg/m³", "-": ""}.get(u, u)
+
+
+def environment():
+    """The Jinja2 environment of the report (autoescape on, strict undefined)."""
+    env = jinja2.Environment(loader=jinja2.PackageLoader("safesep", "templates"),
+                             autoescape=jinja2.select_autoescape(default=True, default_for_string=True),
+                             undefined=jinja2.StrictUndefined, trim_blocks=True, lstrip_blocks=True)
+    env.filters.update(num=fmt_num, pct=fmt_pct, pct_ci=_pct_ci, quantity=_quantity, margin=_margin, unit=_unit)
+    env.globals.update(STATUS_CLASS=STATUS_CLASS, DASH=DASH)
+    return env
+
+
+def _table3_rows(s):
+    t3, ch = s["table3"], s["choice"]
+    rows = t3["rows"]
+    stride = max(1, math.ceil(len(rows) / TABLE3_SHOWN_ROWS))
+    pick = set(range(0, len(rows), stride)) | {t3["best_index"], len(rows) - 1}
+    conf = ch["configured"]["p_m_s"]
+    pick.add(min(range(len(rows)), key=lambda j: abs(rows[j]["p_m_s"] - conf)))
+    out = []
+    for j in sorted(pick):
+        tags = (["minimum"] if j == t3["best_index"] else []) + \
+               (["configured"] if abs(rows[j]["p_m_s"] - conf) <= 1e-12 * max(1.0, conf) else [])
+        out.append(dict(rows[j], tags=", ".join(tags)))
+    return out
+
+
+def _figures(s, images):
+    out = {}
+    for stem, info in s["figures"].items():
+        out[stem] = dict(info, stem=stem, data=base64.b64encode(images[stem]).decode("ascii"))
+    return out
+
+
+def render_html(summary: dict, images: dict) -> str:
+    """The report page from ``summary`` and ``images`` (stem -> PNG bytes)."""
+    env = environment()
+    s = summary
+    sections = []
+    for r in s["inputs"]:
+        if r["section"] and r["section"] not in sections:
+            sections.append(r["section"])
+    return env.get_template("report.html").render(
+        s=s, m=s["mission"], d=s["design"], ch=s["choice"], t3=s["table3"], runs=s["runs"],
+        nom=s["runs"]["nominal"], v=s["verdict"], sections=sections, table3_rows=_table3_rows(s),
+        figures=_figures(s, images), escape=escape)

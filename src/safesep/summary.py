@@ -1,0 +1,325 @@
+"""The report's numbers: one dict (``summary.json``) built from a run bundle and its
+per-sample evidence, reusing the intervals the results already carry. The HTML is rendered
+from this dict alone (:mod:`safesep.htmlreport`).
+"""
+
+from __future__ import annotations
+
+import math
+
+from .mission import SECTIONS, unit_of
+from .numfmt import fmt_num
+from .verdict import design_checks, smallest_margins, verdict
+
+__all__ = ["build_summary", "PAPER", "REPORT_FORMAT", "EVENT_TEXT"]
+
+#: Version of the summary.json layout.
+REPORT_FORMAT = 2
+
+#: The paper's statements (Wermuth, Gaias, D'Amico 2015) that the BIROS/AVANTI report
+#: compares with: key -> (where, statement, value, unit, kind). ``kind`` says how a run
+#: agrees: "none" (no sample in the paper's run: see :data:`PAPER_ZERO_UPPER`), "above"/"below" (estimate beyond/within the value), "about"
+#: (within :data:`ABOUT_FRACTION` of it), "at_least" (the value or more, within
+#: :data:`AT_LEAST_FRACTION`), "near" (within :data:`NEAR_P_M_S`), "known" (a known
+#: difference of the model).
+PAPER = {
+    "design_check_approach": ("Figure 4", "no sample with aδa > 0 (3σ p, no drag)", 0.0, "-", "none"),
+    "no_reduction_approach": ("Figure 5", "more than 40 % of the samples with aδa > 0 at E2", 0.40, "-", "above"),
+    "no_reduction_radar_lost": ("Figure 5", "about 3.6 % with aδλ < 5 km at E24", 0.036, "-", "about"),
+    "no_reduction_overtaken": ("Figure 5", "about 0.3 % with aδλ < 0 at E24", 0.003, "-", "about"),
+    "nominal_approach": ("abstract, Table 3", "P(approach) below 0.1 % at p = 0.055 m/s", 0.001, "-", "below"),
+    "nominal_evaporation": ("abstract, Table 3", "P(evaporation) below 0.1 % at p = 0.055 m/s", 0.001, "-", "below"),
+    "nominal_visibility": ("Figure 7", "visibility limits violated in 0.02 % of the cases", 0.0002, "-", "known"),
+    "nominal_min_ade_adi": ("Figure 7", "aδe and aδi never below 150 m", 150.0, "m", "above"),
+    "nominal_min_rn_near_zero_ada": ("Figure 8", "minimum R–N distance about 150 m or more where aδa is about 0",
+                                     150.0, "m", "at_least"),
+    "tn_crossing_3sigma": ("Figure 9", "nearest T–N crossing farther than 1600 m at f1 = 0.7", 1600.0, "m", "above"),
+    "table3_best_p": ("Table 3", "minimum of the combined risk near p = 0.055 m/s", 0.055, "m/s", "near"),
+}
+
+#: Samples of the paper's Monte Carlo runs.
+PAPER_SAMPLES = 100_000
+
+#: A probability consistent with the paper seeing no event at all in its runs: 0 of
+#: PAPER_SAMPLES bounds it below 3 / PAPER_SAMPLES (95 %, the "rule of three").
+PAPER_ZERO_UPPER = 3.0 / PAPER_SAMPLES
+
+#: Relative tolerance of the paper's "about" probabilities (model page: 3.6 % -> 3.0-4.0 %,
+#: 0.3 % -> 0.2-0.4 %).
+ABOUT_FRACTION = 1.0 / 3.0
+
+#: Relative tolerance of "about 150 m or more" (Figure 8).
+AT_LEAST_FRACTION = 0.1
+
+#: How near the minimising p must be to the paper's 0.055 m/s to count as "near" [m/s].
+NEAR_P_M_S = 0.01
+
+
+def _agrees(kind, paper, model, ci95=None, count=None):
+    """'yes', 'no' or 'known difference' for one of the paper's statements.
+
+    >>> _agrees("about", 0.036, 0.0355, [0.033, 0.038]), _agrees("below", 0.001, 0.002)
+    ('yes', 'no')
+    >>> _agrees("none", 0.0, 1e-5, [1.8e-6, 5.7e-5]), _agrees("none", 0.0, 1e-3, [8e-4, 1.2e-3])
+    ('yes', 'no')
+    """
+    if kind == "known":
+        return "known difference"
+    if model is None:
+        return "no"
+    if kind == "none":
+        ok = count == 0 or (ci95 is not None and ci95[0] <= PAPER_ZERO_UPPER)
+    elif kind == "above":
+        ok = model > paper
+    elif kind == "below":
+        ok = model < paper
+    elif kind == "about":
+        lo, hi = paper * (1 - ABOUT_FRACTION), paper * (1 + ABOUT_FRACTION)
+        ok = lo <= model <= hi if ci95 is None else (ci95[0] <= hi and ci95[1] >= lo)
+    elif kind == "at_least":
+        ok = model >= paper * (1 - AT_LEAST_FRACTION)
+    elif kind == "near":
+        ok = abs(model - paper) <= NEAR_P_M_S
+    else:
+        raise ValueError(kind)
+    return "yes" if ok else "no"
+
+
+#: Sections of a mission file, in report order.
+
+#: Table 3 rows shown in the HTML (the whole grid is in summary.json).
+TABLE3_SHOWN_ROWS = 13
+
+#: What each Monte Carlo event means and why it matters (identifiers stay in summary.json).
+EVENT_TEXT = {
+    "approach_e2": ("Approach", "after the second maneuver (E2) the residual drift δa points back towards the "
+                    "carrier, so the two spacecraft close in again"),
+    "evaporation_e24": ("Evaporation", "at E24 the mean along-track separation aδλ is beyond the evaporation "
+                        "distance: the formation is lost for the carrier's later experiment"),
+    "radar_lost_e24": ("Radar separability lost", "at E24 aδλ is below the radar separability distance: ground "
+                       "radar cannot tell the two objects apart"),
+    "overtaken_e24": ("Overtaken", "at E24 aδλ has the wrong sign (δλ = 0 crossed): the carrier has passed "
+                      "the released satellite"),
+    "visibility_e2": ("Out of the camera's view", "at E2 aδe or aδi exceeds its Table 2 maximum: the released "
+                      "satellite leaves the carrier camera's field of view"),
+    "rn_distance_below_min_e2": ("R–N distance below the minimum", "at E2 the minimum distance in the plane "
+                                 "normal to the flight direction (Eq. 26) is below the passive-safety minimum"),
+    "tn_crossing_below_min": ("Close T–N crossing", "between the release and the second maneuver the radial "
+                              "separation returns to zero closer along-track than the passive-safety minimum"),
+}
+
+
+#: Names of the summarised outcomes as the report shows them (metres).
+OUTCOME_TEXT = {
+    "ada_e2": "aδa at E2", "adlambda_e2": "aδλ at E2", "ade_e2": "aδe at E2", "adi_e2": "aδi at E2",
+    "ada_e24": "aδa at E24", "adlambda_e24": "aδλ at E24", "min_rn_e2": "minimum R–N distance at E2 (Eq. 26)",
+    "tn_crossing": "along-track distance at the nearest T–N crossing",
+    "min_rn_e2_near_zero_ada": "minimum R–N distance at E2 where aδa is near 0",
+}
+
+
+def _prob(pr):
+    """A :class:`safesep.stats.Probability` as plain data, with the interval it already has."""
+    return {"count": int(pr.count), "samples": int(pr.samples), "estimate": float(pr.estimate),
+            "ci95": [float(pr.ci95[0]), float(pr.ci95[1])]}
+
+
+def _risk_entry(approach, evaporation, weight, any_event=None):
+    """Risk = P(approach) + w P(evaporation). A sum of two probabilities has no binomial
+    interval of its own; where the samples with ANY of the two events were counted
+    (``any_event``), their probability and Wilson interval are given beside it."""
+    est = approach["estimate"] + weight * evaporation["estimate"]
+    entry = {"estimate": float(est), "ci95": None, "interval": "none (a sum of two probabilities)"}
+    if any_event is not None:
+        entry["any_event"] = any_event
+        if weight == 1.0:
+            entry["interval"] = "see any_event: samples with approach or evaporation, Wilson 95 %"
+    return entry
+
+
+def _is_paper_case(mission):
+    from .mission import default_mission
+
+    ref = default_mission()
+    keep = {s for s in SECTIONS if s not in ("montecarlo", "acceptance")}
+    return mission.model_dump(include=keep) == ref.model_dump(include=keep)
+
+
+def _inputs(mission):
+    rows = [{"section": "", "key": "name", "value": mission.name, "unit": "-", "description": "mission name"}]
+    data = mission.model_dump()
+    for section in SECTIONS:
+        model = type(getattr(mission, section))
+        for key, info in model.model_fields.items():
+            rows.append({"section": section, "key": key, "value": data[section][key],
+                         "unit": unit_of((section, key)), "description": info.description or ""})
+    return rows
+
+
+def _runs(bundle):
+    from .montecarlo import EVENTS
+    from .pipeline import RUN_TITLES
+
+    out = {}
+    for name in ("design_check", "no_reduction", "nominal"):
+        r = bundle.runs[name]
+        out[name] = {
+            "title": RUN_TITLES.get(name, name),
+            "p_m_s": float(r.p_m_s), "drag": name != "design_check" and bool(bundle.mission.drag.enabled),
+            "samples": int(r.samples), "seed": int(r.seed),
+            "subsample_stride": int(r.subsample_stride),
+            "probabilities": {e: _prob(r.probabilities[e]) for e in EVENTS if e in r.probabilities},
+            "summaries_m": r.summaries,
+        }
+    return out
+
+
+def _table3(sweep, weight):
+    sd = sweep.to_dict()  # counts and intervals as the sweep gives them
+    n = int(sd["samples"])
+    rows = []
+    for j, p in enumerate(sd["grid_m_s"]):
+        a = {"count": sd["counts"]["approach_e2"][j], "samples": n, "estimate": sd["probabilities"]["approach_e2"][j],
+             "ci95": list(sd["ci95"]["approach_e2"][j])}
+        e = {"count": sd["counts"]["evaporation_e24"][j], "samples": n,
+             "estimate": sd["probabilities"]["evaporation_e24"][j], "ci95": list(sd["ci95"]["evaporation_e24"][j])}
+        rows.append({"p_m_s": float(p), "approach": a, "evaporation": e, "risk": _risk_entry(a, e, weight)})
+    best = sweep.best_index
+    return {"samples": n, "risk_definition": sd["risk_definition"], "evaporation_weight": weight, "rows": rows,
+            "best_index": int(best), "best_p_m_s": float(sd["best_p_m_s"]), "best_risk": rows[best]["risk"]}
+
+
+def _choice(bundle, table3, evidence):
+    design, nominal = bundle.design, bundle.nominal
+    weight = table3["evaporation_weight"]
+    pa = _prob(nominal.probabilities["approach_e2"])
+    pe = _prob(nominal.probabilities["evaporation_e24"])
+    conf_any = evidence.get("any_event") if evidence else None
+    configured = {"p_m_s": float(nominal.p_m_s), "approach": pa, "evaporation": pe,
+                  "risk": _risk_entry(pa, pe, weight, conf_any)}
+    grid = [r["p_m_s"] for r in table3["rows"]]
+    best = table3["rows"][table3["best_index"]]
+    lo, hi = (float(x) for x in design.p_range_m_s)
+    p = float(nominal.p_m_s)
+    # Eq. (19): the commanded 2nd impulse with its tangential component reduced by |p|.
+    dv2 = list(design.dv2_relative_rtn_m_s)
+    dv2[1] -= math.copysign(abs(p), dv2[1])
+    return {
+        "configured": configured,
+        "best": {"p_m_s": table3["best_p_m_s"], "approach": best["approach"], "evaporation": best["evaporation"],
+                 "risk": best["risk"]},
+        "configured_in_grid": any(abs(g - p) <= 1e-12 * max(1.0, abs(g)) for g in grid),
+        "grid_m_s": [float(grid[0]), float(grid[-1]), len(grid)],
+        "p_3sigma_m_s": float(design.p_3sigma_m_s),
+        "p_range_m_s": [lo, hi],
+        "configured_within_eq22": bool(lo <= p < hi),
+        "configured_below_eq22_lower_bound": bool(p < lo),
+        "paired": evidence.get("paired") if evidence else None,
+        "risk_definition": table3["risk_definition"],
+        "dv2_commanded_relative_rtn_m_s": [float(x) + 0.0 for x in dv2],
+        "dv2_commanded_carrier_burn_rtn_m_s": [-float(x) + 0.0 for x in dv2],
+    }
+
+
+def _known(bundle, table3, paper_case):
+    design, nominal = bundle.design, bundle.nominal
+    vis = _prob(nominal.probabilities["visibility_e2"])
+    known = {
+        "visibility_fraction": {"paper": PAPER["nominal_visibility"][2], "model": vis,
+                                "ade_max_m": design.bounds_m["ade"][1], "adi_max_m": design.bounds_m["adi"][1],
+                                "ade_e2_std_m": nominal.summaries["ade_e2"]["std"]},
+        "table3_values_lost": True,
+        "table3_best_p_m_s": {"paper": PAPER["table3_best_p"][2], "model": table3["best_p_m_s"]},
+        "agreement_tolerances": {"about_fraction": ABOUT_FRACTION, "at_least_fraction": AT_LEAST_FRACTION,
+                                 "near_p_m_s": NEAR_P_M_S, "paper_samples": PAPER_SAMPLES,
+                                 "paper_zero_upper": PAPER_ZERO_UPPER},
+    }
+    open_items = []
+    if paper_case:
+        open_items.append(f"visibility: the paper reports 0.02 % of the cases outside the camera's view; this model "
+                          f"gives {100 * vis['estimate']:.3f} % (the radial impulse errors spread aδe)")
+        open_items.append(f"Table 3: the paper's minimum of the combined risk is near |p| = 0.055 m/s; this run's is at "
+                          f"{fmt_num(table3['best_p_m_s'])} m/s")
+    known["open"] = open_items
+    return known
+
+
+def build_summary(bundle, evidence=None) -> dict:
+    """Every number of the report, as plain JSON data (NaN and inf survive as floats here;
+    :func:`safesep.jsonout.dumps` turns them into null). ``evidence`` (optional) holds the
+    per-sample results of :mod:`safesep.evidence`: ``any_event`` and ``paired``."""
+    from . import __version__
+    from .montecarlo import ADA_NEAR_ZERO_M
+
+    mission, design, sweep = bundle.mission, bundle.design, bundle.sweep
+    weight = float(getattr(sweep, "evaporation_weight", mission.montecarlo.evaporation_weight))
+    run_out = _runs(bundle)
+    table3 = _table3(sweep, weight)
+    choice = _choice(bundle, table3, evidence)
+    checks = design_checks(design, mission)
+    paper_case = _is_paper_case(mission)
+    known = _known(bundle, table3, paper_case)
+    v = verdict(checks, run_out["nominal"]["probabilities"], mission.acceptance)
+    v["smallest_margins"] = [{"identifier": c["identifier"], "description": c["description"], "margin": c["margin"],
+                              "unit": c["unit"], "relative_margin": c["relative_margin"]}
+                             for c in smallest_margins(checks)]
+    v["open_differences"] = known["open"]
+    dd = design.to_dict()
+    dd.pop("checks", None)
+    return {
+        "report_format": REPORT_FORMAT,
+        "safesep_version": __version__,
+        "mission": mission.model_dump(),
+        "inputs": _inputs(mission),
+        "design": dd,
+        "verdict": v,
+        "checks": checks,
+        "checks_passed": int(sum(c["status"] == "PASS" for c in checks)),
+        "checks_total": len(checks),
+        "runs": run_out,
+        "table3": table3,
+        "choice": choice,
+        "paper_case": bool(paper_case),
+        "paper_comparison": _paper_comparison(run_out, design, table3) if paper_case else [],
+        "known_differences": known,
+        "event_definitions": {e: {"name": n, "definition": t} for e, (n, t) in EVENT_TEXT.items()},
+        "outcome_names": dict(OUTCOME_TEXT),
+        "ada_near_zero_band_m": float(ADA_NEAR_ZERO_M),
+        "figures": {},
+    }
+
+
+def _paper_comparison(runs, design, table3):
+    """Rows (where, statement, paper value, model value, interval, unit) for the BIROS/AVANTI case."""
+    def prob_row(key, run, event):
+        where, text, paper, unit, kind = PAPER[key]
+        pr = runs[run]["probabilities"][event]
+        return {"key": key, "where": where, "statement": text, "paper": paper, "model": pr["estimate"],
+                "count": pr["count"], "samples": pr["samples"], "ci95": pr["ci95"], "unit": "probability",
+                "agrees": _agrees(kind, paper, pr["estimate"], pr["ci95"], pr["count"])}
+
+    def value_row(key, model, what):
+        where, text, paper, unit, kind = PAPER[key]
+        return {"key": key, "where": where, "statement": text, "paper": paper, "model": model, "count": None,
+                "samples": None, "ci95": None, "unit": unit, "model_is": what, "agrees": _agrees(kind, paper, model)}
+
+    nom = runs["nominal"]["summaries_m"]
+    tn_min = runs["nominal"]["summaries_m"]["tn_crossing"]["min"]
+    return [
+        prob_row("design_check_approach", "design_check", "approach_e2"),
+        prob_row("no_reduction_approach", "no_reduction", "approach_e2"),
+        prob_row("no_reduction_radar_lost", "no_reduction", "radar_lost_e24"),
+        prob_row("no_reduction_overtaken", "no_reduction", "overtaken_e24"),
+        prob_row("nominal_approach", "nominal", "approach_e2"),
+        prob_row("nominal_evaporation", "nominal", "evaporation_e24"),
+        prob_row("nominal_visibility", "nominal", "visibility_e2"),
+        value_row("nominal_min_ade_adi", min(nom["ade_e2"]["min"], nom["adi_e2"]["min"]),
+                  "smallest aδe or aδi of all samples"),
+        value_row("nominal_min_rn_near_zero_ada", nom["min_rn_e2_near_zero_ada"]["min"],
+                  "smallest minimum R–N distance where |aδa| is within the band"),
+        value_row("tn_crossing_3sigma", design.nearest_tn_crossing_3sigma_m,
+                  f"design value at f1 = 0.7 (all samples: smallest {fmt_num(tn_min, 1)} m)"),
+        value_row("table3_best_p", table3["best_p_m_s"], "p of the smallest risk on the grid"),
+    ]
+
+

@@ -1,0 +1,88 @@
+"""Acceptance: every bound of Table 1 and of Eqs. (21)-(22) as its own check with a status
+(PASS, FAIL or WAIVED with the mission's reason), and the verdict of a run against the
+mission's acceptance thresholds (``[acceptance]``, by default the paper's 0.1 % per event).
+
+>>> from safesep.mission import default_mission
+>>> from safesep.design import design_separation
+>>> m = default_mission()
+>>> [(c["identifier"], c["status"]) for c in design_checks(design_separation(m), m)][-2:]
+[('Eq. (22)', 'PASS'), ('Eq. (22)', 'WAIVED')]
+"""
+
+from __future__ import annotations
+
+import math
+
+__all__ = ["design_checks", "verdict", "smallest_margins", "STATUSES", "ACCEPTED_EVENTS"]
+
+#: Statuses of a check.
+STATUSES = ("PASS", "FAIL", "WAIVED")
+
+#: Monte Carlo events with an acceptance threshold: event -> (mission acceptance field, words).
+ACCEPTED_EVENTS = {
+    "approach_e2": ("approach_max", "probability of approach at E2"),
+    "evaporation_e24": ("evaporation_max", "probability of evaporation at E24"),
+    "visibility_e2": ("visibility_max", "probability of leaving the camera's view at E2"),
+}
+
+
+def _entry(identifier, description, value, limit, margin, unit, passed, waiver=None, bound="lower"):
+    status = "PASS" if passed else ("WAIVED" if waiver else "FAIL")
+    return {"identifier": identifier, "description": description, "value": value, "limit": limit,
+            "margin": margin, "unit": unit, "bound": bound, "passed": bool(passed), "status": status,
+            "waiver": waiver if status == "WAIVED" else None}
+
+
+def design_checks(design, mission) -> list:
+    """The design's Table 1 checks plus the lower bound of Eq. (22) (|p| at least the n-sigma
+    value of Eq. 21), each a dict with ``status`` and ``waiver``; a bound that is broken is
+    FAIL unless the mission file gives the reason it is accepted (WAIVED)."""
+    out = []
+    for c in design.checks:
+        upper = c.identifier.startswith("visibility 1") or "<=" in c.description or "upper bound" in c.description
+        out.append(_entry(c.identifier, c.description, c.value, c.limit, c.margin, c.unit, c.passed,
+                          bound="upper" if upper else "lower"))
+    p = float(mission.montecarlo.p_m_s)
+    lo = float(design.p_range_m_s[0])
+    out.append(_entry("Eq. (22)", f"|p| at least the {mission.errors.p_sigma_level:g}-sigma value of Eq. (21) "
+                      "(lower bound of the drift-reduction range)", p, lo, p - lo, "m/s", p >= lo,
+                      waiver=mission.acceptance.eq22_lower_bound_waiver))
+    return out
+
+
+def smallest_margins(checks, count=3):
+    """The ``count`` checks with the smallest finite margin relative to their limit."""
+    def rel(c):
+        m, lim = c["margin"], c["limit"]
+        if m is None or not math.isfinite(m):
+            return math.inf
+        return m / abs(lim) if lim else m
+    ranked = sorted((c for c in checks if math.isfinite(rel(c))), key=rel)
+    return [dict(c, relative_margin=rel(c)) for c in ranked[:count]]
+
+
+def verdict(checks, probabilities, acceptance) -> dict:
+    """PASS when no check FAILs and the 95 % upper bound of each accepted event's probability
+    (``probabilities``: event -> {"estimate", "ci95", "count", "samples"}) is at most its
+    threshold in ``acceptance``; FAIL otherwise, with one reason per failure."""
+    reasons = []
+    for c in checks:
+        if c["status"] == "FAIL":
+            reasons.append(f"{c['identifier']}: {c['description']} is not met")
+    events = []
+    for event, (field, words) in ACCEPTED_EVENTS.items():
+        pr = probabilities.get(event)
+        if pr is None:
+            continue
+        limit = float(getattr(acceptance, field))
+        upper = pr["ci95"][1]
+        ok = upper is not None and math.isfinite(upper) and upper <= limit
+        events.append({"event": event, "threshold": limit, "estimate": pr["estimate"], "upper95": upper,
+                       "count": pr["count"], "samples": pr["samples"], "status": "PASS" if ok else "FAIL",
+                       "acceptance_field": f"acceptance.{field}"})
+        if not ok:
+            reasons.append(f"{words}: 95 % upper bound {100 * upper:.4g} % above the acceptance threshold "
+                           f"{100 * limit:.4g} % (acceptance.{field})")
+    return {"status": "FAIL" if reasons else "PASS", "reasons": reasons, "events": events,
+            "rule": "every check PASS or WAIVED, and the 95 % upper bound of each accepted event's "
+                    "probability at most its threshold"}
