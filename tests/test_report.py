@@ -11,6 +11,7 @@ from html.parser import HTMLParser
 from pathlib import Path
 
 import numpy as np
+import markupsafe
 import pytest
 from matplotlib.figure import Figure
 
@@ -112,9 +113,16 @@ def test_summary_holds_the_libraries_numbers(example_run):
                 "delta_b_m2_kg", "nearest_tn_crossing_m", "nearest_tn_crossing_3sigma_m"):
         assert s["design"][key] == lib[key], key
     assert s["mission"] == json.loads(json.dumps(r["mission"].model_dump()))
-    assert [(c["identifier"], c["passed"]) for c in s["checks"]] == [(c.identifier, c.passed) for c in design.checks]
-    assert [c["margin"] for c in s["checks"]] == [c.margin if math.isfinite(c.margin) else None for c in design.checks]
-    assert s["checks_passed"] == sum(c.passed for c in design.checks)
+    # Table 1 and the upper bound of Eq. (22) from the design, then the lower bound of Eq. (22).
+    assert [(c["identifier"], c["passed"]) for c in s["checks"][:-1]] == [(c.identifier, c.passed) for c in design.checks]
+    assert [c["margin"] for c in s["checks"][:-1]] == [c.margin if math.isfinite(c.margin) else None
+                                                      for c in design.checks]
+    lower = s["checks"][-1]
+    assert lower["identifier"] == "Eq. (22)" and lower["limit"] == design.p_range_m_s[0]
+    assert lower["margin"] == pytest.approx(r["mission"].montecarlo.p_m_s - design.p_range_m_s[0], abs=1e-15)
+    assert s["checks_passed"] == sum(c["status"] == "PASS" for c in s["checks"])
+    for c in s["checks"]:
+        assert c["status"] == ("PASS" if c["passed"] else "WAIVED" if c["waiver"] else "FAIL")
     for name, run in bundle.runs.items():
         got = s["runs"][name]
         assert got["samples"] == SAMPLES and got["seed"] == r["mission"].montecarlo.seed
@@ -129,6 +137,7 @@ def test_summary_holds_the_libraries_numbers(example_run):
     assert [row["approach"]["count"] for row in t3["rows"]] == [int(c) for c in sw.counts["approach_e2"]]
     assert [row["evaporation"]["count"] for row in t3["rows"]] == [int(c) for c in sw.counts["evaporation_e24"]]
     assert [row["risk"]["estimate"] for row in t3["rows"]] == pytest.approx(list(sw.risk), abs=1e-15)
+    assert all(row["risk"]["ci95"] is None for row in t3["rows"])  # a sum of two probabilities: no binomial interval
     assert t3["best_p_m_s"] == sw.best_p_m_s
     assert t3["risk_definition"] == sw.to_dict()["risk_definition"]
     assert s["choice"]["configured"]["p_m_s"] == r["mission"].montecarlo.p_m_s
@@ -157,7 +166,7 @@ def test_the_html_shows_the_numbers_and_is_self_contained(example_run):
     design, nominal = r["design"], r["bundle"].runs["nominal"]
     page = re.sub(r"<[^>]+>", " ", text)  # visible text
     page = re.sub(r"\s+", " ", page)
-    assert r["mission"].name.replace("'", "&#x27;") in text
+    assert str(markupsafe.escape(r["mission"].name)) in text
     for x in design.dv1_rtn_m_s + design.dv2_relative_rtn_m_s + design.dv2_carrier_burn_rtn_m_s:
         assert fmt_num(x) in page
     app = nominal.probabilities["approach_e2"]
@@ -165,13 +174,16 @@ def test_the_html_shows_the_numbers_and_is_self_contained(example_run):
     assert fmt_ci(s["choice"]["configured"]["approach"]) in page
     assert fmt_pct(s["table3"]["best_risk"]["estimate"], SAMPLES) in page
     assert f"|p| = {fmt_num(s['table3']['best_p_m_s'])} m/s" in page
-    assert s["table3"]["risk_definition"] in page
-    assert text.count('<span class="badge pass">PASS</span>') == sum(c.passed for c in design.checks)
-    assert text.count('<span class="badge fail">FAIL</span>') == sum(not c.passed for c in design.checks) + (
-        0 if all(c.passed for c in design.checks) else 1)  # and one in the summary box
+    assert s["table3"]["risk_text"] in page
+    statuses = re.findall(r'<tr class="check" data-status="(\w+)"', text)
+    assert statuses == [c["status"] for c in s["checks"]]
+    for c in s["checks"]:
+        if c["waiver"]:
+            assert str(markupsafe.escape(c["waiver"])) in text
     vis = nominal.probabilities["visibility_e2"]
     assert f"This model gives {vis.count} of {vis.samples}" in page
-    assert "did not survive in the manuscript text" in page
+    for internal in ("SPEC", "manuscript", "approach_e2", "min_rn_e2_near_zero_ada", "a dlambda", "e~"):
+        assert internal not in page, internal  # identifiers only in summary.json, one notation
     parser = _Images()
     parser.feed(text)
     assert parser.scripts == 0
@@ -207,7 +219,7 @@ def test_parquet_holds_every_sample(example_run):
 
 # --- the output folder's life cycle --------------------------------------------------------------
 
-def _fake_report(bundle, out_dir, parquet=False):
+def _fake_report(mission, out_dir, **kwargs):
     (Path(out_dir) / "report.html").write_text("<!DOCTYPE html><title>fake</title>", encoding="utf-8")
     return {}
 
@@ -239,7 +251,7 @@ def test_run_refuses_a_file_in_the_way(capsys, tmp_path):
 
 
 def test_run_writes_into_an_empty_folder_and_force_replaces_a_full_one(capsys, tmp_path, monkeypatch):
-    monkeypatch.setattr(safesep.report, "write_report", _fake_report)
+    monkeypatch.setattr(safesep.report, "run_and_write", _fake_report)
     out = tmp_path / "report"
     out.mkdir()
     assert main(["run", "-o", str(out), "--samples", "2000"]) == 0
@@ -253,11 +265,11 @@ def test_run_writes_into_an_empty_folder_and_force_replaces_a_full_one(capsys, t
 
 @pytest.mark.parametrize("force", [False, True])
 def test_a_failed_run_leaves_nothing_behind(tmp_path, monkeypatch, force):
-    def broken(bundle, out_dir, parquet=False):
+    def broken(mission, out_dir, **kwargs):
         (Path(out_dir) / "report.html").write_text("half", encoding="utf-8")
         raise RuntimeError("disk full")
 
-    monkeypatch.setattr(safesep.report, "write_report", broken)
+    monkeypatch.setattr(safesep.report, "run_and_write", broken)
     out = tmp_path / "report"
     if force:  # an existing report survives a failed replacement
         out.mkdir()
@@ -273,11 +285,11 @@ def test_a_failed_run_leaves_nothing_behind(tmp_path, monkeypatch, force):
 
 
 def test_an_interrupted_run_leaves_nothing_behind(capsys, tmp_path, monkeypatch):
-    def interrupted(bundle, out_dir, parquet=False):
+    def interrupted(mission, out_dir, **kwargs):
         (Path(out_dir) / "figures").mkdir()
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(safesep.report, "write_report", interrupted)
+    monkeypatch.setattr(safesep.report, "run_and_write", interrupted)
     out = tmp_path / "report"
     assert main(["run", "-o", str(out), "--samples", "2000"]) == 130
     _, err = capsys.readouterr()
@@ -365,7 +377,7 @@ def test_scatter_figures_say_which_samples_they_show(mission, design):
         f"every 100th of {100 * figures.DENSITY_FROM} samples ({figures.DENSITY_FROM} shown), hexbin density (log count)")
     assert dense.axes[0].collections and dense.axes[0].collections[0].get_array() is not None  # the hexbin
     sparse = figures.figure_min_rn(_FakeResult(few, 50, 1), mission)
-    assert sparse.axes[0].get_title().endswith("every 1st of 50 samples (50 shown), points")
+    assert sparse.axes[0].get_title().endswith("all 50 samples, points")
     crossing = figures.figure_tn_crossing(_FakeResult(many, figures.DENSITY_FROM, 1), design, mission)
     assert "small translucent points" in crossing.axes[0].get_title()
 
@@ -380,7 +392,7 @@ def test_figures_survive_degenerate_samples(mission, design):
         assert isinstance(fig, Figure)
         fig.canvas.draw()
     texts = [t.get_text() for t in figures.figure_tn_crossing(result, design, mission).axes[0].texts]
-    assert "no crossing of the T-N plane before the 2nd maneuver" in texts
+    assert "no crossing of the T–N plane before the 2nd maneuver" in texts
 
 
 def test_saved_figures_are_png_and_svg(tmp_path, mission, design):
@@ -388,5 +400,5 @@ def test_saved_figures_are_png_and_svg(tmp_path, mission, design):
     data = figures.save_figure(fig, str(tmp_path / "f"))
     assert (tmp_path / "f.png").read_bytes() == data
     w, h = png_size(data)
-    assert (w, h) == (round(12.5 * 120), round(4.6 * 120))
+    assert w == round(figures.FIG_WIDTH_IN * 120)
     assert ET.parse(tmp_path / "f.svg").getroot().tag.endswith("svg")

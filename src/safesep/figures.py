@@ -368,7 +368,7 @@ def figure_risk(table3: dict, p_configured_m_s, p_3sigma_m_s=None, configuration
         ax_ev, ax_risk = fig.subplots(1, 2, sharey=True)
         curves = ((ax_ev, "approach", f"P(approach): {_approach(configuration)} at E2", "#2471a3", "-"),
                   (ax_ev, "evaporation", "P(evaporation) at E24", "#ca6f1e", "-"),
-                  (ax_risk, "risk", "risk = " + table3['risk_definition'].replace('_e24', '').replace('_e2', ''), "k", "-"))
+                  (ax_risk, "risk", "risk = " + table3.get("risk_text", table3["risk_definition"]), "k", "-"))
         for ax, key, label, color, ls in curves:
             est = np.array([r[key]["estimate"] for r in rows])
             if rows[0][key].get("ci95") is not None:  # the risk, a sum of two probabilities, has none

@@ -58,9 +58,9 @@ class Deployed(_Section):
 class Deployer(_Section):
     """The spring deployer (POD): first impulse, magnitude fixed, direction free."""
 
-    dv_m_s: float = Field(1.41, gt=0.0, le=20.0, description="impulse magnitude delta-v", json_schema_extra={"unit": "m/s"})
+    dv_m_s: float = Field(1.41, gt=0.0, le=20.0, description="impulse magnitude δv", json_schema_extra={"unit": "m/s"})
     error_fraction: float = Field(0.1, gt=0.0, lt=1.0,
-                                  description="design error e~ as a fraction of dv (Eq. 11)", json_schema_extra={"unit": "-"})
+                                  description="design error ẽ as a fraction of δv (Eq. 11)", json_schema_extra={"unit": "-"})
     u1_deg: float = Field(88.0, ge=0.0, lt=360.0, description="separation mean argument of latitude u1", json_schema_extra={"unit": "deg"})
 
 
@@ -69,12 +69,12 @@ class Constraints(_Section):
 
     configuration: Literal["leading", "following"] = Field(
         "leading", description="deployed satellite leading (anti-parallel e/i) or following (parallel)", json_schema_extra={"unit": "-"})
-    adlambda_min_m: float = Field(5000.0, gt=0.0, le=1e6, description="radar separability, min a dlambda_F", json_schema_extra={"unit": "m"})
-    adlambda_max_m: float = Field(10000.0, gt=0.0, le=1e6, description="camera detectability, max a dlambda_F", json_schema_extra={"unit": "m"})
+    adlambda_min_m: float = Field(5000.0, gt=0.0, le=1e6, description="radar separability: smallest aδλ_F", json_schema_extra={"unit": "m"})
+    adlambda_max_m: float = Field(10000.0, gt=0.0, le=1e6, description="camera detectability: largest aδλ_F", json_schema_extra={"unit": "m"})
     camera_half_fov_r_deg: float = Field(6.8, gt=0.0, lt=90.0, description="camera half FOV, radial", json_schema_extra={"unit": "deg"})
     camera_half_fov_n_deg: float = Field(9.15, gt=0.0, lt=90.0, description="camera half FOV, normal", json_schema_extra={"unit": "deg"})
-    min_rn_distance_m: float = Field(150.0, gt=0.0, le=1e5, description="minimum R-N distance", json_schema_extra={"unit": "m"})
-    evaporation_m: float = Field(50000.0, gt=0.0, le=1e8, description="evaporation distance, a dlambda", json_schema_extra={"unit": "m"})
+    min_rn_distance_m: float = Field(150.0, gt=0.0, le=1e5, description="minimum R–N distance (passive safety)", json_schema_extra={"unit": "m"})
+    evaporation_m: float = Field(50000.0, gt=0.0, le=1e8, description="evaporation distance in aδλ", json_schema_extra={"unit": "m"})
 
     @model_validator(mode="after")
     def _window(self):
@@ -87,8 +87,8 @@ class Constraints(_Section):
 class Aim(_Section):
     """Aimed final relative orbit (Eq. 16) and the maneuver spacing k (Eq. 15)."""
 
-    ade_m: float = Field(590.0, gt=0.0, le=1e6, description="aimed a de_F", json_schema_extra={"unit": "m"})
-    adi_m: float = Field(400.0, gt=0.0, le=1e6, description="aimed a di_F", json_schema_extra={"unit": "m"})
+    ade_m: float = Field(590.0, gt=0.0, le=1e6, description="aimed aδe_F", json_schema_extra={"unit": "m"})
+    adi_m: float = Field(400.0, gt=0.0, le=1e6, description="aimed aδi_F", json_schema_extra={"unit": "m"})
     k: Optional[int] = Field(3, ge=1, le=999, description="half revolutions between the maneuvers, odd; "
                              "omit for the largest admissible", json_schema_extra={"unit": "-"})
 
@@ -105,8 +105,8 @@ class Errors(_Section):
     sigma_f1: float = Field(0.1, ge=0.0, le=1.0, description="deployer performance factor f1 standard deviation", json_schema_extra={"unit": "-"})
     sigma_f2: float = Field(0.05, ge=0.0, le=1.0, description="thruster performance factor f2 standard deviation", json_schema_extra={"unit": "-"})
     attitude_sigma_arcsec: float = Field(30.0, ge=0.0, le=36000.0, description="attitude error standard deviation per axis", json_schema_extra={"unit": "arcsec"})
-    delta_b_sigma_fraction: float = Field(0.2, ge=0.0, le=2.0, description="relative standard deviation of dB", json_schema_extra={"unit": "-"})
-    p_sigma_level: float = Field(3.0, gt=0.0, le=10.0, description="n-sigma under-performance for p (Eqs. 21-22)", json_schema_extra={"unit": "-"})
+    delta_b_sigma_fraction: float = Field(0.2, ge=0.0, le=2.0, description="relative standard deviation of ΔB", json_schema_extra={"unit": "-"})
+    p_sigma_level: float = Field(3.0, gt=0.0, le=10.0, description="nσ under-performance the lower bound of p is sized for (Eqs. 21–22)", json_schema_extra={"unit": "-"})
 
 
 class Drag(_Section):

@@ -30,12 +30,12 @@ PER_SAMPLE_MAX = 2_000_000
 #: Figures of the report: file stem -> title.
 FIGURES = {
     "fig3_trajectory": "Figure 3: nominal relative trajectory and camera field of view",
-    "fig4_design_check": "Figure 4: a da against a dlambda, 3-sigma p, no drag",
-    "fig5_no_reduction": "Figure 5: a da against a dlambda, p = 0, drag",
-    "fig6_nominal": "Figure 6: a da against a dlambda, configured p, drag",
-    "fig7_ade_adi": "Figure 7: a de against a di after the 2nd maneuver",
-    "fig8_min_rn": "Figure 8: minimum R-N distance against a da",
-    "fig9_tn_crossing": "Figure 9: nearest T-N crossing against f1",
+    "fig4_design_check": "Figure 4: aδa against aδλ, 3σ p, no drag",
+    "fig5_no_reduction": "Figure 5: aδa against aδλ, p = 0, drag",
+    "fig6_nominal": "Figure 6: aδa against aδλ, the mission's p, drag",
+    "fig7_ade_adi": "Figure 7: aδe against aδi after the 2nd maneuver",
+    "fig8_min_rn": "Figure 8: minimum R–N distance against aδa",
+    "fig9_tn_crossing": "Figure 9: nearest T–N crossing against f1",
     "table3_risk": "Table 3: risk against p",
 }
 
@@ -51,35 +51,37 @@ def make_figures(bundle, summary):
     con = m.constraints
     out = {}
     out["fig3_trajectory"] = (F.figure_trajectory(d, m), (
-        f"Nominal trajectory in RTN (carrier at the origin) with k = {d.k}, the configured |p| = "
+        f"Nominal trajectory in RTN (carrier at the origin) with k = {d.k}, the mission's |p| = "
         f"{fmt_num(m.montecarlo.p_m_s)} m/s, no drag and no errors: grey before the 2nd maneuver, black after it. "
-        f"Thin blue lines: camera half fields of view {fmt_num(con.camera_half_fov_r_deg)} deg (R) and "
-        f"{fmt_num(con.camera_half_fov_n_deg)} deg (N); in the R-N view at the smallest along-track separation, "
+        f"Thin blue lines: camera half fields of view {fmt_num(con.camera_half_fov_r_deg)}° (R) and "
+        f"{fmt_num(con.camera_half_fov_n_deg)}° (N); in the R–N view at the smallest along-track separation, "
         f"{fmt_num(con.adlambda_min_m)} m (Eq. 12)."))
     for stem, run in (("fig4_design_check", "design_check"), ("fig5_no_reduction", "no_reduction"),
                       ("fig6_nominal", "nominal")):
         r = runs[run]
         s = summary["runs"][run]
         out[stem] = (F.figure_ada_adlambda(r, m, title=s["title"]), (
-            f"{s['title']}. Residual a da against the mean along-track separation a dlambda at E2 (left) and "
+            f"{s['title']}. Residual aδa against the mean along-track separation aδλ at E2 (left) and "
             f"E24 (right); green lines: radar separability ({fmt_num(con.adlambda_min_m)} m) and camera "
-            f"detectability ({fmt_num(con.adlambda_max_m)} m). {F.sample_caption(r, len(r.subsample.get('ada_e2', [])))}."))
+            f"detectability ({fmt_num(con.adlambda_max_m)} m); on the E24 panel also evaporation "
+            f"({fmt_num(con.evaporation_m)} m) and overtaken (aδλ = 0). {F.sample_caption(r, len(r.subsample.get('ada_e2', [])))}."))
     nom = runs["nominal"]
     shown = len(nom.subsample.get("ada_e2", []))
     out["fig7_ade_adi"] = (F.figure_ade_adi(nom, d, m), (
-        f"a de against a di at E2, configured p. Red: safety limit {fmt_num(con.min_rn_distance_m)} m; blue: "
+        f"aδe against aδi at E2, the mission's p. Red: safety limit {fmt_num(con.min_rn_distance_m)} m; blue: "
         f"visibility limits {fmt_num(d.bounds_m['ade'][1], 1)} m (R) and {fmt_num(d.bounds_m['adi'][1], 1)} m (N). "
         f"{F.sample_caption(nom, shown)}."))
     out["fig8_min_rn"] = (F.figure_min_rn(nom, m, summary["ada_near_zero_band_m"]), (
-        f"Minimum R-N distance (Eq. 26, valid for a da = 0) against a da at E2, configured p; shaded: "
-        f"|a da| <= {fmt_num(summary['ada_near_zero_band_m'])} m. {F.sample_caption(nom, shown)}."))
+        f"Minimum R–N distance (Eq. 26, valid for aδa = 0) against aδa at E2, the mission's p; shaded: "
+        f"|aδa| <= {fmt_num(summary['ada_near_zero_band_m'])} m. {F.sample_caption(nom, shown)}."))
     out["fig9_tn_crossing"] = (F.figure_tn_crossing(nom, d, m), (
-        f"Along-track distance at the nearest crossing of the T-N plane between the release and the 2nd "
+        f"Along-track distance at the nearest crossing of the T–N plane between the release and the 2nd "
         f"maneuver against the deployer factor f1 (with attitude errors and drag); markers: the design's values "
-        f"at f1 = 1 and at {fmt_num(m.errors.p_sigma_level)} sigma. {F.sample_caption(nom, shown, method='points')}."))
+        f"at f1 = 1 and at {fmt_num(m.errors.p_sigma_level)} σ. {F.sample_caption(nom, shown, method='points')}."))
     out["table3_risk"] = (F.figure_risk(t, m.montecarlo.p_m_s, d.p_3sigma_m_s, con.configuration), (
-        f"P(approach), P(evaporation) and the risk {t['risk_definition']} against |p| over "
-        f"{len(t['rows'])} grid values, {t['samples']} samples, with 95 % Wilson intervals; the configured "
+        f"P(approach), P(evaporation) and the risk {t['risk_text']} against |p| over "
+        f"{len(t['rows'])} grid values, {t['samples']} samples, with 95 % Wilson intervals (none for the risk, a sum); "
+        f"the mission's "
         f"|p| = {fmt_num(m.montecarlo.p_m_s)} m/s and the minimum at |p| = {fmt_num(t['best_p_m_s'])} m/s."))
     return out
 

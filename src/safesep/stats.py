@@ -24,7 +24,8 @@ def _interval(count, samples, level, method):
     count, samples = int(count), int(samples)
     if samples <= 0 or not 0 <= count <= samples:
         return [float("nan"), float("nan")]
-    ci = _sps.binomtest(count, samples).proportion_ci(confidence_level=level, method=method)
+    with np.errstate(under="ignore"):  # scipy's p-value of a far tail underflows to 0: harmless
+        ci = _sps.binomtest(count, samples).proportion_ci(confidence_level=level, method=method)
     return [float(ci.low), float(ci.high)]
 
 
@@ -60,7 +61,8 @@ def mcnemar_exact(only_a, only_b):
     only_a, only_b = int(only_a), int(only_b)
     if only_a + only_b == 0:
         return 1.0
-    return float(_sps.binomtest(only_a, only_a + only_b, 0.5).pvalue)
+    with np.errstate(under="ignore"):  # a far tail underflows to 0: harmless
+        return float(_sps.binomtest(only_a, only_a + only_b, 0.5).pvalue)
 
 
 @dataclass(frozen=True)

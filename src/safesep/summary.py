@@ -164,7 +164,7 @@ def _runs(bundle):
     for name in ("design_check", "no_reduction", "nominal"):
         r = bundle.runs[name]
         out[name] = {
-            "title": RUN_TITLES.get(name, name),
+            "title": RUN_TITLES.get(name, name).replace("3-sigma", "3σ"),
             "p_m_s": float(r.p_m_s), "drag": name != "design_check" and bool(bundle.mission.drag.enabled),
             "samples": int(r.samples), "seed": int(r.seed),
             "subsample_stride": int(r.subsample_stride),
@@ -172,6 +172,12 @@ def _runs(bundle):
             "summaries_m": r.summaries,
         }
     return out
+
+
+def _risk_text(weight):
+    """The risk in words: 'P(approach) + P(evaporation)' (with the weight when not 1)."""
+    w = "" if weight == 1.0 else f"{weight:g} × "
+    return f"P(approach) + {w}P(evaporation)"
 
 
 def _table3(sweep, weight):
@@ -185,7 +191,8 @@ def _table3(sweep, weight):
              "estimate": sd["probabilities"]["evaporation_e24"][j], "ci95": list(sd["ci95"]["evaporation_e24"][j])}
         rows.append({"p_m_s": float(p), "approach": a, "evaporation": e, "risk": _risk_entry(a, e, weight)})
     best = sweep.best_index
-    return {"samples": n, "risk_definition": sd["risk_definition"], "evaporation_weight": weight, "rows": rows,
+    return {"samples": n, "risk_definition": sd["risk_definition"], "risk_text": _risk_text(weight),
+            "evaporation_weight": weight, "rows": rows,
             "best_index": int(best), "best_p_m_s": float(sd["best_p_m_s"]), "best_risk": rows[best]["risk"]}
 
 
@@ -216,6 +223,7 @@ def _choice(bundle, table3, evidence):
         "configured_below_eq22_lower_bound": bool(p < lo),
         "paired": evidence.get("paired") if evidence else None,
         "risk_definition": table3["risk_definition"],
+        "risk_text": table3["risk_text"],
         "dv2_commanded_relative_rtn_m_s": [float(x) + 0.0 for x in dv2],
         "dv2_commanded_carrier_burn_rtn_m_s": [-float(x) + 0.0 for x in dv2],
     }
@@ -260,7 +268,8 @@ def build_summary(bundle, evidence=None) -> dict:
     paper_case = _is_paper_case(mission)
     known = _known(bundle, table3, paper_case)
     v = verdict(checks, run_out["nominal"]["probabilities"], mission.acceptance)
-    v["smallest_margins"] = [{"identifier": c["identifier"], "description": c["description"], "margin": c["margin"],
+    v["smallest_margins"] = [{"identifier": c["identifier"], "description": c["description"], "html": c["html"],
+                              "margin": c["margin"],
                               "unit": c["unit"], "relative_margin": c["relative_margin"]}
                              for c in smallest_margins(checks)]
     v["open_differences"] = known["open"]

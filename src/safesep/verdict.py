@@ -11,7 +11,9 @@ mission's acceptance thresholds (``[acceptance]``, by default the paper's 0.1 % 
 
 from __future__ import annotations
 
+import html
 import math
+import re
 
 __all__ = ["design_checks", "verdict", "smallest_margins", "STATUSES", "ACCEPTED_EVENTS"]
 
@@ -26,9 +28,34 @@ ACCEPTED_EVENTS = {
 }
 
 
+#: The report's notation for the plain-text names of the design's check descriptions.
+_NOTATION = ((r"\ba dlambda", "aδλ"), (r"\ba da(?![a-z])", "aδa"), (r"\ba de(?![a-z])", "aδe"), (r"\ba di(?![a-z])", "aδi"),
+             (r"\be~", "ẽ"), (r"\bdv_T1\b", "δv<sub>T1</sub>"), (r"\bdB\b", "ΔB"), (r"\bR-N\b", "R–N"),
+             (r"\bT-N\b", "T–N"), (" &gt;= ", " ≥ "), (" &lt;= ", " ≤ "), (r"\bFOV_R\b", "FOV<sub>R</sub>"),
+             (r"\bFOV_N\b", "FOV<sub>N</sub>"), (r"_F\*", "<sub>F</sub>*"), (r"_F\b", "<sub>F</sub>"),
+             (" x ", " × "), (r"(\d)-sigma\b", r"\1σ"), (r" sigma\b", "σ"))
+
+
+def notation(text):
+    """A check's description in the report's notation (δa, δλ, δe, δi, ẽ, ΔB); the result is
+    HTML (subscripts).
+
+    >>> notation("camera detectability: |a dlambda_F| <= max")
+    'camera detectability: |aδλ<sub>F</sub>| ≤ max'
+    """
+    text = html.escape(text, quote=False)
+    for a, b in _NOTATION:
+        text = re.sub(a, b, text)
+    return text
+
+
 def _entry(identifier, description, value, limit, margin, unit, passed, waiver=None, bound="lower"):
     status = "PASS" if passed else ("WAIVED" if waiver else "FAIL")
-    return {"identifier": identifier, "description": description, "value": value, "limit": limit,
+    if identifier == "safety 3":
+        html = "differential drag widens the gap: sign of ΔB × drift direction (+1 leading, −1 following) ≥ 0"
+    else:
+        html = notation(description)
+    return {"identifier": identifier, "description": description, "html": html, "value": value, "limit": limit,
             "margin": margin, "unit": unit, "bound": bound, "passed": bool(passed), "status": status,
             "waiver": waiver if status == "WAIVED" else None}
 
