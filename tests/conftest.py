@@ -1,7 +1,17 @@
-"""Shared fixtures: numpy floating-point errors raise instead of warning or passing silently."""
+"""Shared fixtures: numpy floating-point errors raise instead of warning or passing silently;
+Hypothesis profiles: ``default`` (short, for ``make test``) and ``ci`` (longer, derandomized so
+that CI is reproducible), chosen by HYPOTHESIS_PROFILE or, without it, by the CI variable."""
+
+import os
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, settings
+
+settings.register_profile("default", max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+settings.register_profile("ci", max_examples=100, deadline=None, derandomize=True,
+                          suppress_health_check=[HealthCheck.too_slow])
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE") or ("ci" if os.environ.get("CI") else "default"))
 
 from safesep.design import design_separation
 from safesep.mission import default_mission

@@ -55,8 +55,8 @@ def test_sweep_text_table(capsys):
 
 
 @pytest.mark.parametrize("argv, message", [
-    (["montecarlo", "--samples", "0"], "safesep: error: --samples = 0: must be in [1, 1e+10]"),
-    (["montecarlo", "--p", "-1"], "safesep: error: --p = -1 m/s: must be in [0, 10]"),
+    (["montecarlo", "--samples", "0"], "safesep: error: --samples = 0: must be in [1, 10000000000] (as montecarlo.samples)"),
+    (["montecarlo", "--p", "-1"], "safesep: error: --p = -1 m/s: must be in [0, 10] (as montecarlo.p_m_s)"),
     (["montecarlo", "--workers", "0"], "safesep: error: --workers = 0: must be in [1, 256]"),
     (["sweep", "--p-grid", "0:1"], "safesep: error: --p-grid = '0:1' m/s: must be START:STOP:COUNT, e.g. 0:0.12:121"),
     (["sweep", "--p-grid", "0.2:0.1:5"],

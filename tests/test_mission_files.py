@@ -83,7 +83,7 @@ def test_a_following_example_exists_and_is_feasible():
 # --- bad mission files: the exact messages -------------------------------------------------------
 
 CARRIER_KEYS = "name, altitude_m, inclination_deg, eccentricity, raan_deg, mass_kg, area_m2, drag_coefficient"
-TOP_KEYS = "name, carrier, deployed, deployer, constraints, aim, errors, drag, montecarlo"
+TOP_KEYS = "name, carrier, deployed, deployer, constraints, aim, errors, drag, montecarlo, acceptance"
 
 BAD_FILES = [
     ("wrong_type_number", '[carrier]\naltitude_m = "high"\n',
@@ -263,8 +263,8 @@ def _toml_value(v):
         if math.isinf(v):
             return "inf" if v > 0 else "-inf"
         return repr(v)
-    if isinstance(v, str):
-        return json.dumps(v)
+    if isinstance(v, str):  # TOML escapes scalar values only: no surrogate pairs, DEL escaped
+        return json.dumps(v, ensure_ascii=False).replace("\x7f", "\\u007f")
     if isinstance(v, list):
         return "[" + ", ".join(_toml_value(x) for x in v) + "]"
     if isinstance(v, dict):
@@ -288,9 +288,9 @@ def test_the_toml_writer_round_trips():
     assert tomllib.loads(to_toml(data)) == data
 
 
-# Random examples locally; under CI the same derandomized ones, so that CI is reproducible.
-@settings(max_examples=200, deadline=None, derandomize=bool(os.environ.get("CI")),
-          suppress_health_check=[HealthCheck.too_slow])
+# Ten times the profile's examples (tests/conftest.py: short locally, longer and derandomized
+# under CI): `design` costs about a millisecond.
+@settings(max_examples=10 * settings.default.max_examples)
 @given(data=mission_dicts())
 def test_random_mission_files_run_or_fail_with_one_line(data):
     with tempfile.TemporaryDirectory() as tmp:
@@ -302,7 +302,7 @@ def test_random_mission_files_run_or_fail_with_one_line(data):
         with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err), np.errstate(under="ignore"):
             code = main(["design", str(path)])
     if code == 0:
-        assert err.getvalue() == "" and "Table 1 checks" in out.getvalue()
+        assert err.getvalue() == "" and "Table 1 and Eq. (22) checks" in out.getvalue()
     else:
         assert code == 2, (code, err.getvalue())
         text = err.getvalue()
