@@ -113,13 +113,20 @@ def test_summary_holds_the_libraries_numbers(example_run):
                 "delta_b_m2_kg", "nearest_tn_crossing_m", "nearest_tn_crossing_3sigma_m"):
         assert s["design"][key] == lib[key], key
     assert s["mission"] == json.loads(json.dumps(r["mission"].model_dump()))
-    # Table 1 and the upper bound of Eq. (22) from the design, then the lower bound of Eq. (22).
-    assert [(c["identifier"], c["passed"]) for c in s["checks"][:-1]] == [(c.identifier, c.passed) for c in design.checks]
-    assert [c["margin"] for c in s["checks"][:-1]] == [c.margin if math.isfinite(c.margin) else None
-                                                      for c in design.checks]
-    lower = s["checks"][-1]
-    assert lower["identifier"] == "Eq. (22)" and lower["limit"] == design.p_range_m_s[0]
+    # Table 1 and the upper bound of Eq. (22) from the design, in its order; beside them the
+    # R-N distance along the trajectory and the lower bound of Eq. (22).
+    from_design = {(c.identifier, c.description) for c in design.checks}
+    ours = [c for c in s["checks"] if (c["identifier"], c["description"]) in from_design]
+    assert [(c["identifier"], c["passed"]) for c in ours] == [(c.identifier, c.passed) for c in design.checks]
+    assert [c["margin"] for c in ours] == [c.margin if math.isfinite(c.margin) else None for c in design.checks]
+    extra = [c for c in s["checks"] if (c["identifier"], c["description"]) not in from_design]
+    assert [c["identifier"] for c in extra] == ["safety 5", "Eq. (22)"]
+    lower = extra[-1]
+    assert lower["limit"] == design.p_range_m_s[0]
     assert lower["margin"] == pytest.approx(r["mission"].montecarlo.p_m_s - design.p_range_m_s[0], abs=1e-15)
+    # The trajectory's R-N distance: at most Eq. (26)'s (which leaves out the residual a da).
+    eq26 = next(c for c in ours if "Eq. 26" in c["description"])
+    assert extra[0]["value"] <= eq26["value"] + sampling_metre
     assert s["checks_passed"] == sum(c["status"] == "PASS" for c in s["checks"])
     for c in s["checks"]:
         assert c["status"] == ("PASS" if c["passed"] else "WAIVED" if c["waiver"] else "FAIL")

@@ -155,3 +155,98 @@ def test_the_screenshot_is_not_blank(report, tmp_path):
     colours, counts = np.unique((rgb[:, 0] << 16) | (rgb[:, 1] << 8) | rgb[:, 2], return_counts=True)
     assert len(colours) >= MIN_DISTINCT_COLOURS
     assert 1.0 - counts.max() / counts.sum() >= MIN_INK_FRACTION
+
+
+# --- the review checks of issue 12, read from the DOM at 1280 px ----------------------------------
+
+#: A figure is shown at its natural size within this fraction.
+NATURAL_SIZE_FRACTION = 0.10
+#: Smallest legible text [CSS px].
+MIN_FONT_PX = 9.0
+
+PROBE = """<script>
+window.addEventListener("load", function () {
+  var out = {images: [], smallest_font: 1e9, smallest_text: "", checks: [], verdict: null};
+  for (var i = 0; i < document.images.length; i++) {
+    var im = document.images[i], r = im.getBoundingClientRect();
+    out.images.push([im.naturalWidth, im.naturalHeight, r.width, r.height]);
+  }
+  var walker = document.createTreeWalker(document.body, NodeFilter.SHOW_TEXT);
+  while (walker.nextNode()) {
+    var t = walker.currentNode, el = t.parentElement;
+    if (!t.textContent.trim() || !el || el.closest("script,style")) continue;
+    var st = getComputedStyle(el);
+    if (st.display === "none" || st.visibility === "hidden") continue;
+    var px = parseFloat(st.fontSize);
+    if (px < out.smallest_font) { out.smallest_font = px; out.smallest_text = t.textContent.trim().slice(0, 40); }
+  }
+  var rows = document.querySelectorAll("tr.check");
+  for (var j = 0; j < rows.length; j++) {
+    var d = rows[j].dataset;
+    out.checks.push([rows[j].querySelector(".badge").textContent, d.status, d.value, d.limit, d.bound]);
+  }
+  var v = document.getElementById("verdict");
+  if (v) {
+    var reasons = [];
+    v.querySelectorAll("#verdict-reasons li").forEach(function (li) { reasons.push(li.textContent.trim()); });
+    out.verdict = {status: document.getElementById("verdict-status").textContent, data: v.dataset.status,
+                   reasons: reasons, top: v.getBoundingClientRect().top};
+  }
+  document.body.setAttribute("data-probe", JSON.stringify(out));
+});
+</script>"""
+
+
+@pytest.fixture(scope="module")
+def probed(report, tmp_path_factory):
+    """What the page shows at a 1280 px wide window, measured by a script in a copy of it."""
+    import json
+
+    tmp = tmp_path_factory.mktemp("probe")
+    probe = report.with_name(".probe-dom.html")
+    probe.write_text(report.read_text(encoding="utf-8").replace("</body>", PROBE + "</body>"), encoding="utf-8")
+    try:
+        dom, log = browse(probe, tmp, "--dump-dom", "--window-size=1280,2000")
+    finally:
+        probe.unlink()
+    assert console_messages(log) == []
+    attr = parse(dom).body.get("data-probe")
+    assert attr, "the probe did not run"
+    summary = json.loads((report.parent / "summary.json").read_text(encoding="utf-8"))
+    return json.loads(attr), summary
+
+
+def test_every_figure_is_shown_at_its_natural_size(probed):
+    seen, _ = probed
+    assert len(seen["images"]) == len(FIGURES)
+    for (nw, nh, w, h), stem in zip(seen["images"], FIGURES):
+        assert abs(w - nw) <= NATURAL_SIZE_FRACTION * nw, (stem, nw, w)
+        assert abs(h - nh) <= NATURAL_SIZE_FRACTION * nh, (stem, nh, h)
+
+
+def test_no_text_is_under_nine_pixels(probed):
+    seen, _ = probed
+    assert seen["smallest_font"] >= MIN_FONT_PX, seen["smallest_text"]
+
+
+def test_the_verdict_box_is_at_the_top_and_matches_the_summary(probed):
+    seen, summary = probed
+    v = seen["verdict"]
+    assert v is not None
+    assert v["status"] == v["data"] == summary["verdict"]["status"]
+    assert v["reasons"] == summary["verdict"]["reasons"]
+    assert v["top"] < 400  # on the first screen, right under the title
+
+
+def test_no_status_is_pass_where_the_value_breaks_its_bound(probed):
+    seen, summary = probed
+    assert [c[1] for c in seen["checks"]] == [c["status"] for c in summary["checks"]]
+    for badge, status, value, limit, bound in seen["checks"]:
+        assert badge == status
+        value, limit = float(value), float(limit)
+        broken = value < limit if bound == "lower" else value > limit
+        if broken:
+            assert status in ("FAIL", "WAIVED"), (status, value, limit, bound)
+    statuses = {c["identifier"] + c["description"]: c["status"] for c in summary["checks"]}
+    lower = [s for k, s in statuses.items() if k.startswith("Eq. (22)") and "lower bound" in k]
+    assert lower == ["WAIVED"]  # the built-in mission: |p| = 0.055 below 0.0732, waived for the paper's reason

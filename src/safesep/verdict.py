@@ -15,6 +15,8 @@ import html
 import math
 import re
 
+import numpy as np
+
 __all__ = ["design_checks", "verdict", "smallest_margins", "STATUSES", "ACCEPTED_EVENTS"]
 
 #: Statuses of a check.
@@ -66,15 +68,35 @@ def design_checks(design, mission) -> list:
     FAIL unless the mission file gives the reason it is accepted (WAIVED)."""
     out = []
     for c in design.checks:
-        upper = c.identifier.startswith("visibility 1") or "<=" in c.description or "upper bound" in c.description
+        upper = "<=" in c.description or "upper bound" in c.description
         out.append(_entry(c.identifier, c.description, c.value, c.limit, c.margin, c.unit, c.passed,
                           bound="upper" if upper else "lower"))
+        if c.identifier == "safety 5" and "Eq. 26" in c.description:
+            out.append(_trajectory_rn_check(design, mission, c.value))
     p = float(mission.montecarlo.p_m_s)
     lo = float(design.p_range_m_s[0])
     out.append(_entry("Eq. (22)", f"|p| at least the {mission.errors.p_sigma_level:g}-sigma value of Eq. (21) "
                       "(lower bound of the drift-reduction range)", p, lo, p - lo, "m/s", p >= lo,
                       waiver=mission.acceptance.eq22_lower_bound_waiver))
     return out
+
+
+def trajectory_min_rn_m(design, p_m_s, revolutions=1.0, points_per_rev=3600):
+    """Smallest R–N distance sqrt(r_R² + r_N²) [m] along the nominal trajectory over
+    ``revolutions`` after the second maneuver, with |p|: the residual aδa of Eq. (19) offsets
+    the R–N ellipse, which Eq. (26) (exact for aδa = 0) leaves out."""
+    from .figures import nominal_trajectory
+
+    r = nominal_trajectory(design, p_m_s=p_m_s, revolutions_after=revolutions, points_per_rev=points_per_rev)["r_after"]
+    return float(np.min(np.hypot(r[0], r[2])))
+
+
+def _trajectory_rn_check(design, mission, eq26_m):
+    limit = float(mission.constraints.min_rn_distance_m)
+    value = trajectory_min_rn_m(design, mission.montecarlo.p_m_s)
+    return _entry("safety 5", f"passive safety: min R-N distance along the nominal trajectory after the second "
+                  f"maneuver with p (residual a da included; Eq. 26 gives {eq26_m:.1f} m, "
+                  f"{eq26_m - value:+.1f} m)", value, limit, value - limit, "m", value >= limit)
 
 
 def smallest_margins(checks, count=3):
