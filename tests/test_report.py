@@ -409,3 +409,44 @@ def test_saved_figures_are_png_and_svg(tmp_path, mission, design):
     w, h = png_size(data)
     assert w == round(figures.FIG_WIDTH_IN * 120)
     assert ET.parse(tmp_path / "f.svg").getroot().tag.endswith("svg")
+
+
+def test_parquet_comes_from_the_reports_own_run(tmp_path, monkeypatch):
+    """samples.parquet is converted from the per-sample file of the nominal run that made the
+    report: the runs are the three cases and the paired run at the best p, no fifth one."""
+    import safesep.montecarlo
+    import safesep.pipeline
+    import pyarrow.parquet as pq
+
+    calls = []
+    real = safesep.montecarlo.run_montecarlo
+
+    def spy(mission=None, **kwargs):
+        calls.append((kwargs.get("p_m_s"), kwargs.get("samples_path")))
+        return real(mission, **kwargs)
+    monkeypatch.setattr(safesep.montecarlo, "run_montecarlo", spy)
+    monkeypatch.setattr(safesep.pipeline, "run_montecarlo", spy)
+    mission = default_mission()
+    out = tmp_path / "rep"
+    out.mkdir()
+    summary = safesep.report.run_and_write(mission, out, samples=3000, parquet=True)
+    with_samples = [p for p, path in calls if path is not None]
+    assert len(calls) == 4 and with_samples == [mission.montecarlo.p_m_s, summary["table3"]["best_p_m_s"]]
+    table = pq.read_table(out / "samples.parquet")
+    any_event = (table.column("ada_e2").to_numpy() > 0) | (
+        table.column("adlambda_e24").to_numpy() > mission.constraints.evaporation_m)
+    assert summary["choice"]["configured"]["risk"]["any_event"]["count"] == int(np.count_nonzero(any_event))
+    assert sorted(p.name for p in out.iterdir()) == ["figures", "report.html", "samples.parquet", "summary.json"]
+
+
+def test_every_mission_field_has_one_unit_and_the_inputs_table_shows_it():
+    from safesep.mission import Mission, SECTIONS, unit_of
+
+    for section in SECTIONS:
+        model = Mission.model_fields[section].annotation
+        for key, info in model.model_fields.items():
+            assert isinstance(info.json_schema_extra, dict) and "unit" in info.json_schema_extra, (section, key)
+            assert "[" not in (info.description or ""), (section, key)  # no unit hidden in the text
+    assert unit_of(("drag", "density_kg_m3")) == "kg/m^3" and unit_of(("montecarlo", "e24_hours")) == "h"
+    schema = Mission.model_json_schema()
+    assert schema["$defs"]["Deployer"]["properties"]["dv_m_s"]["unit"] == "m/s"  # in `safesep schema` too

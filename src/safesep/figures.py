@@ -255,6 +255,10 @@ def figure_ada_adlambda(result, mission: Mission, title=""):
                      transform=axes[0].transAxes, ha="right", va="top", fontsize=8.5,
                      bbox=dict(fc="w", ec="0.7", alpha=0.9))
         handles, labels = axes[0].get_legend_handles_labels()
+        for h, lab in zip(*axes[1].get_legend_handles_labels()):  # the E24 thresholds too
+            if lab not in labels:
+                handles.append(h)
+                labels.append(lab)
         fig.legend(handles, labels, loc="outside lower center", ncols=3)
         fig.suptitle(f"{title}{': ' if title else ''}|p| = {result.p_m_s:g} m/s\n{sample_caption(result, shown)}")
     return fig
@@ -352,7 +356,7 @@ def _approach(configuration):
     return f"{LABEL['ada']} {'>' if configuration == 'leading' else '<'} 0"
 
 
-def figure_risk(table3: dict, p_configured_m_s, p_3sigma_m_s=None, configuration="leading"):
+def figure_risk(table3: dict, p_configured_m_s, p_3sigma_m_s=None, configuration="leading", acceptance=None):
     """Table 3 as curves against |p|: left P(approach) and P(evaporation), right their risk
     sum, each with its 95 % interval (``table3`` as in the report's summary: ``rows`` with
     ``p_m_s`` and ``approach``/``evaporation``/``risk`` each ``{"estimate", "ci95"}``,
@@ -379,18 +383,24 @@ def figure_risk(table3: dict, p_configured_m_s, p_3sigma_m_s=None, configuration
         for ax in (ax_ev, ax_risk):
             ax.set_yscale("log")
             ax.set_ylim(floor, 1.0)
-            ax.axvline(p_configured_m_s, color="0.2", ls="--", lw=1.2, label=f"configured |p| = {p_configured_m_s:g} m/s")
+            ax.axvline(p_configured_m_s, color="0.2", ls="--", lw=1.2, label=f"the mission's |p| = {p_configured_m_s:g} m/s")
             ax.axvline(table3["best_p_m_s"], color=LIMIT, lw=1.4, label=f"minimum risk, |p| = {table3['best_p_m_s']:g} m/s")
             if p_3sigma_m_s is not None:
                 ax.axvline(p_3sigma_m_s, color="0.5", ls=":", lw=1.2, label=f"lower bound of Eq. (22), |p| = {p_3sigma_m_s:.4f} m/s")
             ax.set_xlabel("drift reduction |p| [m/s]")
+        if acceptance is not None:  # the verdict's thresholds of each event
+            for value, text, color in ((acceptance.approach_max, "approach", "#2471a3"),
+                                       (acceptance.evaporation_max, "evaporation", "#ca6f1e")):
+                if value > 0:
+                    ax_ev.axhline(value, color=color, lw=1.0, ls=(0, (4, 2)),
+                                  label=f"acceptance threshold of {text}, {100 * value:g} %")
         ax_ev.set_ylabel("probability [-]")
         ax_ev.set_title("event probabilities")
         ax_risk.set_title("risk")
         handles, labels = ax_ev.get_legend_handles_labels()
         h2, l2 = ax_risk.get_legend_handles_labels()
         fig.legend(handles[:2] + h2[:1] + handles[2:], labels[:2] + l2[:1] + labels[2:],
-                   loc="outside lower center", ncols=3)
+                   loc="outside lower center", ncols=2)
         fig.suptitle(f"Risk against the drift reduction p (paper's Table 3): {samples} samples, exact for each p "
                      f"of the grid;\nshaded: 95 % Wilson intervals (the risk, a sum, has none); zero counts on the lower edge")
     return fig

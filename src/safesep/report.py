@@ -78,7 +78,7 @@ def make_figures(bundle, summary):
         f"Along-track distance at the nearest crossing of the T–N plane between the release and the 2nd "
         f"maneuver against the deployer factor f1 (with attitude errors and drag); markers: the design's values "
         f"at f1 = 1 and at {fmt_num(m.errors.p_sigma_level)} σ. {F.sample_caption(nom, shown, method='points')}."))
-    out["table3_risk"] = (F.figure_risk(t, m.montecarlo.p_m_s, d.p_3sigma_m_s, con.configuration), (
+    out["table3_risk"] = (F.figure_risk(t, m.montecarlo.p_m_s, d.p_3sigma_m_s, con.configuration, m.acceptance), (
         f"P(approach), P(evaporation) and the risk {t['risk_text']} against |p| over "
         f"{len(t['rows'])} grid values, {t['samples']} samples, with 95 % Wilson intervals (none for the risk, a sum); "
         f"the mission's "
