@@ -19,21 +19,9 @@ from hypothesis import event, given, settings, strategies as st
 from safesep.cli import main
 from safesep.mission import Mission
 
-from test_mission_files import mission_dicts, to_toml
+from test_mission_files import _bounds, mission_dicts, to_toml
 
 SECTIONS = {name: f.annotation for name, f in Mission.model_fields.items() if name != "name"}
-
-
-def _bounds(info):
-    lo = hi = None
-    for meta in info.metadata:
-        for name in ("ge", "gt"):
-            if getattr(meta, name, None) is not None:
-                lo = getattr(meta, name)
-        for name in ("le", "lt"):
-            if getattr(meta, name, None) is not None:
-                hi = getattr(meta, name)
-    return lo, hi
 
 
 def _inside(info):

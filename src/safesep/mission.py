@@ -28,6 +28,16 @@ DEFAULT_MISSION_TOML = "biros_avanti.toml"
 SECTIONS = ("carrier", "deployed", "deployer", "constraints", "aim", "errors", "drag", "montecarlo", "acceptance")
 
 
+def _ordered(section_obj, section, low, high):
+    """``section_obj`` if its field ``high`` exceeds ``low``, else a ValueError naming both
+    fields with their unit (a window of two fields, e.g. the along-track window)."""
+    lo, hi = getattr(section_obj, low), getattr(section_obj, high)
+    if hi <= lo:
+        unit = type(section_obj).model_fields[high].json_schema_extra["unit"]
+        raise ValueError(f"{section}.{high} = {hi:g} {unit}: must be greater than {section}.{low} = {lo:g} {unit}")
+    return section_obj
+
+
 class _Section(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
 
@@ -78,10 +88,7 @@ class Constraints(_Section):
 
     @model_validator(mode="after")
     def _window(self):
-        if self.adlambda_max_m <= self.adlambda_min_m:
-            raise ValueError(f"constraints.adlambda_max_m = {self.adlambda_max_m:g} m: must be greater than "
-                             f"constraints.adlambda_min_m = {self.adlambda_min_m:g} m")
-        return self
+        return _ordered(self, "constraints", "adlambda_min_m", "adlambda_max_m")
 
 
 class Aim(_Section):
@@ -131,10 +138,7 @@ class MonteCarlo(_Section):
 
     @model_validator(mode="after")
     def _grid(self):
-        if self.p_grid_stop_m_s <= self.p_grid_start_m_s:
-            raise ValueError(f"montecarlo.p_grid_stop_m_s = {self.p_grid_stop_m_s:g} m/s: must be greater than "
-                             f"montecarlo.p_grid_start_m_s = {self.p_grid_start_m_s:g} m/s")
-        return self
+        return _ordered(self, "montecarlo", "p_grid_start_m_s", "p_grid_stop_m_s")
 
 
 class Acceptance(_Section):
