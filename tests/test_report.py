@@ -450,3 +450,25 @@ def test_every_mission_field_has_one_unit_and_the_inputs_table_shows_it():
     assert unit_of(("drag", "density_kg_m3")) == "kg/m^3" and unit_of(("montecarlo", "e24_hours")) == "h"
     schema = Mission.model_json_schema()
     assert schema["$defs"]["Deployer"]["properties"]["dv_m_s"]["unit"] == "m/s"  # in `safesep schema` too
+
+
+def test_the_dispersed_release_continues_the_runs_samples(mission, design):
+    """Figure 10's sample trajectories continue each sample's own state at E2 and reach, at
+    E24, the a da and a dlambda the Monte Carlo computed for it (Eqs. 2, 24-25 applied
+    independently here); the design case with f1 = 1 is released at the carrier."""
+    from safesep.montecarlo import run_montecarlo
+
+    r = run_montecarlo(mission, samples=2000, seed=4, design=design)
+    rows = r.subsample
+    ue = design.u2_rad + design.n_rad_s * mission.montecarlo.e24_hours * 3600.0
+    picked = figures.worst_samples(rows)
+    assert len(picked) == 3
+    for label, i in picked.items():
+        roe = figures.sample_roe_after_e2(rows, i, design, mission, np.array([design.u2_rad, ue]))
+        assert roe[0, 0] == pytest.approx(rows["ada_e2"][i], abs=a_micrometre)
+        assert roe[0, 1] == pytest.approx(rows["ada_e24"][i], abs=a_micrometre), label
+        assert roe[1, 1] == pytest.approx(rows["adlambda_e24"][i], abs=1e-3), label
+    t, _, pos = figures.release_trajectory(design, mission)
+    assert t[0] == 0.0 and np.max(np.abs(pos[:, 0])) <= a_micrometre
+    fig = figures.figure_dispersed(r, design, mission)
+    assert isinstance(fig, Figure) and len(fig.axes) == 2

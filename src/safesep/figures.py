@@ -26,11 +26,13 @@ from matplotlib.figure import Figure
 from .design import Design
 from .impulses import impulse_roe_change
 from .mission import Mission
+from .drag import drag_roe_m, drag_scale_m
 from .roe import propagate_keplerian, roe_to_rtn
 
 __all__ = [
     "DENSITY_FROM", "STYLE", "nominal_trajectory", "figure_trajectory", "figure_ada_adlambda",
     "figure_ade_adi", "figure_min_rn", "figure_tn_crossing", "figure_risk", "save_figure",
+    "figure_dispersed", "release_trajectory", "sample_roe_after_e2", "sample_trajectory_after_e2", "worst_samples",
     "sample_caption",
 ]
 
@@ -344,6 +346,121 @@ def figure_tn_crossing(result, design: Design, mission: Mission):
                title=f"{sample_caption(result, shown, method='points')}")
         ax.legend(loc="upper left")
         fig.suptitle("Nearest crossing of the T–N plane before the 2nd maneuver (paper's Figure 9)")
+    return fig
+
+
+# ---------------------------------------------------------------------------------------------
+# Figure 10 (not in the paper): the dispersed release
+
+
+def _with_drag(aroe_free_m, c_m, u_rad, u0_rad):
+    """Drag-free ROE ``(6, N)`` plus the differential drag accumulated from ``u0_rad``, Eqs. (24)-(25)."""
+    out = np.array(aroe_free_m, dtype=float)
+    out[:2] += drag_roe_m(c_m, u_rad, u0_rad)
+    return out
+
+
+def release_trajectory(design: Design, mission: Mission, f1=1.0, points_per_rev=240):
+    """RTN position [m] from the release to E24 of the design's release with the deployer
+    factor ``f1`` (no attitude errors, f2 = 1), the mission's |p| (Eq. 19) and the nominal
+    differential drag from u1 on. Returns ``(t_h, u_rad, r_m (3, N))``; t in hours from the release."""
+    n, u1, u2 = design.n_rad_s, design.u1_rad, design.u2_rad
+    ue = u2 + n * mission.montecarlo.e24_hours * 3600.0
+    u = np.linspace(u1, ue, max(3, int(points_per_rev * (ue - u1) / (2 * math.pi))))
+    d1 = impulse_roe_change(f1 * np.asarray(design.dv1_rtn_m_s), u1, n)
+    dv2 = np.array(design.dv2_relative_rtn_m_s, dtype=float)
+    dv2[1] -= math.copysign(abs(mission.montecarlo.p_m_s), dv2[1])
+    free = propagate_keplerian(d1, u1, u)
+    after = u >= u2
+    free[:, after] += propagate_keplerian(impulse_roe_change(dv2, u2, n), u2, u[after])
+    c = design.drag_scale_m if mission.drag.enabled else 0.0
+    r, _ = roe_to_rtn(_with_drag(free, c, u, u1), u, n)
+    return (u - u1) / n / 3600.0, u, r
+
+
+def sample_roe_after_e2(rows, index, design: Design, mission: Mission, u_rad):
+    """Dimensional ROE [m] ``(6, N)`` at ``u_rad`` (at or after E2) of one sample of the run's
+    subsample ``rows`` (its ROE at E2 and its dB): Keplerian (Eq. 2) with its differential
+    drag (Eqs. 24-25) continued from u1."""
+    n, u1, u2 = design.n_rad_s, design.u1_rad, design.u2_rad
+    rho = mission.drag.density_kg_m3 if mission.drag.enabled else 0.0
+    c = float(drag_scale_m(rows["delta_b"][index], rho, design.v_m_s, n))
+    e2 = np.array([rows[k][index] for k in ("ada_e2", "adlambda_e2", "adex_e2", "adey_e2", "adix_e2", "adiy_e2")])
+    e2[:2] -= drag_roe_m(c, u2, u1)  # the drag-free state at E2: drag is added back from u1 on
+    return _with_drag(propagate_keplerian(e2, u2, u_rad), c, u_rad, u1)
+
+
+def sample_trajectory_after_e2(rows, index, design: Design, mission: Mission, points_per_rev=240):
+    """RTN position [m] from E2 to E24 of one sample (:func:`sample_roe_after_e2`). Returns
+    ``(t_h, r_m (3, N))``, t in hours from the release."""
+    n, u1, u2 = design.n_rad_s, design.u1_rad, design.u2_rad
+    ue = u2 + n * mission.montecarlo.e24_hours * 3600.0
+    u = np.linspace(u2, ue, max(3, int(points_per_rev * (ue - u2) / (2 * math.pi))))
+    r, _ = roe_to_rtn(sample_roe_after_e2(rows, index, design, mission, u), u, n)
+    return (u - u1) / n / 3600.0, r
+
+
+def worst_samples(rows, configuration="leading"):
+    """Indices into the subsample ``rows`` of the sample nearest to an approach (largest
+    residual drift towards the carrier at E2), of the smallest minimum R–N distance at E2 and of
+    the smallest along-track separation at E24: label -> index."""
+    want = 1.0 if configuration == "leading" else -1.0
+    picks = {"drift nearest to an approach": want * np.asarray(rows["ada_e2"], dtype=float),
+             "smallest minimum R–N distance": -np.asarray(rows["min_rn_e2"], dtype=float),
+             "smallest aδλ at E24": -want * np.asarray(rows["adlambda_e24"], dtype=float)}
+    out = {}
+    for label, score in picks.items():
+        if score.size and np.any(np.isfinite(score)):
+            out[label] = int(np.nanargmax(score))
+    return out
+
+
+def figure_dispersed(result, design: Design, mission: Mission):
+    """Figure 10: the dispersed release. Left: R–T trajectories from the release to one
+    revolution after the 2nd maneuver of the nominal and the nσ under-performing deployer,
+    and of the worst samples of the run after E2; right: the separation |r| against time
+    from the release to E24, with the minimum R–N distance and the evaporation distance."""
+    con, err = mission.constraints, mission.errors
+    f1_low = 1.0 - err.p_sigma_level * err.sigma_f1
+    rows = result.subsample
+    one_rev_h = 2 * math.pi / design.n_rad_s / 3600.0
+    t_e2 = (design.u2_rad - design.u1_rad) / design.n_rad_s / 3600.0
+    with matplotlib.rc_context(STYLE):
+        fig = _figure(4.8)
+        ax_rt, ax_d = fig.subplots(1, 2)
+        cases = [(1.0, "nominal release, f₁ = 1", "k", "-"),
+                 (f1_low, f"{err.p_sigma_level:g}σ under-performance, f₁ = {f1_low:g}", LIMIT, "--")]
+        for f1, label, color, ls in cases:
+            if f1 <= 0.0:
+                continue
+            t, _, r = release_trajectory(design, mission, f1)
+            near = t <= t_e2 + one_rev_h
+            ax_rt.plot(r[1][near], r[0][near], color=color, ls=ls, lw=1.3, label=label)
+            ax_d.plot(t, np.linalg.norm(r, axis=0), color=color, ls=ls, lw=1.3)
+        colors = ("#7d3c98", "#117a65", "#b9770e")
+        for (label, i), color in zip(worst_samples(rows, con.configuration).items(), colors):
+            t, r = sample_trajectory_after_e2(rows, i, design, mission)
+            near = t <= t_e2 + one_rev_h
+            ax_rt.plot(r[1][near], r[0][near], color=color, lw=1.0, label=f"sample: {label} (after E2)")
+            ax_d.plot(t, np.linalg.norm(r, axis=0), color=color, lw=1.0)
+        sign = 1.0 if con.configuration == "leading" else -1.0
+        ax_rt.axvline(sign * con.adlambda_min_m, color=WINDOW, lw=1.4, label=f"radar separability, {con.adlambda_min_m:g} m")
+        ax_rt.set(xlabel=f"{LABEL['rT']} [m]", ylabel=f"{LABEL['rR']} [m]",
+                  title="R–T trajectory, release to one revolution after E2")
+        ax_d.axhline(con.min_rn_distance_m, color=LIMIT, lw=1.2, label=f"minimum R–N distance, {con.min_rn_distance_m:g} m")
+        ax_d.axhline(con.evaporation_m, color=LIMIT, lw=1.2, ls="-.", label=f"evaporation, {con.evaporation_m:g} m")
+        ax_d.axvline(t_e2, color="0.4", lw=0.9, ls=":", label="E2 (2nd maneuver)")
+        ax_d.set_yscale("log")
+        ax_d.set_ylim(bottom=min(10.0, con.min_rn_distance_m / 3))  # the release itself starts at 0
+        ax_d.set(xlabel="time from the release [h]", ylabel="separation |r| [m]",
+                 title=f"separation from the release to E24 ({mission.montecarlo.e24_hours:g} h after E2)")
+        handles, labels = ax_rt.get_legend_handles_labels()
+        for h, lab in zip(*ax_d.get_legend_handles_labels()):
+            handles.append(h)
+            labels.append(lab)
+        fig.legend(handles, labels, loc="outside lower center", ncols=2)
+        fig.suptitle(f"The dispersed release at |p| = {result.p_m_s:g} m/s: two design cases with drag, and the worst "
+                     f"samples of the {len(rows.get('f1', []))} in the run's subsample")
     return fig
 
 

@@ -36,6 +36,7 @@ FIGURES = {
     "fig7_ade_adi": "Figure 7: aδe against aδi after the 2nd maneuver",
     "fig8_min_rn": "Figure 8: minimum R–N distance against aδa",
     "fig9_tn_crossing": "Figure 9: nearest T–N crossing against f1",
+    "fig10_dispersed": "Figure 10: the dispersed release, trajectories and separation against time",
     "table3_risk": "Table 3: risk against p",
 }
 
@@ -78,6 +79,14 @@ def make_figures(bundle, summary):
         f"Along-track distance at the nearest crossing of the T–N plane between the release and the 2nd "
         f"maneuver against the deployer factor f1 (with attitude errors and drag); markers: the design's values "
         f"at f1 = 1 and at {fmt_num(m.errors.p_sigma_level)} σ. {F.sample_caption(nom, shown, method='points')}."))
+    out["fig10_dispersed"] = (F.figure_dispersed(nom, d, m), (
+        f"Not in the paper. Left: relative trajectories in the R–T plane of the nominal release and of a deployer "
+        f"{fmt_num(m.errors.p_sigma_level)}σ below its impulse (no attitude errors, nominal drag), from the release to "
+        f"one revolution after the 2nd maneuver, and of the run's worst samples after E2 (nearest to an approach, "
+        f"smallest minimum R–N distance, smallest aδλ at E24, each with its own ΔB). Right: their separation |r| "
+        f"against time from the release to E24, with the minimum R–N distance ({fmt_num(con.min_rn_distance_m)} m) "
+        f"and the evaporation distance ({fmt_num(con.evaporation_m)} m). Linear relative motion, Eqs. (2), (3), "
+        f"(24)–(25)."))
     out["table3_risk"] = (F.figure_risk(t, m.montecarlo.p_m_s, d.p_3sigma_m_s, con.configuration, m.acceptance), (
         f"P(approach), P(evaporation) and the risk {t['risk_text']} against |p| over "
         f"{len(t['rows'])} grid values, {t['samples']} samples, with 95 % Wilson intervals (none for the risk, a sum); "
