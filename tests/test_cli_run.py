@@ -294,3 +294,20 @@ def test_text_tables_print_a_dash_where_json_has_null(capsys):
 ])
 def test_options_get_the_schemas_bounds_and_whole_numbers(capsys, argv, message):
     assert run(capsys, *argv) == (2, "", f"safesep: error: {message}\n")
+
+
+@pytest.mark.parametrize("target, message", [
+    ("", "--samples-out = '': must be a file name (it is empty)"),
+    ("nodir/x.npy", "--samples-out = 'nodir/x.npy': must be a file in an existing folder ('nodir' is not a folder)"),
+    ("afile/x.npy", "--samples-out = 'afile/x.npy': must be a file in an existing folder ('afile' is not a folder)"),
+    ("afile", "--samples-out = 'afile': must be a file that does not exist yet (refusing to overwrite)"),
+])
+def test_samples_out_is_checked_before_computing(capsys, tmp_path, monkeypatch, target, message):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "afile").write_text("user data", encoding="utf-8")
+    import safesep.montecarlo
+
+    monkeypatch.setattr(safesep.montecarlo, "run_montecarlo", lambda *a, **k: pytest.fail("computed"))
+    assert run(capsys, "montecarlo", "--samples", "1000", "--samples-out", target) == (
+        2, "", f"safesep: error: {message}\n")
+    assert listing(tmp_path) == {"afile": b"user data"}

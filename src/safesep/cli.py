@@ -172,10 +172,16 @@ def cmd_montecarlo(args):
 
 
 def _new_file(path):
-    """A path for a new output file: refuses to overwrite what a user produced."""
+    """A path for a new output file: not empty, in an existing folder, and not a file a user
+    made (refusing to overwrite it). Checked before any computation."""
     if path is None:
         return None
     import os
+    if path == "":
+        raise InputError("--samples-out", path, "-", "a file name (it is empty)")
+    parent = os.path.dirname(path) or "."
+    if not os.path.isdir(parent):
+        raise InputError("--samples-out", path, "-", f"a file in an existing folder ({parent!r} is not a folder)")
     if os.path.exists(path):
         raise InputError("--samples-out", path, "-", "a file that does not exist yet (refusing to overwrite)")
     return path

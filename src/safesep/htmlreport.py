@@ -74,7 +74,7 @@ def _table3_rows(s):
     out = []
     for j in sorted(pick):
         tags = (["minimum"] if j == t3["best_index"] else []) + \
-               (["configured"] if abs(rows[j]["p_m_s"] - conf) <= 1e-12 * max(1.0, conf) else [])
+               (["the mission's"] if abs(rows[j]["p_m_s"] - conf) <= 1e-12 * max(1.0, conf) else [])
         out.append(dict(rows[j], tags=", ".join(tags)))
     return out
 
