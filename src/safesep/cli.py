@@ -116,7 +116,10 @@ def cmd_design(args):
     mission = load_mission(args.mission)
     d = design_separation(mission)
     if args.json:
-        print(dumps(d.to_dict(), indent=2))
+        from .verdict import design_checks
+
+        # Every bound of Table 1 and Eq. (22) with its status (PASS, FAIL, WAIVED) and waiver.
+        print(dumps({**d.to_dict(), "checks": design_checks(d, mission)}, indent=2))
     else:
         print(design_text(d, mission))
     return 0
