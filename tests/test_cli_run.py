@@ -66,6 +66,15 @@ def test_overlapping_events_give_a_report_and_an_any_event_interval(capsys, tmp_
     assert got["count"] == int(np.count_nonzero(any_event)) <= 5000
     assert got["ci95"][0] <= got["estimate"] <= got["ci95"][1]
     assert all(row["risk"]["ci95"] is None for row in s["table3"]["rows"])
+    # Over the grid (outcomes affine in p, from two runs of the same samples): the either-event
+    # count lies between the larger and the sum of the two counts, and at the mission's p it
+    # is the count above.
+    for row in rows:
+        k = row["risk"]["any_event"]["count"]
+        assert max(row["approach"]["count"], row["evaporation"]["count"]) <= k
+        assert k <= min(5000, row["approach"]["count"] + row["evaporation"]["count"])
+    at_p = min(rows, key=lambda r: abs(r["p_m_s"] - conf["p_m_s"]))
+    assert at_p["risk"]["any_event"]["count"] == got["count"]
 
 
 # --- item 2: the final rename refuses a target that is not empty at that moment -------------------

@@ -16,7 +16,10 @@ import numpy as np
 
 from .stats import Probability, mcnemar_exact
 
-__all__ = ["event_flags", "load_outcomes", "any_event", "paired_comparison", "RISK_EVENTS"]
+__all__ = ["event_flags", "load_outcomes", "any_event", "paired_comparison", "grid_any_counts", "RISK_EVENTS"]
+
+#: Samples handled at once over the p grid (bounded memory: samples x grid booleans).
+GRID_BLOCK = 65536
 
 #: The events the risk of Table 3 combines.
 RISK_EVENTS = ("approach_e2", "evaporation_e24")
@@ -67,3 +70,32 @@ def paired_comparison(rows_a, result_a, rows_b, result_b, mission):
                       "only_a": only_a, "only_b": only_b, "p_value": mcnemar_exact(only_a, only_b)}
     return {"p_a_m_s": float(result_a.p_m_s), "p_b_m_s": float(result_b.p_m_s), "samples": int(result_a.samples),
             "test": "exact McNemar (two-sided binomial test of the discordant samples)", "events": out}
+
+
+def grid_any_counts(rows_a, result_a, rows_b, result_b, mission, grid, sweep_counts):
+    """Counts over the p ``grid`` of samples with approach, evaporation and either of them.
+    Each sample's a da (E2) and a dlambda (E24) are affine in |p| (Eqs. 19 and 23), so two runs
+    of the same samples at two values of p give them at every p. Returns a dict event -> int64
+    counts over the grid, or None when the approach or evaporation counts differ anywhere from
+    the exact sweep's ``sweep_counts`` (then no interval is claimed)."""
+    pa, pb = float(result_a.p_m_s), float(result_b.p_m_s)
+    if pa == pb:
+        return None
+    want = 1.0 if mission.constraints.configuration == "leading" else -1.0
+    g = np.asarray(grid, dtype=float)
+    counts = {e: np.zeros(g.size, dtype=np.int64) for e in ("approach_e2", "evaporation_e24", "any")}
+    for a in range(0, rows_a.shape[0], GRID_BLOCK):
+        b = min(rows_a.shape[0], a + GRID_BLOCK)
+        flags = {}
+        for event, field, thr in (("approach_e2", "ada_e2", 0.0),
+                                  ("evaporation_e24", "adlambda_e24", mission.constraints.evaporation_m)):
+            ya = want * np.asarray(rows_a[field][a:b], dtype=float)
+            yb = want * np.asarray(rows_b[field][a:b], dtype=float)
+            slope = (yb - ya) / (pb - pa)
+            flags[event] = (ya[:, None] + slope[:, None] * (g[None, :] - pa)) > thr
+            counts[event] += np.count_nonzero(flags[event], axis=0)
+        counts["any"] += np.count_nonzero(flags["approach_e2"] | flags["evaporation_e24"], axis=0)
+    for event in ("approach_e2", "evaporation_e24"):
+        if not np.array_equal(counts[event], np.asarray(sweep_counts[event], dtype=np.int64)):
+            return None
+    return counts

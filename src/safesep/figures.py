@@ -492,9 +492,13 @@ def figure_risk(table3: dict, p_configured_m_s, p_3sigma_m_s=None, configuration
                   (ax_risk, "risk", "risk = " + table3.get("risk_text", table3["risk_definition"]), "k", "-"))
         for ax, key, label, color, ls in curves:
             est = np.array([r[key]["estimate"] for r in rows])
-            if rows[0][key].get("ci95") is not None:  # the risk, a sum of two probabilities, has none
-                lo = np.array([r[key]["ci95"][0] for r in rows])
-                hi = np.array([r[key]["ci95"][1] for r in rows])
+            # The risk, a sum of two probabilities, has no interval; the samples with either
+            # event (where counted) have one.
+            own = rows[0][key].get("ci95") is not None
+            if own or rows[0][key].get("any_event") is not None:
+                pick = (lambda r: r[key]) if own else (lambda r: r[key]["any_event"])
+                lo = np.array([pick(r)["ci95"][0] for r in rows])
+                hi = np.array([pick(r)["ci95"][1] for r in rows])
                 ax.fill_between(p, np.maximum(lo, floor), np.maximum(hi, floor), color=color, alpha=0.2, lw=0)
             ax.plot(p, np.maximum(est, floor), color=color, lw=1.6, ls=ls, label=label)
         for ax in (ax_ev, ax_risk):
@@ -519,7 +523,8 @@ def figure_risk(table3: dict, p_configured_m_s, p_3sigma_m_s=None, configuration
         fig.legend(handles[:2] + h2[:1] + handles[2:], labels[:2] + l2[:1] + labels[2:],
                    loc="outside lower center", ncols=2)
         fig.suptitle(f"Risk against the drift reduction p (paper's Table 3): {samples} samples, exact for each p "
-                     f"of the grid;\nshaded: 95 % Wilson intervals (the risk, a sum, has none); zero counts on the lower edge")
+                     f"of the grid;\nshaded: 95 % Wilson intervals (for the risk, a sum: of the samples with either event); "
+                     f"zero counts on the lower edge")
     return fig
 
 

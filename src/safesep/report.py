@@ -121,21 +121,27 @@ def require_parquet():
         raise MissingExtraError("--parquet", "pyarrow", "parquet") from None
 
 
-def _evidence(bundle, rows, best_rows, best_result):
-    from .evidence import any_event, paired_comparison
+def _evidence(bundle, rows, other_rows, other_result):
+    from .evidence import any_event, grid_any_counts, paired_comparison
     from .summary import _prob
 
     out = {"any_event": _prob(any_event(rows, bundle.mission, bundle.nominal))}
-    if best_rows is not None:
-        out["paired"] = paired_comparison(rows, bundle.nominal, best_rows, best_result, bundle.mission)
+    if other_rows is not None:
+        if other_result.p_m_s == bundle.sweep.best_p_m_s:
+            out["paired"] = paired_comparison(rows, bundle.nominal, other_rows, other_result, bundle.mission)
+        counts = grid_any_counts(rows, bundle.nominal, other_rows, other_result, bundle.mission,
+                                 bundle.sweep.grid_m_s, bundle.sweep.counts)
+        if counts is not None:
+            out["grid_any_counts"] = [int(c) for c in counts["any"]]
     return out
 
 
 def run_and_write(mission, out_dir, *, samples=None, seed=None, workers=None, scheduler=None, parquet=False,
                   progress=False, say=None):
-    """Run the mission's three cases and sweep (:func:`safesep.pipeline.run_all`), the paired
-    run at the sweep's best p (same samples), and write the report into the existing folder
-    ``out_dir``. Returns the summary dict."""
+    """Run the mission's three cases and sweep (:func:`safesep.pipeline.run_all`), a run of the
+    same samples at the sweep's best p (the paired comparison; at the grid's end when the best p
+    is the mission's), and write the report into the existing folder ``out_dir``. Returns the
+    summary dict."""
     from .montecarlo import run_montecarlo
     from .pipeline import run_all
 
@@ -152,15 +158,17 @@ def run_and_write(mission, out_dir, *, samples=None, seed=None, workers=None, sc
         if keep:
             from .evidence import load_outcomes
 
-            best_p = bundle.sweep.best_p_m_s
-            best_result = best_rows = None
-            if abs(best_p - bundle.nominal.p_m_s) > 0.0:
-                say(f"paired run at the sweep's best |p| = {best_p:g} m/s (same samples) ...")
-                best_result = run_montecarlo(mission, samples=bundle.nominal.samples, seed=bundle.nominal.seed,
-                                             p_m_s=best_p, design=bundle.design, workers=workers, scheduler=scheduler,
-                                             samples_path=str(best_file), progress=progress)
-                best_rows = load_outcomes(best_file)
-            evidence = _evidence(bundle, load_outcomes(nominal_file), best_rows, best_result)
+            # The same samples at a second p: the paired comparison with the sweep's best p, and
+            # (each sample's outcomes being affine in p) the any-event counts over the grid.
+            other_p = bundle.sweep.best_p_m_s
+            if other_p == bundle.nominal.p_m_s:
+                other_p = float(bundle.sweep.grid_m_s[-1] if bundle.sweep.grid_m_s[-1] != other_p
+                                else bundle.sweep.grid_m_s[0])
+            say(f"paired run at |p| = {other_p:g} m/s (same samples) ...")
+            other = run_montecarlo(mission, samples=bundle.nominal.samples, seed=bundle.nominal.seed,
+                                   p_m_s=other_p, design=bundle.design, workers=workers, scheduler=scheduler,
+                                   samples_path=str(best_file), progress=progress)
+            evidence = _evidence(bundle, load_outcomes(nominal_file), load_outcomes(best_file), other)
         say("writing the report ...")
         return write_report(bundle, out, parquet=parquet, evidence=evidence, samples_file=nominal_file)
     finally:

@@ -180,7 +180,11 @@ def _risk_text(weight):
     return f"P(approach) + {w}P(evaporation)"
 
 
-def _table3(sweep, weight):
+def _table3(sweep, weight, any_counts=None):
+    """Table 3 from the sweep; ``any_counts`` (per grid value, samples with approach or
+    evaporation, from :func:`safesep.evidence.grid_any_counts`) adds their Wilson interval."""
+    from .stats import Probability
+
     sd = sweep.to_dict()  # counts and intervals as the sweep gives them
     n = int(sd["samples"])
     rows = []
@@ -189,7 +193,8 @@ def _table3(sweep, weight):
              "ci95": list(sd["ci95"]["approach_e2"][j])}
         e = {"count": sd["counts"]["evaporation_e24"][j], "samples": n,
              "estimate": sd["probabilities"]["evaporation_e24"][j], "ci95": list(sd["ci95"]["evaporation_e24"][j])}
-        rows.append({"p_m_s": float(p), "approach": a, "evaporation": e, "risk": _risk_entry(a, e, weight)})
+        any_event = None if any_counts is None else _prob(Probability.from_counts(any_counts[j], n))
+        rows.append({"p_m_s": float(p), "approach": a, "evaporation": e, "risk": _risk_entry(a, e, weight, any_event)})
     best = sweep.best_index
     return {"samples": n, "risk_definition": sd["risk_definition"], "risk_text": _risk_text(weight),
             "evaporation_weight": weight, "rows": rows,
@@ -262,7 +267,7 @@ def build_summary(bundle, evidence=None) -> dict:
     mission, design, sweep = bundle.mission, bundle.design, bundle.sweep
     weight = float(getattr(sweep, "evaporation_weight", mission.montecarlo.evaporation_weight))
     run_out = _runs(bundle)
-    table3 = _table3(sweep, weight)
+    table3 = _table3(sweep, weight, (evidence or {}).get("grid_any_counts"))
     choice = _choice(bundle, table3, evidence)
     checks = design_checks(design, mission)
     paper_case = _is_paper_case(mission)
