@@ -320,3 +320,12 @@ def test_samples_out_is_checked_before_computing(capsys, tmp_path, monkeypatch, 
     assert run(capsys, "montecarlo", "--samples", "1000", "--samples-out", target) == (
         2, "", f"safesep: error: {message}\n")
     assert listing(tmp_path) == {"afile": b"user data"}
+
+
+def test_progress_notes_on_a_terminal_only(capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(safesep.report, "run_and_write", _fake_report)
+    assert run(capsys, "run", "-o", "a", "--samples", SAMPLES)[2] == ""  # not a terminal: silence
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True, raising=False)
+    code, out, err = run(capsys, "run", "-o", "b", "--samples", SAMPLES)
+    assert code == 0 and err.startswith("safesep: running the design check")
