@@ -21,11 +21,11 @@ __all__ = ["run_and_write", "write_report", "build_summary", "render_html", "req
            "MissingExtraError", "FIGURES", "PAPER", "fmt_num", "fmt_pct", "fmt_ci", "REPORT_FORMAT",
            "PER_SAMPLE_MAX"]
 
-#: Up to this many samples the report keeps every sample of the nominal run (a temporary
-#: file of 120 bytes per sample) for the per-sample statistics (the risk's "any event" count
-#: and the paired comparison of two p); above it they are left out (said in the report)
-#: unless ``--parquet`` asks for every sample anyway.
-PER_SAMPLE_MAX = 2_000_000
+#: Up to this many samples the report keeps every sample's outcomes of the nominal run and of
+#: its paired run (two temporary files of 120 bytes per sample, 240 MB at the limit) for the
+#: per-sample statistics: the risk's "either event" counts and the paired comparison of two p.
+#: Above it they are left out (the report says so) unless ``--parquet`` asks for every sample.
+PER_SAMPLE_MAX = 1_000_000
 
 #: Figures of the report: file stem -> title.
 FIGURES = {
