@@ -472,3 +472,15 @@ def test_the_dispersed_release_continues_the_runs_samples(mission, design):
     assert t[0] == 0.0 and np.max(np.abs(pos[:, 0])) <= a_micrometre
     fig = figures.figure_dispersed(r, design, mission)
     assert isinstance(fig, Figure) and len(fig.axes) == 2
+
+
+def test_above_the_per_sample_limit_the_report_says_what_it_left_out(tmp_path, monkeypatch):
+    monkeypatch.setattr(safesep.report, "PER_SAMPLE_MAX", 1000)
+    out = tmp_path / "rep"
+    out.mkdir()
+    s = safesep.report.run_and_write(default_mission(), out, samples=2000)
+    assert s["choice"]["paired"] is None and "any_event" not in s["choice"]["configured"]["risk"]
+    assert s["choice"]["configured"]["risk"]["ci95"] is None  # a sum: no interval, and no crash
+    page = re.sub(r"\s+", " ", re.sub(r"<[^>]+>", " ", (out / "report.html").read_text(encoding="utf-8")))
+    assert "A paired comparison needs every sample's outcome, which this run did not keep" in page
+    assert sorted(p.name for p in out.iterdir()) == ["figures", "report.html", "summary.json"]
