@@ -1,4 +1,4 @@
-"""The report's figures, counterparts of the paper's Figures 3-9 and of its Table 3, drawn
+"""The report's figures, counterparts of the paper's Figures 3-9 and of its Table 3, and Figure 10 (the dispersed release), drawn
 headless with matplotlib's object-oriented API (no pyplot state). Every function returns a
 :class:`matplotlib.figure.Figure`; lengths are dimensional ROE or RTN positions in metres.
 
@@ -24,10 +24,9 @@ from matplotlib.colors import LogNorm
 from matplotlib.figure import Figure
 
 from .design import Design
-from .impulses import impulse_roe_change
 from .mission import Mission
-from .drag import drag_roe_m, drag_scale_m
-from .roe import propagate_keplerian, roe_to_rtn
+from .trajectory import (nominal_trajectory, release_trajectory, sample_roe_after_e2,  # noqa: F401
+                         sample_trajectory_after_e2, worst_samples)
 
 __all__ = [
     "DENSITY_FROM", "STYLE", "nominal_trajectory", "figure_trajectory", "figure_ada_adlambda",
@@ -130,34 +129,6 @@ def _sub(result, key):
 
 # ---------------------------------------------------------------------------------------------
 # Figure 3
-
-
-def nominal_trajectory(design: Design, p_m_s=0.0, revolutions_after=2.0, points_per_rev=360):
-    """The nominal relative trajectory (no drag, no errors) in RTN [m]: the separation
-    impulse ``design.dv1_rtn_m_s`` at u1, Keplerian motion (Eq. 2) to u2, the second impulse
-    ``design.dv2_relative_rtn_m_s`` with its tangential component reduced in magnitude by
-    |p| (Eq. 19), then ``revolutions_after`` revolutions.
-
-    Returns a dict: ``u_before``, ``r_before`` (3, N) and ``u_after``, ``r_after`` (3, M).
-
-    >>> from safesep.design import design_separation
-    >>> t = nominal_trajectory(design_separation())
-    >>> [round(float(abs(x)), 6) for x in t["r_before"][:, 0]]   # released at the carrier
-    [0.0, 0.0, 0.0]
-    """
-    n = design.n_rad_s
-    u1, u2 = design.u1_rad, design.u2_rad
-    d1 = impulse_roe_change(np.asarray(design.dv1_rtn_m_s), u1, n)
-    nb = max(2, int(points_per_rev * (u2 - u1) / (2 * math.pi)) + 1)
-    u_before = np.linspace(u1, u2, nb)
-    r_before, _ = roe_to_rtn(propagate_keplerian(d1, u1, u_before), u_before, n)
-    dv2 = np.array(design.dv2_relative_rtn_m_s, dtype=float)
-    dv2[1] -= math.copysign(abs(p_m_s), dv2[1])
-    d2 = propagate_keplerian(d1, u1, u2) + impulse_roe_change(dv2, u2, n)
-    na = max(2, int(points_per_rev * revolutions_after) + 1)
-    u_after = np.linspace(u2, u2 + 2 * math.pi * revolutions_after, na)
-    r_after, _ = roe_to_rtn(propagate_keplerian(d2, u2, u_after), u_after, n)
-    return {"u_before": u_before, "r_before": r_before, "u_after": u_after, "r_after": r_after}
 
 
 def figure_trajectory(design: Design, mission: Mission, p_m_s=None, revolutions_after=2.0):
@@ -351,68 +322,6 @@ def figure_tn_crossing(result, design: Design, mission: Mission):
 
 # ---------------------------------------------------------------------------------------------
 # Figure 10 (not in the paper): the dispersed release
-
-
-def _with_drag(aroe_free_m, c_m, u_rad, u0_rad):
-    """Drag-free ROE ``(6, N)`` plus the differential drag accumulated from ``u0_rad``, Eqs. (24)-(25)."""
-    out = np.array(aroe_free_m, dtype=float)
-    out[:2] += drag_roe_m(c_m, u_rad, u0_rad)
-    return out
-
-
-def release_trajectory(design: Design, mission: Mission, f1=1.0, points_per_rev=240):
-    """RTN position [m] from the release to E24 of the design's release with the deployer
-    factor ``f1`` (no attitude errors, f2 = 1), the mission's |p| (Eq. 19) and the nominal
-    differential drag from u1 on. Returns ``(t_h, u_rad, r_m (3, N))``; t in hours from the release."""
-    n, u1, u2 = design.n_rad_s, design.u1_rad, design.u2_rad
-    ue = u2 + n * mission.montecarlo.e24_hours * 3600.0
-    u = np.linspace(u1, ue, max(3, int(points_per_rev * (ue - u1) / (2 * math.pi))))
-    d1 = impulse_roe_change(f1 * np.asarray(design.dv1_rtn_m_s), u1, n)
-    dv2 = np.array(design.dv2_relative_rtn_m_s, dtype=float)
-    dv2[1] -= math.copysign(abs(mission.montecarlo.p_m_s), dv2[1])
-    free = propagate_keplerian(d1, u1, u)
-    after = u >= u2
-    free[:, after] += propagate_keplerian(impulse_roe_change(dv2, u2, n), u2, u[after])
-    c = design.drag_scale_m if mission.drag.enabled else 0.0
-    r, _ = roe_to_rtn(_with_drag(free, c, u, u1), u, n)
-    return (u - u1) / n / 3600.0, u, r
-
-
-def sample_roe_after_e2(rows, index, design: Design, mission: Mission, u_rad):
-    """Dimensional ROE [m] ``(6, N)`` at ``u_rad`` (at or after E2) of one sample of the run's
-    subsample ``rows`` (its ROE at E2 and its dB): Keplerian (Eq. 2) with its differential
-    drag (Eqs. 24-25) continued from u1."""
-    n, u1, u2 = design.n_rad_s, design.u1_rad, design.u2_rad
-    rho = mission.drag.density_kg_m3 if mission.drag.enabled else 0.0
-    c = float(drag_scale_m(rows["delta_b"][index], rho, design.v_m_s, n))
-    e2 = np.array([rows[k][index] for k in ("ada_e2", "adlambda_e2", "adex_e2", "adey_e2", "adix_e2", "adiy_e2")])
-    e2[:2] -= drag_roe_m(c, u2, u1)  # the drag-free state at E2: drag is added back from u1 on
-    return _with_drag(propagate_keplerian(e2, u2, u_rad), c, u_rad, u1)
-
-
-def sample_trajectory_after_e2(rows, index, design: Design, mission: Mission, points_per_rev=240):
-    """RTN position [m] from E2 to E24 of one sample (:func:`sample_roe_after_e2`). Returns
-    ``(t_h, r_m (3, N))``, t in hours from the release."""
-    n, u1, u2 = design.n_rad_s, design.u1_rad, design.u2_rad
-    ue = u2 + n * mission.montecarlo.e24_hours * 3600.0
-    u = np.linspace(u2, ue, max(3, int(points_per_rev * (ue - u2) / (2 * math.pi))))
-    r, _ = roe_to_rtn(sample_roe_after_e2(rows, index, design, mission, u), u, n)
-    return (u - u1) / n / 3600.0, r
-
-
-def worst_samples(rows, configuration="leading"):
-    """Indices into the subsample ``rows`` of the sample nearest to an approach (largest
-    residual drift towards the carrier at E2), of the smallest minimum R–N distance at E2 and of
-    the smallest along-track separation at E24: label -> index."""
-    want = 1.0 if configuration == "leading" else -1.0
-    picks = {"drift nearest to an approach": want * np.asarray(rows["ada_e2"], dtype=float),
-             "smallest minimum R–N distance": -np.asarray(rows["min_rn_e2"], dtype=float),
-             "smallest aδλ at E24": -want * np.asarray(rows["adlambda_e24"], dtype=float)}
-    out = {}
-    for label, score in picks.items():
-        if score.size and np.any(np.isfinite(score)):
-            out[label] = int(np.nanargmax(score))
-    return out
 
 
 def figure_dispersed(result, design: Design, mission: Mission):
