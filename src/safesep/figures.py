@@ -1,5 +1,6 @@
 """The report's figures, counterparts of the paper's Figures 3-9 and of its Table 3, and
-Figure 10 (the dispersed release, not in the paper), drawn headless with matplotlib's object-oriented API (no pyplot state). Every function returns a
+Figure 10 (the dispersed release, not in the paper), drawn headless with matplotlib's
+object-oriented API (no pyplot state). Every function returns a
 :class:`matplotlib.figure.Figure`; lengths are dimensional ROE or RTN positions in metres.
 
 Scatter plots use a run's deterministic subsample (``result.subsample``); from
