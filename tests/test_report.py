@@ -484,3 +484,23 @@ def test_above_the_per_sample_limit_the_report_says_what_it_left_out(tmp_path, m
     page = re.sub(r"\s+", " ", re.sub(r"<[^>]+>", " ", (out / "report.html").read_text(encoding="utf-8")))
     assert "A paired comparison needs every sample's outcome, which this run did not keep" in page
     assert sorted(p.name for p in out.iterdir()) == ["figures", "report.html", "summary.json"]
+
+
+def test_a_section_is_added_by_its_data_and_its_template(tmp_path):
+    """Another module's section (say, Fidelity): its data in summary["sections"], its body in
+    templates/section_<id>.html; it is numbered, listed in the contents and autoescaped."""
+    import jinja2
+
+    from safesep.htmlreport import render_html
+
+    out = tmp_path / "rep"
+    out.mkdir()
+    bundle = run_all(default_mission(), samples=2000)
+    summary = safesep.report.write_report(bundle, out)
+    images = {stem: (out / "figures" / f"{stem}.png").read_bytes() for stem in FIGURES}
+    summary["sections"] = {"fidelity": {"title": "Fidelity", "worst_m": 12.5, "note": "<b>not bold</b>"}}
+    loader = jinja2.DictLoader({"section_fidelity.html": "<p id=\"fid\">worst {{ sec.worst_m|num }} m; {{ sec.note }}</p>"})
+    page = render_html(summary, images, extra_loader=loader)
+    assert '<h2 id="fidelity">8. Fidelity</h2>' in page and '<a href="#fidelity">Fidelity</a>' in page
+    assert '<p id="fid">worst 12.5 m; &lt;b&gt;not bold&lt;/b&gt;</p>' in page
+    assert '<h2 id="differences">9. Known differences from the paper</h2>' in page

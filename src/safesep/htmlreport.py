@@ -54,9 +54,13 @@ def _unit(u):
     return {"m^2": "m²", "m^2/kg": "m²/kg", "kg/m^3": "kg/m³", "-": ""}.get(u, u)
 
 
-def environment():
-    """The Jinja2 environment of the report (autoescape on, strict undefined)."""
-    env = jinja2.Environment(loader=jinja2.PackageLoader("safesep", "templates"),
+def environment(extra_loader=None):
+    """The Jinja2 environment of the report (autoescape on, strict undefined); templates from
+    ``extra_loader`` (a Jinja2 loader) first, then the package's ``templates/``."""
+    loader = jinja2.PackageLoader("safesep", "templates")
+    if extra_loader is not None:
+        loader = jinja2.ChoiceLoader([extra_loader, loader])
+    env = jinja2.Environment(loader=loader,
                              autoescape=jinja2.select_autoescape(default=True, default_for_string=True),
                              undefined=jinja2.StrictUndefined, trim_blocks=True, lstrip_blocks=True)
     env.filters.update(num=fmt_num, pct=fmt_pct, pct_ci=_pct_ci, quantity=_quantity, margin=_margin, unit=_unit)
@@ -86,9 +90,14 @@ def _figures(s, images):
     return out
 
 
-def render_html(summary: dict, images: dict) -> str:
-    """The report page from ``summary`` and ``images`` (stem -> PNG bytes)."""
-    env = environment()
+def render_html(summary: dict, images: dict, extra_loader=None) -> str:
+    """The report page from ``summary`` and ``images`` (stem -> PNG bytes).
+
+    A section is added by putting its data in ``summary["sections"][ID]`` (a dict with a
+    ``title``) and its body in ``templates/section_ID.html`` (it sees ``sec``, ``s`` and the
+    filters ``num``, ``pct``, ``pct_ci``); it is numbered and listed in the contents before
+    the known differences."""
+    env = environment(extra_loader)
     s = summary
     sections = []
     for r in s["inputs"]:
@@ -97,4 +106,5 @@ def render_html(summary: dict, images: dict) -> str:
     return env.get_template("report.html").render(
         s=s, m=s["mission"], d=s["design"], ch=s["choice"], t3=s["table3"], runs=s["runs"],
         nom=s["runs"]["nominal"], v=s["verdict"], sections=sections, table3_rows=_table3_rows(s),
-        figures=_figures(s, images), escape=escape)
+        figures=_figures(s, images), escape=escape,
+        extra_sections=[dict(sec, id=key) for key, sec in s.get("sections", {}).items()])
