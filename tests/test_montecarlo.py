@@ -293,7 +293,7 @@ def test_per_sample_output_matches_the_subsample(mission, tmp_path):
 
 
 def test_probabilities_carry_counts_and_wilson_intervals(paper_run):
-    from safesep.stats import clopper_pearson_interval
+    from safesep.stats import clopper_pearson_interval, wilson_interval
 
     for event, prob in paper_run.probabilities.items():
         assert prob.samples == PAPER_SAMPLES
@@ -308,6 +308,7 @@ def test_probabilities_carry_counts_and_wilson_intervals(paper_run):
         assert abs(lo - cp[0]) <= tenth_of_the_width and abs(hi - cp[1]) <= tenth_of_the_width, event
         if prob.count == 0:
             assert lo == cp[0] == 0.0 and hi > cp[1]
+        assert prob.ci95 == wilson_interval(prob.count, prob.samples)  # the intervals themselves: tests/test_stats.py
 
 
 @pytest.mark.parametrize("kwargs, message", [

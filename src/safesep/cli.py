@@ -1,19 +1,22 @@
-"""The safesep command line: a thin layer over :mod:`safesep.api`.
+"""The safesep command line: a thin dispatcher over :mod:`safesep.api`.
 
 Every command takes an optional MISSION file (TOML; the built-in BIROS/AVANTI mission when
-omitted). Bad input gives one line on stderr and exit status 2.
+omitted). Bad input gives one line on stderr and exit status 2. The text each command prints
+is in :mod:`safesep.textout`. To add a command: a ``cmd_NAME(args)`` function returning the
+exit status, its parser in :func:`build_parser` (with ``set_defaults(func=cmd_NAME)``) and its
+examples in :data:`EXAMPLES`.
 """
 
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 
-from .design import design_separation, Design
+from .design import design_separation
 from .errors import SafesepError, InputError, InfeasibleDesignError
 from .mission import load_mission
 from .jsonout import dumps
+from .textout import design_text, montecarlo_text, sweep_text
 
 __all__ = ["main"]
 
@@ -109,63 +112,48 @@ def build_parser():
     return parser
 
 
-def _fmt_vec(v, digits=6):
-    return "(" + ", ".join(f"{x:+.{digits}f}" for x in v) + ")"
-
-
-def _crossing_line(d):
-    if d.nearest_tn_crossing_m is None:
-        return "nearest T-N crossing (Figure 9): none before the second maneuver"
-    return (f"nearest T-N crossing (Figure 9): {d.nearest_tn_crossing_m:.1f} m nominal, "
-            f"{d.nearest_tn_crossing_3sigma_m:.1f} m at 3 sigma under-performance")
-
-
-def design_text(d: Design, mission) -> str:
-    b = d.bounds_m
-    lines = [
-        f"mission: {mission.name}",
-        f"carrier orbit: a = {d.a_m:.1f} m, n = {d.n_rad_s:.6e} rad/s, v = {d.v_m_s:.2f} m/s",
-        f"configuration: {d.configuration} ({'anti-parallel' if d.configuration == 'leading' else 'parallel'} e/i, "
-        f"eta = {math.degrees(d.eta_rad):.0f} deg), u1 = {math.degrees(d.u1_rad):.2f} deg",
-        "",
-        "Table 2 bounds of the aimed relative orbit [m]:",
-        f"  a dlambda  {b['adlambda'][0]:10.2f} .. {b['adlambda'][1]:10.2f}",
-        f"  a de       {b['ade'][0]:10.2f} .. {b['ade'][1]:10.2f}   (Eq. 11: a de_min = {d.ade_min_m:.2f} m)",
-        f"  a di       {b['adi'][0]:10.2f} .. {b['adi'][1]:10.2f}   (margin e~/n = {d.adi_margin_m:.2f} m)",
-        f"aimed: a de_F = {d.ade_f_m:g} m, a di_F = {d.adi_f_m:g} m",
-        "",
-        "Impulses, RTN [m/s] (Eq. 17):",
-        f"  dv1  deployer (on the deployed satellite)   {_fmt_vec(d.dv1_rtn_m_s)}",
-        f"  dv2  relative-equivalent second impulse     {_fmt_vec(d.dv2_relative_rtn_m_s)}",
-        f"  -dv2 carrier burn actually commanded         {_fmt_vec(d.dv2_carrier_burn_rtn_m_s)}",
-        f"a dlambda* = {d.adlambda_star_m:.2f} m, a da1 = {d.ada1_m:.2f} m",
-        "admissible k (Eq. 15) and a dlambda_F (Eq. 14): "
-        + ", ".join(f"k = {k}: {v:.1f} m" for k, v in d.adlambda_f_m.items()) + f"; chosen k = {d.k}",
-        f"p range (Eq. 22): {d.p_range_m_s[0]:.7f} <= |p| < {d.p_range_m_s[1]:.7f} m/s; "
-        f"3 sigma p = {d.p_3sigma_m_s:.7f} m/s",
-        f"dB = {d.delta_b_m2_kg:.4f} m^2/kg, drag scale dB rho v^2/n^2 = {d.drag_scale_m:.4f} m",
-        _crossing_line(d),
-        "",
-        "Table 1 checks (p = {:g} m/s):".format(mission.montecarlo.p_m_s),
-    ]
-    for c in d.checks:
-        lines.append(f"  {'PASS' if c.passed else 'FAIL'}  {c.identifier:<13} {c.description}: "
-                     f"{c.value:.6g} vs {c.limit:.6g} {c.unit} (margin {c.margin:+.6g})")
-    return "\n".join(lines)
-
-
 def cmd_design(args):
     mission = load_mission(args.mission)
     d = design_separation(mission)
     if args.json:
-        print(dumps(d.to_dict(), indent=2))
+        from .verdict import design_checks
+
+        # Every bound of Table 1 and Eq. (22) with its status (PASS, FAIL, WAIVED) and waiver.
+        print(dumps({**d.to_dict(), "checks": design_checks(d, mission)}, indent=2))
     else:
         print(design_text(d, mission))
     return 0
 
 
+#: Command-line options that override a mission field: option -> (section, key). Their limits
+#: are the schema's (pydantic bounds), checked before any computation.
+OVERRIDES = {"samples": ("montecarlo", "samples"), "seed": ("montecarlo", "seed"), "p": ("montecarlo", "p_m_s"),
+             "chunk_size": ("montecarlo", "chunk_size")}
+
+
+def _check_overrides(args, mission):
+    """An :class:`InputError` naming the option when a value breaks its mission field's bounds."""
+    from pydantic import ValidationError
+
+    from .mission import bounds_text, field_info, unit_of
+
+    for attr, (section, key) in OVERRIDES.items():
+        value = getattr(args, attr, None)
+        if value is None:
+            continue
+        model = type(getattr(mission, section))
+        try:
+            model.model_validate({**getattr(mission, section).model_dump(), key: value})
+        except ValidationError as exc:
+            info = field_info((section, key))
+            allowed = bounds_text(info) or exc.errors()[0]["msg"].lower()
+            raise InputError("--" + attr.replace("_", "-"), value, unit_of((section, key)),
+                             f"{allowed} (as {section}.{key})") from None
+
+
 def _mission_for_run(args):
     mission = load_mission(args.mission)
+    _check_overrides(args, mission)
     if getattr(args, "no_drag", False):
         mission = mission.replace(drag={"enabled": False})
     return mission
@@ -187,27 +175,14 @@ def cmd_montecarlo(args):
 
 
 def _new_file(path):
-    """A path for a new output file: refuses to overwrite what a user produced."""
+    """A path for a new output file, checked before any computation (one check, the engine's:
+    not empty, in an existing writable folder, not a file a user made)."""
     if path is None:
         return None
-    import os
-    if os.path.exists(path):
-        raise InputError("--samples-out", path, "-", "a file that does not exist yet (refusing to overwrite)")
+    from .samplesout import check_new_file
+
+    check_new_file("--samples-out", path)
     return path
-
-
-def montecarlo_text(r) -> str:
-    lines = [f"mission: {r.mission_name}",
-             f"samples: {r.samples}, seed: {r.seed}, |p| = {r.p_m_s:g} m/s", "",
-             f"{'event':<26} {'count':>9} {'probability':>12}   95 % interval (Wilson)"]
-    for name, pr in r.probabilities.items():
-        lines.append(f"{name:<26} {pr.count:>9d} {100 * pr.estimate:>11.4f}%   "
-                     f"[{100 * pr.ci95[0]:.4f}, {100 * pr.ci95[1]:.4f}] %")
-    lines += ["", f"{'outcome [m]':<26} {'mean':>10} {'std':>10} {'min':>10} {'p50':>10} {'max':>10}"]
-    for q, s in r.summaries.items():
-        lines.append(f"{q:<26} {s['mean']:>10.2f} {s['std']:>10.2f} {s['min']:>10.2f} "
-                     f"{s.get('p50', float('nan')):>10.2f} {s['max']:>10.2f}")
-    return "\n".join(lines)
 
 
 def cmd_sweep(args):
@@ -215,24 +190,14 @@ def cmd_sweep(args):
     from .sweep import mission_p_grid
 
     mission = _mission_for_run(args)
-    grid = parse_p_grid(args.p_grid) if args.p_grid else mission_p_grid(mission)
+    grid = parse_p_grid(args.p_grid) if args.p_grid is not None else mission_p_grid(mission)
     result = run_montecarlo(mission, samples=args.samples, seed=args.seed, workers=args.workers,
                             scheduler=args.scheduler, p_grid=grid, progress=True)
-    sw = result.sweep
     if args.json:
         print(dumps({"mission": result.mission_name, "samples": result.samples, "seed": result.seed,
-                     **sw.to_dict()}, indent=2))
+                     **result.sweep.to_dict()}, indent=2))
         return 0
-    lines = [f"mission: {result.mission_name}", f"samples: {result.samples}, seed: {result.seed}", "",
-             "Table 3: probability of approach (E2) and of evaporation (E24), 95 % Wilson intervals",
-             f"{'|p| [m/s]':>10} {'approach':>24} {'evaporation':>24} {'risk':>9}"]
-    for row in sw.rows():
-        a, e = row["approach_e2"], row["evaporation_e24"]
-        lines.append(f"{row['p_m_s']:>10.4f} {100 * a.estimate:>7.3f}% [{100 * a.ci95[0]:.3f},{100 * a.ci95[1]:.3f}]"
-                     f" {100 * e.estimate:>7.3f}% [{100 * e.ci95[0]:.3f},{100 * e.ci95[1]:.3f}] {100 * row['risk']:>8.3f}%")
-    lines.append(f"\nminimum risk ({sw.to_dict()['risk_definition']}): {100 * sw.risk[sw.best_index]:.4f} % "
-                 f"at |p| = {sw.best_p_m_s:.4f} m/s")
-    print("\n".join(lines))
+    print(sweep_text(result))
     return 0
 
 
@@ -243,42 +208,31 @@ def cmd_schema(args):
     return 0
 
 
+def _say(text):
+    """A progress note on a terminal; silence off one (pipes, files, tests)."""
+    if sys.stderr.isatty():
+        print(f"safesep: {text}", file=sys.stderr, flush=True)
+
+
 def cmd_run(args):
-    import os
-    import shutil
-    import tempfile
-    from pathlib import Path
+    from . import report
+    from .outdir import ReportFolder
 
-    from .pipeline import run_all
-    from .report import require_parquet, write_report
-
-    if args.parquet:
-        require_parquet()
     mission = load_mission(args.mission)
-    out = Path(args.output)
-    if out.exists() and not out.is_dir():
-        raise InputError("--output", str(out), "-", "a folder (a file of that name exists)")
-    if out.is_dir() and any(out.iterdir()) and not args.force:
-        raise InputError("--output", str(out), "-", "a new or empty folder (use --force to replace it)")
+    _check_overrides(args, mission)
+    if args.parquet:
+        report.require_parquet()
     design_separation(mission)  # an infeasible design fails before any folder is made
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".partial", dir=out.parent))
-    try:
-        bundle = run_all(mission, samples=args.samples, seed=args.seed, workers=args.workers,
-                         scheduler=args.scheduler, progress=True)
-        write_report(bundle, tmp, parquet=args.parquet)
-        if out.exists():
-            old = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".old", dir=out.parent))
-            os.replace(out, old / out.name)
-            os.replace(tmp, out)
-            shutil.rmtree(old)
-            if args.force:
-                print(f"safesep: replaced the previous contents of {out} (--force)", file=sys.stderr)
-        else:
-            os.replace(tmp, out)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
+    folder = ReportFolder(args.output, force=args.force)  # the path is checked here, before computing
+    with folder:
+        _say(f"running the design check, the p = 0 case and the mission's p with its sweep "
+             f"({args.samples or mission.montecarlo.samples} samples each) ...")
+        report.run_and_write(mission, folder.partial, samples=args.samples, seed=args.seed, workers=args.workers,
+                             scheduler=args.scheduler, parquet=args.parquet, progress=True, say=_say)
+        folder.commit()
+    if folder.replaced:
+        print(f"safesep: replaced the previous contents of {folder.out} (--force)", file=sys.stderr)
+    out = folder.out
     print(f"report written to {out / 'report.html'} (numbers in {out / 'summary.json'})")
     return 0
 

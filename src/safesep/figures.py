@@ -1,5 +1,6 @@
-"""The report's figures, counterparts of the paper's Figures 3-9 and of its Table 3, drawn
-headless with matplotlib's object-oriented API (no pyplot state). Every function returns a
+"""The report's figures, counterparts of the paper's Figures 3-9 and of its Table 3, and
+Figure 10 (the dispersed release, not in the paper), drawn headless with matplotlib's
+object-oriented API (no pyplot state). Every function returns a
 :class:`matplotlib.figure.Figure`; lengths are dimensional ROE or RTN positions in metres.
 
 Scatter plots use a run's deterministic subsample (``result.subsample``); from
@@ -24,13 +25,14 @@ from matplotlib.colors import LogNorm
 from matplotlib.figure import Figure
 
 from .design import Design
-from .impulses import impulse_roe_change
 from .mission import Mission
-from .roe import propagate_keplerian, roe_to_rtn
+from .trajectory import (nominal_trajectory, release_trajectory, sample_roe_after_e2,  # noqa: F401
+                         sample_trajectory_after_e2, worst_samples)
 
 __all__ = [
     "DENSITY_FROM", "STYLE", "nominal_trajectory", "figure_trajectory", "figure_ada_adlambda",
     "figure_ade_adi", "figure_min_rn", "figure_tn_crossing", "figure_risk", "save_figure",
+    "figure_dispersed", "release_trajectory", "sample_roe_after_e2", "sample_trajectory_after_e2", "worst_samples",
     "sample_caption",
 ]
 
@@ -67,8 +69,13 @@ VISIBILITY = "#2471a3"  # visibility limits
 WINDOW = "#1e8449"  # along-track window
 
 
-def _figure(width_in, height_in):
-    return Figure(figsize=(width_in, height_in), layout="constrained")
+#: Width of every figure [in]: at the PNG's 120 dpi, 1080 px, shown at its natural size in the
+#: report's 1100 px column (fonts of 8-10 pt come out at 13-17 px).
+FIG_WIDTH_IN = 9.0
+
+
+def _figure(height_in):
+    return Figure(figsize=(FIG_WIDTH_IN, height_in), layout="constrained")
 
 
 def sample_caption(result, shown, method="hexbin"):
@@ -77,16 +84,19 @@ def sample_caption(result, shown, method="hexbin"):
 
     >>> class R: samples, subsample_stride = 100000, 1
     >>> sample_caption(R, 100000)
-    'every 1st of 100000 samples (100000 shown), hexbin density (log count)'
-    >>> sample_caption(R, 100000, method="points")
-    'every 1st of 100000 samples (100000 shown), small translucent points'
+    'all 100000 samples, hexbin density (log count)'
+    >>> R.subsample_stride = 5
+    >>> sample_caption(R, 20000, method="points")
+    'every 5th of 100000 samples (20000 shown), small translucent points'
     """
     stride = int(result.subsample_stride)
+    which = (f"all {int(result.samples)} samples" if stride == 1 else
+             f"every {_ordinal(stride)} of {int(result.samples)} samples ({int(shown)} shown)")
     if method == "points":
         how = "small translucent points"
     else:
         how = "hexbin density (log count)" if shown >= DENSITY_FROM else "points"
-    return f"every {_ordinal(stride)} of {int(result.samples)} samples ({int(shown)} shown), {how}"
+    return f"{which}, {how}"
 
 
 def _ordinal(k):
@@ -122,34 +132,6 @@ def _sub(result, key):
 # Figure 3
 
 
-def nominal_trajectory(design: Design, p_m_s=0.0, revolutions_after=2.0, points_per_rev=360):
-    """The nominal relative trajectory (no drag, no errors) in RTN [m]: the separation
-    impulse ``design.dv1_rtn_m_s`` at u1, Keplerian motion (Eq. 2) to u2, the second impulse
-    ``design.dv2_relative_rtn_m_s`` with its tangential component reduced in magnitude by
-    |p| (Eq. 19), then ``revolutions_after`` revolutions.
-
-    Returns a dict: ``u_before``, ``r_before`` (3, N) and ``u_after``, ``r_after`` (3, M).
-
-    >>> from safesep.design import design_separation
-    >>> t = nominal_trajectory(design_separation())
-    >>> [round(float(abs(x)), 6) for x in t["r_before"][:, 0]]   # released at the carrier
-    [0.0, 0.0, 0.0]
-    """
-    n = design.n_rad_s
-    u1, u2 = design.u1_rad, design.u2_rad
-    d1 = impulse_roe_change(np.asarray(design.dv1_rtn_m_s), u1, n)
-    nb = max(2, int(points_per_rev * (u2 - u1) / (2 * math.pi)) + 1)
-    u_before = np.linspace(u1, u2, nb)
-    r_before, _ = roe_to_rtn(propagate_keplerian(d1, u1, u_before), u_before, n)
-    dv2 = np.array(design.dv2_relative_rtn_m_s, dtype=float)
-    dv2[1] -= math.copysign(abs(p_m_s), dv2[1])
-    d2 = propagate_keplerian(d1, u1, u2) + impulse_roe_change(dv2, u2, n)
-    na = max(2, int(points_per_rev * revolutions_after) + 1)
-    u_after = np.linspace(u2, u2 + 2 * math.pi * revolutions_after, na)
-    r_after, _ = roe_to_rtn(propagate_keplerian(d2, u2, u_after), u_after, n)
-    return {"u_before": u_before, "r_before": r_before, "u_after": u_after, "r_after": r_after}
-
-
 def figure_trajectory(design: Design, mission: Mission, p_m_s=None, revolutions_after=2.0):
     """Figure 3: the nominal trajectory (k from the design, no drag) in the R-N, R-T and N-T
     views, before the second maneuver in grey and after it in black, with the camera's field
@@ -164,7 +146,7 @@ def figure_trajectory(design: Design, mission: Mission, p_m_s=None, revolutions_
     tan_r = math.tan(math.radians(con.camera_half_fov_r_deg))
     tan_n = math.tan(math.radians(con.camera_half_fov_n_deg))
     with matplotlib.rc_context(STYLE):
-        fig = _figure(12.5, 4.6)
+        fig = _figure(3.9)
         ax_rn, ax_rt, ax_nt = fig.subplots(1, 3, gridspec_kw={"width_ratios": [1.0, 1.5, 1.5]})
         t_far = look * max(np.max(np.abs(rb[1])), np.max(np.abs(ra[1])), con.adlambda_max_m) * 1.05
         t_line = np.array([0.0, t_far])
@@ -217,7 +199,7 @@ def figure_ada_adlambda(result, mission: Mission, title=""):
     sign = 1.0 if con.configuration == "leading" else -1.0
     e24 = mission.montecarlo.e24_hours
     with matplotlib.rc_context(STYLE):
-        fig = _figure(12.5, 4.9)
+        fig = _figure(4.6)
         axes = fig.subplots(1, 2, sharey=True)
         shown, collections = 0, []
         for ax, epoch, label in ((axes[0], "e2", "E2: right after the 2nd maneuver"),
@@ -230,6 +212,10 @@ def figure_ada_adlambda(result, mission: Mission, title=""):
                                 (con.adlambda_max_m, "camera detectability", "--")):
                 ax.axvline(sign * x, color=WINDOW, lw=1.8, ls=ls, label=f"{text}, {sign * x:g} m")
             ax.axhline(0.0, color=LIMIT, lw=0.9, ls=":", label=f"{LABEL['ada']} = 0 (drift reversal)")
+            if epoch == "e24":  # the E24 events: evaporation and overtaken
+                ax.axvline(sign * con.evaporation_m, color=LIMIT, lw=1.6, ls="-.",
+                           label=f"evaporation, {LABEL['adlambda']} = {sign * con.evaporation_m:g} m")
+                ax.axvline(0.0, color="0.25", lw=1.4, ls=(0, (1, 1)), label=f"overtaken, {LABEL['adlambda']} = 0")
             ax.set(xlabel=f"{LABEL['adlambda']} [m]", title=label)
         if collections:
             vmax = max(float(np.max(c.get_array())) for c in collections)
@@ -243,6 +229,10 @@ def figure_ada_adlambda(result, mission: Mission, title=""):
                      transform=axes[0].transAxes, ha="right", va="top", fontsize=8.5,
                      bbox=dict(fc="w", ec="0.7", alpha=0.9))
         handles, labels = axes[0].get_legend_handles_labels()
+        for h, lab in zip(*axes[1].get_legend_handles_labels()):  # the E24 thresholds too
+            if lab not in labels:
+                handles.append(h)
+                labels.append(lab)
         fig.legend(handles, labels, loc="outside lower center", ncols=3)
         fig.suptitle(f"{title}{': ' if title else ''}|p| = {result.p_m_s:g} m/s\n{sample_caption(result, shown)}")
     return fig
@@ -253,11 +243,11 @@ def figure_ada_adlambda(result, mission: Mission, title=""):
 
 
 def figure_ade_adi(result, design: Design, mission: Mission):
-    """Figure 7: a de against a di at E2 with the safety limit (the minimum R-N distance,
+    """Figure 7: a de against a di at E2 with the safety limit (the minimum R–N distance,
     in R and in N) and the visibility limits (Table 2's maxima, Eq. 12)."""
     con = mission.constraints
     with matplotlib.rc_context(STYLE):
-        fig = _figure(7.4, 5.6)
+        fig = _figure(6.2)
         ax = fig.subplots()
         shown, _ = _density(fig, ax, _sub(result, "adi_e2"), _sub(result, "ade_e2"))
         ax.axhline(con.min_rn_distance_m, color=LIMIT, lw=1.4, label=f"safety, {con.min_rn_distance_m:g} m (R and N)")
@@ -279,20 +269,20 @@ def figure_ade_adi(result, design: Design, mission: Mission):
 
 
 def figure_min_rn(result, mission: Mission, ada_band_m=None):
-    """Figure 8: minimum R-N distance (Eq. 26) against a da at E2, with the minimum R-N
+    """Figure 8: minimum R–N distance (Eq. 26) against a da at E2, with the minimum R-N
     distance line; the band |a da| <= ``ada_band_m`` (where Eq. 26 applies) is shaded."""
     con = mission.constraints
     with matplotlib.rc_context(STYLE):
-        fig = _figure(7.4, 5.2)
+        fig = _figure(5.4)
         ax = fig.subplots()
         shown, _ = _density(fig, ax, _sub(result, "ada_e2"), _sub(result, "min_rn_e2"))
-        ax.axhline(con.min_rn_distance_m, color=LIMIT, lw=1.4, label=f"minimum R-N distance, {con.min_rn_distance_m:g} m")
+        ax.axhline(con.min_rn_distance_m, color=LIMIT, lw=1.4, label=f"minimum R–N distance, {con.min_rn_distance_m:g} m")
         if ada_band_m:
             ax.axvspan(-ada_band_m, ada_band_m, color=LIMIT, alpha=0.12, lw=0,
                        label=f"|{LABEL['ada']}| <= {ada_band_m:g} m (Eq. 26 holds for {LABEL['ada']} = 0)")
         ax.axvline(0.0, color="0.3", lw=0.8, ls="--")
         ax.set_ylim(bottom=0.0)
-        ax.set(xlabel=f"{LABEL['ada']} at E2 [m]", ylabel="minimum R-N distance, Eq. (26) [m]",
+        ax.set(xlabel=f"{LABEL['ada']} at E2 [m]", ylabel="minimum R–N distance, Eq. (26) [m]",
                title=f"|p| = {result.p_m_s:g} m/s; {sample_caption(result, shown)}")
         ax.legend(loc="lower left")
         fig.suptitle(f"Minimum cross-track distance against the residual {LABEL['ada']} (paper's Figure 8)")
@@ -300,19 +290,19 @@ def figure_min_rn(result, mission: Mission, ada_band_m=None):
 
 
 def figure_tn_crossing(result, design: Design, mission: Mission):
-    """Figure 9: along-track distance |r_T| at the nearest crossing of the T-N plane before
+    """Figure 9: along-track distance |r_T| at the nearest crossing of the T–N plane before
     the second maneuver against the deployer's performance factor f1, with the n-sigma
-    under-performance line (f1 = 1 - n sigma_f1) and the minimum R-N distance. The samples
+    under-performance line (f1 = 1 - n sigma_f1) and the minimum R–N distance. The samples
     lie along a curve, so they are drawn as small translucent points."""
     con, err = mission.constraints, mission.errors
     f1_low = 1.0 - err.p_sigma_level * err.sigma_f1
     with matplotlib.rc_context(STYLE):
-        fig = _figure(7.4, 5.2)
+        fig = _figure(5.4)
         ax = fig.subplots()
         shown, _ = _density(fig, ax, _sub(result, "f1"), _sub(result, "tn_crossing"), method="points")
         ax.axvline(f1_low, color=LIMIT, lw=1.4, ls="--",
-                   label=f"{err.p_sigma_level:g} sigma under-performance, {LABEL['f1']} = {f1_low:g}")
-        ax.axhline(con.min_rn_distance_m, color=LIMIT, lw=1.4, label=f"minimum R-N distance, {con.min_rn_distance_m:g} m")
+                   label=f"{err.p_sigma_level:g}σ under-performance, {LABEL['f1']} = {f1_low:g}")
+        ax.axhline(con.min_rn_distance_m, color=LIMIT, lw=1.4, label=f"minimum R–N distance, {con.min_rn_distance_m:g} m")
         pts = [(1.0, design.nearest_tn_crossing_m, f"design, {LABEL['f1']} = 1"),
                (f1_low, design.nearest_tn_crossing_3sigma_m, f"design, {LABEL['f1']} = {f1_low:g}")]
         for i, (f, d, label) in enumerate(pts):
@@ -320,14 +310,67 @@ def figure_tn_crossing(result, design: Design, mission: Mission):
                 ax.plot([f], [d], marker="D" if i else "o", mfc="w", mec=LIMIT, mew=1.5, ms=7, ls="none",
                         label=f"{label}: {d:.1f} m")
         if shown == 0:
-            ax.text(0.5, 0.5, "no crossing of the T-N plane before the 2nd maneuver", transform=ax.transAxes,
+            ax.text(0.5, 0.5, "no crossing of the T–N plane before the 2nd maneuver", transform=ax.transAxes,
                     ha="center", va="center")
         ax.set_ylim(bottom=0.0)
         ax.set(xlabel=f"deployer performance factor {LABEL['f1']} [-]",
-               ylabel=f"|{LABEL['rT']}| at the nearest T-N crossing [m]",
+               ylabel=f"|{LABEL['rT']}| at the nearest T–N crossing [m]",
                title=f"{sample_caption(result, shown, method='points')}")
         ax.legend(loc="upper left")
-        fig.suptitle("Nearest crossing of the T-N plane before the 2nd maneuver (paper's Figure 9)")
+        fig.suptitle("Nearest crossing of the T–N plane before the 2nd maneuver (paper's Figure 9)")
+    return fig
+
+
+# ---------------------------------------------------------------------------------------------
+# Figure 10 (not in the paper): the dispersed release
+
+
+def figure_dispersed(result, design: Design, mission: Mission):
+    """Figure 10: the dispersed release. Left: R–T trajectories from the release to one
+    revolution after the 2nd maneuver of the nominal and the nσ under-performing deployer,
+    and of the worst samples of the run after E2; right: the separation |r| against time
+    from the release to E24, with the minimum R–N distance and the evaporation distance."""
+    con, err = mission.constraints, mission.errors
+    f1_low = 1.0 - err.p_sigma_level * err.sigma_f1
+    rows = result.subsample
+    one_rev_h = 2 * math.pi / design.n_rad_s / 3600.0
+    t_e2 = (design.u2_rad - design.u1_rad) / design.n_rad_s / 3600.0
+    with matplotlib.rc_context(STYLE):
+        fig = _figure(4.8)
+        ax_rt, ax_d = fig.subplots(1, 2)
+        cases = [(1.0, "nominal release, f₁ = 1", "k", "-"),
+                 (f1_low, f"{err.p_sigma_level:g}σ under-performance, f₁ = {f1_low:g}", LIMIT, "--")]
+        for f1, label, color, ls in cases:
+            if f1 <= 0.0:
+                continue
+            t, _, r = release_trajectory(design, mission, f1)
+            near = t <= t_e2 + one_rev_h
+            ax_rt.plot(r[1][near], r[0][near], color=color, ls=ls, lw=1.3, label=label)
+            ax_d.plot(t, np.linalg.norm(r, axis=0), color=color, ls=ls, lw=1.3)
+        colors = ("#7d3c98", "#117a65", "#b9770e")
+        for (label, i), color in zip(worst_samples(rows, con.configuration).items(), colors):
+            t, r = sample_trajectory_after_e2(rows, i, design, mission)
+            near = t <= t_e2 + one_rev_h
+            ax_rt.plot(r[1][near], r[0][near], color=color, lw=1.0, label=f"sample: {label} (after E2)")
+            ax_d.plot(t, np.linalg.norm(r, axis=0), color=color, lw=1.0)
+        sign = 1.0 if con.configuration == "leading" else -1.0
+        ax_rt.axvline(sign * con.adlambda_min_m, color=WINDOW, lw=1.4, label=f"radar separability, {con.adlambda_min_m:g} m")
+        ax_rt.set(xlabel=f"{LABEL['rT']} [m]", ylabel=f"{LABEL['rR']} [m]",
+                  title="R–T trajectory, release to one revolution after E2")
+        ax_d.axhline(con.min_rn_distance_m, color=LIMIT, lw=1.2, label=f"minimum R–N distance, {con.min_rn_distance_m:g} m")
+        ax_d.axhline(con.evaporation_m, color=LIMIT, lw=1.2, ls="-.", label=f"evaporation, {con.evaporation_m:g} m")
+        ax_d.axvline(t_e2, color="0.4", lw=0.9, ls=":", label="E2 (2nd maneuver)")
+        ax_d.set_yscale("log")
+        ax_d.set_ylim(bottom=min(10.0, con.min_rn_distance_m / 3))  # the release itself starts at 0
+        ax_d.set(xlabel="time from the release [h]", ylabel="separation |r| [m]",
+                 title=f"separation from the release to E24 ({mission.montecarlo.e24_hours:g} h after E2)")
+        handles, labels = ax_rt.get_legend_handles_labels()
+        for h, lab in zip(*ax_d.get_legend_handles_labels()):
+            handles.append(h)
+            labels.append(lab)
+        fig.legend(handles, labels, loc="outside lower center", ncols=2)
+        fig.suptitle(f"The dispersed release at |p| = {result.p_m_s:g} m/s: two design cases with drag, and the worst "
+                     f"samples of the {len(rows.get('f1', []))} in the run's subsample")
     return fig
 
 
@@ -340,7 +383,7 @@ def _approach(configuration):
     return f"{LABEL['ada']} {'>' if configuration == 'leading' else '<'} 0"
 
 
-def figure_risk(table3: dict, p_configured_m_s, p_3sigma_m_s=None, configuration="leading"):
+def figure_risk(table3: dict, p_configured_m_s, p_3sigma_m_s=None, configuration="leading", acceptance=None):
     """Table 3 as curves against |p|: left P(approach) and P(evaporation), right their risk
     sum, each with its 95 % interval (``table3`` as in the report's summary: ``rows`` with
     ``p_m_s`` and ``approach``/``evaporation``/``risk`` each ``{"estimate", "ci95"}``,
@@ -352,34 +395,46 @@ def figure_risk(table3: dict, p_configured_m_s, p_3sigma_m_s=None, configuration
     p = np.array([r["p_m_s"] for r in rows])
     floor = 0.3 / samples
     with matplotlib.rc_context(STYLE):
-        fig = _figure(12.5, 5.0)
+        fig = _figure(4.8)
         ax_ev, ax_risk = fig.subplots(1, 2, sharey=True)
         curves = ((ax_ev, "approach", f"P(approach): {_approach(configuration)} at E2", "#2471a3", "-"),
                   (ax_ev, "evaporation", "P(evaporation) at E24", "#ca6f1e", "-"),
-                  (ax_risk, "risk", f"risk = {table3['risk_definition']}", "k", "-"))
+                  (ax_risk, "risk", "risk = " + table3.get("risk_text", table3["risk_definition"]), "k", "-"))
         for ax, key, label, color, ls in curves:
             est = np.array([r[key]["estimate"] for r in rows])
-            lo = np.array([r[key]["ci95"][0] for r in rows])
-            hi = np.array([r[key]["ci95"][1] for r in rows])
-            ax.fill_between(p, np.maximum(lo, floor), np.maximum(hi, floor), color=color, alpha=0.2, lw=0)
+            # The risk, a sum of two probabilities, has no interval; the samples with either
+            # event (where counted) have one.
+            own = rows[0][key].get("ci95") is not None
+            if own or rows[0][key].get("any_event") is not None:
+                pick = (lambda r: r[key]) if own else (lambda r: r[key]["any_event"])
+                lo = np.array([pick(r)["ci95"][0] for r in rows])
+                hi = np.array([pick(r)["ci95"][1] for r in rows])
+                ax.fill_between(p, np.maximum(lo, floor), np.maximum(hi, floor), color=color, alpha=0.2, lw=0)
             ax.plot(p, np.maximum(est, floor), color=color, lw=1.6, ls=ls, label=label)
         for ax in (ax_ev, ax_risk):
             ax.set_yscale("log")
             ax.set_ylim(floor, 1.0)
-            ax.axvline(p_configured_m_s, color="0.2", ls="--", lw=1.2, label=f"configured |p| = {p_configured_m_s:g} m/s")
+            ax.axvline(p_configured_m_s, color="0.2", ls="--", lw=1.2, label=f"the mission's |p| = {p_configured_m_s:g} m/s")
             ax.axvline(table3["best_p_m_s"], color=LIMIT, lw=1.4, label=f"minimum risk, |p| = {table3['best_p_m_s']:g} m/s")
             if p_3sigma_m_s is not None:
-                ax.axvline(p_3sigma_m_s, color="0.5", ls=":", lw=1.2, label=f"3 sigma |p| (Eq. 22) = {p_3sigma_m_s:.4f} m/s")
+                ax.axvline(p_3sigma_m_s, color="0.5", ls=":", lw=1.2, label=f"lower bound of Eq. (22), |p| = {p_3sigma_m_s:.4f} m/s")
             ax.set_xlabel("drift reduction |p| [m/s]")
+        if acceptance is not None:  # the verdict's thresholds of each event
+            for value, text, color in ((acceptance.approach_max, "approach", "#2471a3"),
+                                       (acceptance.evaporation_max, "evaporation", "#ca6f1e")):
+                if value > 0:
+                    ax_ev.axhline(value, color=color, lw=1.0, ls=(0, (4, 2)),
+                                  label=f"acceptance threshold of {text}, {100 * value:g} %")
         ax_ev.set_ylabel("probability [-]")
         ax_ev.set_title("event probabilities")
         ax_risk.set_title("risk")
         handles, labels = ax_ev.get_legend_handles_labels()
         h2, l2 = ax_risk.get_legend_handles_labels()
         fig.legend(handles[:2] + h2[:1] + handles[2:], labels[:2] + l2[:1] + labels[2:],
-                   loc="outside lower center", ncols=3)
+                   loc="outside lower center", ncols=2)
         fig.suptitle(f"Risk against the drift reduction p (paper's Table 3): {samples} samples, exact for each p "
-                     f"of the grid; shaded: 95 % Wilson intervals; zero counts on the lower edge")
+                     f"of the grid;\nshaded: 95 % Wilson intervals (for the risk, a sum: of the samples with either event); "
+                     f"zero counts on the lower edge")
     return fig
 
 

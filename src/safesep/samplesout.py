@@ -68,6 +68,8 @@ def check_new_file(field, path, size_bytes=None):
     parent = path.parent
     if path.is_dir():
         raise InputError(field, str(path), "-", "a file name (a folder of that name exists)")
+    if path.exists() or path.is_symlink():
+        raise InputError(field, str(path), "-", "a file that does not exist yet (refusing to overwrite)")
     if not parent.is_dir():
         raise InputError(field, str(path), "-", f"a file in an existing folder (no folder {parent})")
     if not os.access(parent, os.W_OK | os.X_OK):

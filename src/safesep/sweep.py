@@ -159,10 +159,9 @@ def mission_p_grid(mission):
     """The p grid [m/s] of the mission's ``[montecarlo]`` section; errors name its fields.
 
     >>> from safesep.mission import default_mission
-    >>> mission_p_grid(default_mission().replace(montecarlo={"p_grid_start_m_s": 0.1, "p_grid_stop_m_s": 0.05}))
-    Traceback (most recent call last):
-    ...
-    safesep.errors.InputError: montecarlo.p_grid_stop_m_s = 0.05 m/s: must be above montecarlo.p_grid_start_m_s = 0.1 m/s
+    >>> g = mission_p_grid(default_mission())
+    >>> float(g[0]), float(g[-1]), g.size
+    (0.0, 0.12, 121)
     """
     mc = mission.montecarlo
     if not mc.p_grid_stop_m_s > mc.p_grid_start_m_s:
