@@ -262,8 +262,10 @@ def apply_stm(phi, roe):
     phi = np.asarray(phi, dtype=float)
     x = np.asarray(roe, dtype=float)
     shape = np.broadcast_shapes(phi.shape[2:], x.shape[1:])
-    phi = np.broadcast_to(phi, phi.shape[:2] + shape)
-    x = np.broadcast_to(x, x.shape[:1] + shape)
+    phi = np.broadcast_to(phi.reshape(phi.shape[:2] + (1,) * (len(shape) + 2 - phi.ndim) + phi.shape[2:]),
+                          phi.shape[:2] + shape)
+    x = np.broadcast_to(x.reshape(x.shape[:1] + (1,) * (len(shape) + 1 - x.ndim) + x.shape[1:]),
+                        x.shape[:1] + shape)
     return np.einsum("ij...,j...->i...", phi, x)
 
 
