@@ -253,3 +253,17 @@ def test_bad_eccentricity_is_a_named_error():
         release_arc(A_515_M, 0.0, I_SSO_RAD, 1.0, 4.0, 86400.0, dynamics="j3")
     with pytest.raises(InputError, match=r"^carrier\.eccentricity = nan"):
         j2_stm(100.0, A_515_M, float("nan"), I_SSO_RAD)
+
+
+def test_propagate_after_e2_is_the_e24_matrix(mission):
+    d = design_separation(mission)
+    i = mission.carrier.inclination_deg * DEG_RAD
+    for dynamics in ("keplerian", "j2"):
+        arc = release_arc(d.a_m, 0.0, i, d.u1_rad, d.u2_rad, 86400.0, 1e-12, dynamics=dynamics)
+        dv1, dv2 = np.array(d.dv1_rtn_m_s)[:, None] * [1.0, 0.9], np.array(d.dv2_relative_rtn_m_s)[:, None]
+        db = np.array([d.delta_b_m2_kg, 0.5 * d.delta_b_m2_kg])
+        e2, e24 = arc.roe_m(dv1, dv2, db)
+        out = arc.propagate_after_e2(e2, np.array([0.0, 86400.0]), db)
+        assert out.shape == (6, 2, 2)
+        np.testing.assert_allclose(out[..., 0], e2, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(out[..., 1], e24, rtol=0, atol=1e-6)

@@ -295,7 +295,10 @@ class ReleaseArc:
     mean u2) [m/s] and the differential ballistic coefficient dB [m^2/kg]. Also the 6x6 STMs
     ``phi_12`` (release -> burn 2) and ``phi_2e`` (burn 2 -> E24) and the drag offsets
     ``drag_12_m``, ``drag_2e_m`` [m per m^2/kg] (E2 and E24 from the drag alone, see
-    :func:`release_arc`), which is how the compiled kernel takes the propagation.
+    :func:`release_arc`), which is how the compiled kernel takes the propagation; the chief's
+    mean a, e, i and argument of perigee at burn 2, the constants used (J2 = 0 for the
+    Keplerian model) and the dimensional drag rates ``(a da', a dex', a dey')`` [m/s] per unit
+    dB, for :meth:`propagate_after_e2`.
     """
 
     dynamics: str
@@ -312,6 +315,23 @@ class ReleaseArc:
     drag_2e_m: np.ndarray
     m_e2: np.ndarray
     m_e24: np.ndarray
+    a_m: float = 0.0
+    e: float = 0.0
+    i_rad: float = 0.0
+    argp2_rad: float = 0.0
+    constants: dict = None
+    drag_rates_per_db: np.ndarray = None
+
+    def propagate_after_e2(self, aroe_e2_m, tau_s, delta_b_m2_kg=0.0):
+        """Dimensional ROE [m] ``(6, ..., T)`` at ``tau_s`` (shape ``(T,)``, seconds after
+        burn 2) from the ROE at E2 ``(6, ...)``, by this arc's dynamics with the drag of
+        ``delta_b_m2_kg`` (shape ``...``) acting on."""
+        tau = np.atleast_1d(np.asarray(tau_s, dtype=float))
+        big = j2_drag_stm(tau, self.a_m, self.e, self.i_rad, self.argp2_rad, **(self.constants or {}))
+        x = np.asarray(aroe_e2_m, dtype=float)
+        db = np.broadcast_to(np.asarray(delta_b_m2_kg, dtype=float), x.shape[1:])
+        x9 = np.concatenate([x, self.drag_rates_per_db.reshape((3,) + (1,) * db.ndim) * db[None]])
+        return apply_stm(big, x9[..., None])[:6]
 
     def roe_m(self, dv1_rtn_m_s, dv2_rtn_m_s, delta_b_m2_kg=0.0):
         """Dimensional ROE [m] ``(6, ...)`` at E2 and E24 for executed impulses ``(3, ...)``."""
@@ -374,4 +394,5 @@ def release_arc(a_m, e, i_rad, u1_rad, u2_rad, e24_s, rho_kg_m3=0.0, dynamics="k
     return ReleaseArc(dynamics=dynamics, n_rad_s=n, u_rate_rad_s=rate, u1_rad=float(u1_rad),
                       u2_rad=float(u2_rad), ue_rad=float(u2_rad + rate * e24_s), t2_s=t2, te_s=te,
                       phi_12=phi_12, phi_2e=phi_2e, drag_12_m=drag_12, drag_2e_m=drag_2e,
-                      m_e2=m_e2, m_e24=m_e24)
+                      m_e2=m_e2, m_e24=m_e24, a_m=float(a_m), e=float(e), i_rad=float(i_rad),
+                      argp2_rad=argp2, constants=dict(constants), drag_rates_per_db=rates)
