@@ -37,6 +37,20 @@ def _mission_parent():
     return p
 
 
+def _dynamics_parent():
+    p = argparse.ArgumentParser(add_help=False)
+    p.add_argument("--dynamics", choices=("keplerian", "j2"), default=None,
+                   help="relative dynamics: the paper's keplerian Eq. (2) or the j2 STM of Koenig et al. 2017 "
+                        "(default: the mission's, keplerian unless it says otherwise)")
+    return p
+
+
+def _with_dynamics(mission, args):
+    """The mission with the --dynamics choice applied (if given)."""
+    choice = getattr(args, "dynamics", None)
+    return mission if choice is None else mission.replace(dynamics=choice)
+
+
 def _json_parent():
     p = argparse.ArgumentParser(add_help=False)
     p.add_argument("--json", action="store_true", help="write one JSON object to stdout")
@@ -59,7 +73,7 @@ def build_parser():
     from . import __version__
     parser.add_argument("--version", action="version", version=f"safesep {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    d = sub.add_parser("design", parents=[_mission_parent(), _json_parent()],
+    d = sub.add_parser("design", parents=[_mission_parent(), _json_parent(), _dynamics_parent()],
                        help="the separation design: bounds, impulses, k, p range, checks",
                        epilog=EXAMPLES["design"], formatter_class=argparse.RawDescriptionHelpFormatter)
     d.set_defaults(func=cmd_design)
@@ -73,7 +87,7 @@ def build_parser():
         p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                        help="Dask scheduler address (needs the 'distributed' extra)")
 
-    m = sub.add_parser("montecarlo", parents=[_mission_parent(), _json_parent()],
+    m = sub.add_parser("montecarlo", parents=[_mission_parent(), _json_parent(), _dynamics_parent()],
                        help="Monte Carlo dispersion run at one p: probabilities with 95 %% intervals",
                        epilog=EXAMPLES["montecarlo"], formatter_class=argparse.RawDescriptionHelpFormatter)
     runner_options(m, "the mission's")
@@ -85,7 +99,7 @@ def build_parser():
                    help="write every sample's outcomes to FILE.npy (structured array)")
     m.set_defaults(func=cmd_montecarlo)
 
-    s = sub.add_parser("sweep", parents=[_mission_parent(), _json_parent()],
+    s = sub.add_parser("sweep", parents=[_mission_parent(), _json_parent(), _dynamics_parent()],
                        help="exact risk curves over a grid of p (Table 3) and the p minimising the risk",
                        epilog=EXAMPLES["sweep"], formatter_class=argparse.RawDescriptionHelpFormatter)
     runner_options(s, "the mission's")
@@ -93,7 +107,7 @@ def build_parser():
     s.add_argument("--no-drag", action="store_true", help="switch differential drag off")
     s.set_defaults(func=cmd_sweep)
 
-    r = sub.add_parser("run", parents=[_mission_parent()],
+    r = sub.add_parser("run", parents=[_mission_parent(), _dynamics_parent()],
                        help="design, Monte Carlo, p sweep and the report (HTML + summary.json) in one go",
                        epilog=EXAMPLES["run"], formatter_class=argparse.RawDescriptionHelpFormatter)
     runner_options(r, "the mission's")
@@ -155,17 +169,19 @@ def design_text(d: Design, mission) -> str:
 
 
 def cmd_design(args):
-    mission = load_mission(args.mission)
+    mission = _with_dynamics(load_mission(args.mission), args)
     d = design_separation(mission)
+    from .horizon import DESIGN_SAMPLES, safety_horizon  # the J2 safety horizon (issue 10)
+    h = safety_horizon(mission, samples=DESIGN_SAMPLES, design=d)
     if args.json:
-        print(dumps(d.to_dict(), indent=2))
+        print(dumps({**d.to_dict(), "dynamics": mission.dynamics, "safety_horizon": h.to_dict()}, indent=2))
     else:
-        print(design_text(d, mission))
+        print(design_text(d, mission) + f"\n\nrelative dynamics of the fast models: {mission.dynamics}\n" + h.text())
     return 0
 
 
 def _mission_for_run(args):
-    mission = load_mission(args.mission)
+    mission = _with_dynamics(load_mission(args.mission), args)
     if getattr(args, "no_drag", False):
         mission = mission.replace(drag={"enabled": False})
     return mission
@@ -254,7 +270,7 @@ def cmd_run(args):
 
     if args.parquet:
         require_parquet()
-    mission = load_mission(args.mission)
+    mission = _with_dynamics(load_mission(args.mission), args)
     out = Path(args.output)
     if out.exists() and not out.is_dir():
         raise InputError("--output", str(out), "-", "a folder (a file of that name exists)")

@@ -137,6 +137,11 @@ class Mission(_Section):
     errors: Errors = Errors()
     drag: Drag = Drag()
     montecarlo: MonteCarlo = MonteCarlo()
+    # Relative dynamics of the fast models (safesep.stm): the paper's Keplerian Eq. (2), or
+    # the J2 STM of Koenig, Guffanti, D'Amico 2017 (with differential drag if enabled).
+    dynamics: Literal["keplerian", "j2"] = Field(
+        "keplerian", description="relative dynamics of the fast models: the paper's 'keplerian' (Eq. 2) "
+        "or 'j2' (Koenig et al. 2017 STM)")
 
     def replace(self, **sections):
         """Copy with some values changed: ``m.replace(montecarlo={"p_m_s": 0.0})``."""

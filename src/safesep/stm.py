@@ -331,6 +331,8 @@ class ReleaseArc:
         x = np.asarray(aroe_e2_m, dtype=float)
         db = np.broadcast_to(np.asarray(delta_b_m2_kg, dtype=float), x.shape[1:])
         x9 = np.concatenate([x, self.drag_rates_per_db.reshape((3,) + (1,) * db.ndim) * db[None]])
+        if tau.ndim == 1:  # one time axis for all samples: contract without broadcasting phi
+            return np.einsum("ijt,j...->i...t", big[:6], x9)
         return apply_stm(big, x9[..., None])[:6]
 
     def roe_m(self, dv1_rtn_m_s, dv2_rtn_m_s, delta_b_m2_kg=0.0):

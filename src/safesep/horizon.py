@@ -1,0 +1,286 @@
+"""The safety horizon: how long the released formation stays passively safe, and visible, after
+the second maneuver without a correction.
+
+Under J2 the relative e vector rotates (about -3.5 deg/day at 515 km, 97.4 deg) while the i
+vector barely moves, so the (anti-)parallel e/i alignment that Eq. (26) rewards is lost with
+time. From the ROE at E2 (just after burn 2) the ROE are propagated by the J2 STM with
+differential drag (:mod:`safesep.stm`) and
+
+- the **safety horizon** is the first time after burn 2 at which the minimum R-N distance of
+  Eq. (26) falls below ``constraints.min_rn_distance_m``;
+- the **camera horizon** is the first time at which the formation leaves the camera window of
+  Table 1: a dlambda (with the configuration's sign) outside [adlambda_min, adlambda_max], or
+  a de, a di outside the half fields of view at the current |a dlambda| (Eq. 12). It is set
+  by the along-track drift rate.
+
+Both are found on a time grid and refined by bisection; a horizon beyond ``t_max_s`` is
+``inf`` (never within the window searched), a non-finite sample NaN with a status code.
+
+>>> from safesep.mission import default_mission
+>>> h = safety_horizon(default_mission(), samples=400, seed=1)
+>>> h.nominal_safety_s / 86400 > 1.0     # the nominal release stays safe for days
+True
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+import math
+
+import numpy as np
+
+from . import status
+from .constants import DEG_RAD, SECONDS_PER_DAY
+from .design import Design, design_separation
+from .errors import InputError
+from .mission import Mission, default_mission
+from .safety import min_rn_distance
+from .stm import ReleaseArc, release_arc
+
+__all__ = ["HORIZON_DAYS", "GRID_STEP_S", "DESIGN_SAMPLES", "HorizonResult", "j2_arc", "first_time_below",
+           "rn_distance_history", "camera_margin_m", "safety_horizon", "figure_rn_distance_history"]
+
+#: Window searched and plotted after burn 2 [days].
+HORIZON_DAYS = 30.0
+#: Time step of the search grid [s] (also the plotted one); each first crossing is refined by
+#: bisection. Both functions searched change slowly on it: the e vector turns by 0.4 deg in
+#: 3 h, and a dlambda is quadratic in time.
+GRID_STEP_S = 3 * 3600.0
+#: Monte Carlo samples of the horizon in ``safesep design`` (p01 from the 40th smallest).
+DESIGN_SAMPLES = 4000
+#: Bisection steps of a crossing time (GRID_STEP_S / 2**30: well below a millisecond).
+BISECTION_STEPS = 30
+
+
+def j2_arc(mission: Mission, design: Design | None = None) -> ReleaseArc:
+    """The release arc of ``mission`` under the J2 STM (with its drag density if enabled),
+    E24 at ``montecarlo.e24_hours``."""
+    d = design_separation(mission) if design is None else design
+    rho = mission.drag.density_kg_m3 if mission.drag.enabled else 0.0
+    return release_arc(d.a_m, mission.carrier.eccentricity, mission.carrier.inclination_deg * DEG_RAD,
+                       d.u1_rad, d.u2_rad, mission.montecarlo.e24_hours * 3600.0, rho, dynamics="j2")
+
+
+def rn_distance_history(arc: ReleaseArc, aroe_e2_m, tau_s, delta_b_m2_kg=0.0):
+    """Minimum R-N distance of Eq. (26) [m], shape ``(..., T)``, at ``tau_s`` (``(T,)``, s after
+    burn 2) from the dimensional ROE at E2 ``(6, ...)`` propagated by ``arc``'s dynamics."""
+    return min_rn_distance(arc.propagate_after_e2(aroe_e2_m, tau_s, delta_b_m2_kg))
+
+
+def camera_margin_m(aroe_m, mission: Mission):
+    """Smallest margin [m] of the camera window of Table 1 (negative: outside), ``(...)``:
+    want * a dlambda - adlambda_min, adlambda_max - want * a dlambda, and Eq. (12) at the
+    current along-track distance, tan(FOV_R) |a dl| - a de and tan(FOV_N) |a dl| - a di."""
+    con = mission.constraints
+    want = 1.0 if con.configuration == "leading" else -1.0
+    _, dl, dex, dey, dix, diy = np.asarray(aroe_m, dtype=float)
+    sep = want * dl
+    fov_r = math.tan(con.camera_half_fov_r_deg * DEG_RAD) * np.abs(dl) - np.hypot(dex, dey)
+    fov_n = math.tan(con.camera_half_fov_n_deg * DEG_RAD) * np.abs(dl) - np.hypot(dix, diy)
+    return np.minimum(np.minimum(sep - con.adlambda_min_m, con.adlambda_max_m - sep), np.minimum(fov_r, fov_n))
+
+
+def first_time_below(fun, t_grid_s, threshold):
+    """First time [s] in ``t_grid_s`` (ascending, starting at 0) at which ``fun(t)`` falls
+    below ``threshold``, refined by bisection between grid points: ``0`` if already below at
+    the start, ``inf`` if never on the grid, NaN (status NON_FINITE) where ``fun`` is not finite
+    at the start. ``fun`` maps times of shape ``(T,)`` to values ``(..., T)``, and per-sample
+    times of shape ``(..., 1)`` to ``(..., 1)``. Returns ``(time_s, status)``.
+
+    >>> import numpy as np
+    >>> t, st = first_time_below(lambda t: np.array([[10.0], [30.0]]) - t, np.linspace(0, 20, 5), 2.5)
+    >>> t.round(6).tolist(), st.tolist()
+    ([7.5, inf], [0, 0])
+    """
+    t = np.asarray(t_grid_s, dtype=float)
+    vals = np.asarray(fun(t), dtype=float)
+    finite0 = np.isfinite(vals[..., 0])
+    below = np.where(np.isfinite(vals), vals < threshold, False)
+    any_below = below.any(axis=-1)
+    j = np.argmax(below, axis=-1)
+    out = np.where(any_below, t[j], np.inf)
+    refine = any_below & (j > 0)
+    if np.any(refine):
+        lo = t[np.maximum(j - 1, 0)]
+        hi = t[j]
+        for _ in range(BISECTION_STEPS):
+            mid = 0.5 * (lo + hi)
+            v = np.asarray(fun(mid[..., None]), dtype=float)[..., 0]
+            is_below = np.isfinite(v) & (v < threshold)
+            hi = np.where(is_below, mid, hi)
+            lo = np.where(is_below, lo, mid)
+        out = np.where(refine, hi, out)
+    st = np.where(finite0, status.OK, status.NON_FINITE).astype(np.uint8)
+    out = np.where(finite0, out, np.nan)
+    return out[()], st[()]
+
+
+@dataclass(frozen=True)
+class HorizonResult:
+    """Safety and camera horizons [s after burn 2] of the nominal release and over samples.
+
+    ``*_quantiles_s`` hold ``min``, ``p01`` and ``p50`` over the samples (``inf``: beyond
+    ``t_max_s``); ``times_s`` / ``nominal_rn_m`` / ``band_rn_m`` (p01, p50, p99 rows) are the
+    minimum R-N distance against time for :func:`figure_rn_distance_history`.
+    """
+
+    samples: int
+    seed: int
+    p_m_s: float
+    min_rn_distance_m: float
+    t_max_s: float
+    nominal_safety_s: float
+    nominal_camera_s: float
+    safety_quantiles_s: dict
+    camera_quantiles_s: dict
+    e_vector_rotation_deg_day: float
+    adlambda_drift_m_day: float
+    times_s: np.ndarray
+    nominal_rn_m: np.ndarray
+    band_rn_m: np.ndarray
+
+    def to_dict(self):
+        """Plain-JSON dict (days, ``None`` for beyond the window)."""
+        def days(x):
+            return None if not math.isfinite(x) else x / SECONDS_PER_DAY
+        return {
+            "samples": self.samples, "seed": self.seed, "p_m_s": self.p_m_s,
+            "min_rn_distance_m": self.min_rn_distance_m, "window_days": self.t_max_s / SECONDS_PER_DAY,
+            "nominal_safety_days": days(self.nominal_safety_s), "nominal_camera_days": days(self.nominal_camera_s),
+            "safety_days": {k: days(v) for k, v in self.safety_quantiles_s.items()},
+            "camera_days": {k: days(v) for k, v in self.camera_quantiles_s.items()},
+            "e_vector_rotation_deg_day": self.e_vector_rotation_deg_day,
+            "adlambda_drift_m_day": self.adlambda_drift_m_day,
+        }
+
+    def text(self):
+        """Lines for ``safesep design``."""
+        def days(x):
+            return f"> {self.t_max_s / SECONDS_PER_DAY:.0f} d" if not math.isfinite(x) else f"{x / SECONDS_PER_DAY:.2f} d"
+        q, c = self.safety_quantiles_s, self.camera_quantiles_s
+        return "\n".join([
+            f"Safety horizon under J2 (Koenig STM, drag as the mission; |p| = {self.p_m_s:g} m/s, "
+            f"{self.samples} samples, seed {self.seed}):",
+            f"  min R-N distance (Eq. 26) first below {self.min_rn_distance_m:g} m after burn 2: "
+            f"nominal {days(self.nominal_safety_s)}; samples min {days(q['min'])}, p01 {days(q['p01'])}, "
+            f"p50 {days(q['p50'])}",
+            f"  formation leaves the camera window: nominal {days(self.nominal_camera_s)}; samples min "
+            f"{days(c['min'])}, p01 {days(c['p01'])}, p50 {days(c['p50'])} "
+            f"(nominal a dlambda drift {self.adlambda_drift_m_day:+.1f} m/day)",
+            f"  relative e vector rotation: {self.e_vector_rotation_deg_day:+.3f} deg/day",
+        ])
+
+
+def _quantiles(x):
+    x = np.asarray(x, dtype=float)
+    x = x[~np.isnan(x)]
+    if x.size == 0:
+        return {"min": math.nan, "p01": math.nan, "p50": math.nan}
+    # Order statistics (no interpolation: horizons beyond the window are inf).
+    return {"min": float(np.min(x)), "p01": float(np.quantile(x, 0.01, method="inverted_cdf")),
+            "p50": float(np.quantile(x, 0.5, method="inverted_cdf"))}
+
+
+def _sample_e2(mission: Mission, design: Design, arc: ReleaseArc, samples, seed, p_m_s):
+    """Executed impulses of samples 0..samples-1 (the Monte Carlo's draws and Eq. 23) and
+    their ROE at E2 under ``arc``: ``(aroe_e2 (6, N), delta_b (N,))``."""
+    from .montecarlo import Model, _draws, _executed
+
+    model = Model.from_mission(mission, design)
+    f1, f2, e1, e2, db = _draws(model, seed, 0, samples)
+    cmd2 = (model.dv2[0], model.dv2[1] - model.sign_t2 * abs(p_m_s), model.dv2[2])
+    dv1 = np.stack(np.broadcast_arrays(*_executed(f1, e1, model.dv1)))
+    dv2 = np.stack(np.broadcast_arrays(*_executed(f2, e2, cmd2)))
+    shape = np.broadcast_shapes(dv1.shape[1:], dv2.shape[1:], np.shape(db))
+    dv1, dv2 = (np.broadcast_to(x, (3,) + shape) for x in (dv1, dv2))
+    db = np.broadcast_to(np.asarray(db, dtype=float), shape) if model.drag_per_db else np.zeros(shape)
+    return arc.roe_m(dv1, dv2, db)[0], db
+
+
+def safety_horizon(mission: Mission | None = None, *, samples=10_000, seed=None, p_m_s=None,
+                   t_max_s=HORIZON_DAYS * SECONDS_PER_DAY, step_s=GRID_STEP_S,
+                   design: Design | None = None) -> HorizonResult:
+    """Safety and camera horizons of ``mission`` under J2 (:class:`HorizonResult`): for the
+    nominal release (nominal impulses, dB_nom) and over ``samples`` Monte Carlo samples (the
+    same draws as :func:`safesep.montecarlo.run_montecarlo` with ``seed``), at drift reduction
+    ``p_m_s`` (default the mission's), searched over ``t_max_s`` after burn 2."""
+    mission = default_mission() if mission is None else mission
+    d = design_separation(mission) if design is None else design
+    seed = mission.montecarlo.seed if seed is None else int(seed)
+    p = mission.montecarlo.p_m_s if p_m_s is None else float(p_m_s)
+    if not 1 <= int(samples) <= 10 ** 7:
+        raise InputError("horizon.samples", samples, "-", "in [1, 1e7]")
+    if not (math.isfinite(t_max_s) and 0.0 < t_max_s <= 3650.0 * SECONDS_PER_DAY):
+        raise InputError("horizon.t_max_s", t_max_s, "s", "in (0, 3650 days]")
+    if not (math.isfinite(step_s) and 0.0 < step_s <= t_max_s):
+        raise InputError("horizon.step_s", step_s, "s", f"in (0, {t_max_s:g}]")
+    arc = j2_arc(mission, d)
+    limit = mission.constraints.min_rn_distance_m
+    drag_on = mission.drag.enabled and mission.drag.density_kg_m3 > 0.0
+    db_nom = d.delta_b_m2_kg if drag_on else 0.0
+    dv2_nom = np.array(d.dv2_relative_rtn_m_s) - np.array([0.0, math.copysign(abs(p), d.dv2_relative_rtn_m_s[1]), 0.0])
+    e2_nom = arc.roe_m(np.array(d.dv1_rtn_m_s), dv2_nom, db_nom)[0]
+    grid = np.arange(0.0, t_max_s + 0.5 * step_s, step_s)
+    grid = grid[grid <= t_max_s]
+
+    def rn_of(x, db):
+        return lambda t: rn_distance_history(arc, x, t, db)
+
+    def cam_of(x, db):
+        return lambda t: camera_margin_m(arc.propagate_after_e2(x, t, db), mission)
+
+    nom_safe, _ = first_time_below(rn_of(e2_nom, db_nom), grid, limit)
+    nom_cam, _ = first_time_below(cam_of(e2_nom, db_nom), grid, 0.0)
+    e2s, dbs = _sample_e2(mission, d, arc, int(samples), seed, p)
+    safe = np.empty(e2s.shape[1])
+    cam = np.empty(e2s.shape[1])
+    plot_t = grid
+    band = np.empty((e2s.shape[1], plot_t.size))
+    block = 2048
+    for s in range(0, e2s.shape[1], block):
+        x, db = e2s[:, s:s + block], dbs[s:s + block]
+        safe[s:s + block] = first_time_below(rn_of(x, db), grid, limit)[0]
+        cam[s:s + block] = first_time_below(cam_of(x, db), grid, 0.0)[0]
+        band[s:s + block] = rn_distance_history(arc, x, plot_t, db)
+    w = arc.propagate_after_e2(np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0]), SECONDS_PER_DAY)[:, 0]
+    drift = arc.propagate_after_e2(e2_nom, np.array([0.0, SECONDS_PER_DAY]), db_nom)[1]
+    with np.errstate(invalid="ignore"):
+        pct = np.nanpercentile(band, [1.0, 50.0, 99.0], axis=0)
+    return HorizonResult(
+        samples=int(samples), seed=seed, p_m_s=p, min_rn_distance_m=limit, t_max_s=float(t_max_s),
+        nominal_safety_s=float(nom_safe), nominal_camera_s=float(nom_cam),
+        safety_quantiles_s=_quantiles(safe), camera_quantiles_s=_quantiles(cam),
+        e_vector_rotation_deg_day=float(np.degrees(np.arctan2(w[3], w[2]))),
+        adlambda_drift_m_day=float(drift[1] - drift[0]),
+        times_s=plot_t, nominal_rn_m=rn_distance_history(arc, e2_nom, plot_t, db_nom), band_rn_m=pct)
+
+
+def figure_rn_distance_history(h: HorizonResult):
+    """Minimum R-N distance (Eq. 26) against time after burn 2 under J2 over the horizon
+    window: the nominal release, the 1-99 % band and the median over the samples, and the
+    minimum R-N distance of the mission. Returns a :class:`matplotlib.figure.Figure`.
+
+    >>> from safesep.mission import default_mission
+    >>> fig = figure_rn_distance_history(safety_horizon(default_mission(), samples=200, seed=1))
+    >>> fig.axes[0].get_xlabel()
+    'time after the second maneuver [days]'
+    """
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(6.4, 3.6), layout="constrained")
+    ax = fig.add_subplot()
+    days = h.times_s / SECONDS_PER_DAY
+    ax.fill_between(days, h.band_rn_m[0], h.band_rn_m[2], color="tab:blue", alpha=0.25,
+                    label=f"samples, 1-99 % ({h.samples})")
+    ax.plot(days, h.band_rn_m[1], color="tab:blue", lw=1.0, ls="--", label="samples, median")
+    ax.plot(days, h.nominal_rn_m, color="k", lw=1.5, label="nominal release")
+    ax.axhline(h.min_rn_distance_m, color="tab:red", lw=1.0, label=f"minimum {h.min_rn_distance_m:g} m")
+    if math.isfinite(h.nominal_safety_s):
+        ax.axvline(h.nominal_safety_s / SECONDS_PER_DAY, color="k", lw=0.8, ls=":")
+    ax.set_xlim(0.0, days[-1])
+    ax.set_ylim(bottom=0.0)
+    ax.set_xlabel("time after the second maneuver [days]")
+    ax.set_ylabel("minimum R-N distance, Eq. (26) [m]")
+    ax.set_title(f"Safety horizon under J2 (|p| = {h.p_m_s:g} m/s)")
+    ax.legend(loc="upper right")
+    return fig
