@@ -106,6 +106,8 @@ def first_time_below(fun, t_grid_s, threshold):
         for _ in range(BISECTION_STEPS):
             mid = 0.5 * (lo + hi)
             v = np.asarray(fun(mid[..., None]), dtype=float)[..., 0]
+            if v.shape != mid.shape:
+                raise ValueError(f"fun of per-sample times {mid.shape + (1,)} gave {v.shape + (1,)}")
             is_below = np.isfinite(v) & (v < threshold)
             hi = np.where(is_below, mid, hi)
             lo = np.where(is_below, lo, mid)

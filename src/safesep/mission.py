@@ -125,6 +125,14 @@ class MonteCarlo(_Section):
     evaporation_weight: float = Field(1.0, ge=0.0, le=1e6, description="weight of evaporation in the risk sum [-]")
 
 
+class Dynamics(_Section):
+    """Relative dynamics of the fast models (safesep.stm): the paper's Keplerian Eq. (2), or the
+    J2 STM of Koenig, Guffanti, D'Amico 2017 (with the differential drag of [drag])."""
+
+    model: Literal["keplerian", "j2"] = Field(
+        "keplerian", description="'keplerian' (the paper's Eq. 2) or 'j2' (Koenig et al. 2017 STM)")
+
+
 class Mission(_Section):
     """A whole mission description (all sections optional: defaults are BIROS/AVANTI)."""
 
@@ -137,11 +145,7 @@ class Mission(_Section):
     errors: Errors = Errors()
     drag: Drag = Drag()
     montecarlo: MonteCarlo = MonteCarlo()
-    # Relative dynamics of the fast models (safesep.stm): the paper's Keplerian Eq. (2), or
-    # the J2 STM of Koenig, Guffanti, D'Amico 2017 (with differential drag if enabled).
-    dynamics: Literal["keplerian", "j2"] = Field(
-        "keplerian", description="relative dynamics of the fast models: the paper's 'keplerian' (Eq. 2) "
-        "or 'j2' (Koenig et al. 2017 STM)")
+    dynamics: Dynamics = Dynamics()
 
     def replace(self, **sections):
         """Copy with some values changed: ``m.replace(montecarlo={"p_m_s": 0.0})``."""
