@@ -48,7 +48,7 @@ def _dynamics_parent():
 def _with_dynamics(mission, args):
     """The mission with the --dynamics choice applied (if given)."""
     choice = getattr(args, "dynamics", None)
-    return mission if choice is None else mission.replace(dynamics={"model": choice})
+    return mission if choice is None else mission.replace(fast_model={"dynamics": choice})
 
 
 def _json_parent():
@@ -174,9 +174,9 @@ def cmd_design(args):
     from .horizon import DESIGN_SAMPLES, safety_horizon  # the J2 safety horizon (issue 10)
     h = safety_horizon(mission, samples=DESIGN_SAMPLES, design=d)
     if args.json:
-        print(dumps({**d.to_dict(), "dynamics": mission.dynamics.model, "safety_horizon": h.to_dict()}, indent=2))
+        print(dumps({**d.to_dict(), "dynamics": mission.fast_model.dynamics, "safety_horizon": h.to_dict()}, indent=2))
     else:
-        print(design_text(d, mission) + f"\n\nrelative dynamics of the fast models: {mission.dynamics.model}\n" + h.text())
+        print(design_text(d, mission) + f"\n\nrelative dynamics of the fast models: {mission.fast_model.dynamics}\n" + h.text())
     return 0
 
 

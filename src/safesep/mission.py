@@ -125,11 +125,11 @@ class MonteCarlo(_Section):
     evaporation_weight: float = Field(1.0, ge=0.0, le=1e6, description="weight of evaporation in the risk sum [-]")
 
 
-class Dynamics(_Section):
-    """Relative dynamics of the fast models (safesep.stm): the paper's Keplerian Eq. (2), or the
-    J2 STM of Koenig, Guffanti, D'Amico 2017 (with the differential drag of [drag])."""
+class FastModel(_Section):
+    """Relative dynamics of the fast (linear) models, :mod:`safesep.stm`: the paper's Keplerian
+    Eq. (2), or the J2 STM of Koenig, Guffanti, D'Amico 2017 (with the differential drag of [drag])."""
 
-    model: Literal["keplerian", "j2"] = Field(
+    dynamics: Literal["keplerian", "j2"] = Field(
         "keplerian", description="'keplerian' (the paper's Eq. 2) or 'j2' (Koenig et al. 2017 STM)")
 
 
@@ -145,7 +145,7 @@ class Mission(_Section):
     errors: Errors = Errors()
     drag: Drag = Drag()
     montecarlo: MonteCarlo = MonteCarlo()
-    dynamics: Dynamics = Dynamics()
+    fast_model: FastModel = FastModel()
 
     def replace(self, **sections):
         """Copy with some values changed: ``m.replace(montecarlo={"p_m_s": 0.0})``."""
