@@ -35,7 +35,7 @@ from .design import Design, design_separation
 from .errors import InputError
 from .mission import Mission, default_mission
 from .safety import min_rn_distance
-from .stm import ReleaseArc, release_arc
+from .stm import ReleaseArc, mission_arc
 
 __all__ = ["HORIZON_DAYS", "GRID_STEP_S", "DESIGN_SAMPLES", "HorizonResult", "j2_arc", "first_time_below",
            "rn_distance_history", "camera_margin_m", "safety_horizon", "figure_rn_distance_history"]
@@ -55,10 +55,7 @@ BISECTION_STEPS = 30
 def j2_arc(mission: Mission, design: Design | None = None) -> ReleaseArc:
     """The release arc of ``mission`` under the J2 STM (with its drag density if enabled),
     E24 at ``montecarlo.e24_hours``."""
-    d = design_separation(mission) if design is None else design
-    rho = mission.drag.density_kg_m3 if mission.drag.enabled else 0.0
-    return release_arc(d.a_m, mission.carrier.eccentricity, mission.carrier.inclination_deg * DEG_RAD,
-                       d.u1_rad, d.u2_rad, mission.montecarlo.e24_hours * 3600.0, rho, dynamics="j2")
+    return mission_arc(mission, design, dynamics="j2")
 
 
 def rn_distance_history(arc: ReleaseArc, aroe_e2_m, tau_s, delta_b_m2_kg=0.0):
@@ -186,17 +183,16 @@ def _quantiles(x):
 def _sample_e2(mission: Mission, design: Design, arc: ReleaseArc, samples, seed, p_m_s):
     """Executed impulses of samples 0..samples-1 (the Monte Carlo's draws and Eq. 23) and
     their ROE at E2 under ``arc``: ``(aroe_e2 (6, N), delta_b (N,))``."""
-    from .montecarlo import Model, _draws, _executed
+    from .execution import executed_impulse
+    from .model import Model
+    from .rng import draw_dispersions
 
     model = Model.from_mission(mission, design)
-    f1, f2, e1, e2, db = _draws(model, seed, 0, samples)
-    cmd2 = (model.dv2[0], model.dv2[1] - model.sign_t2 * abs(p_m_s), model.dv2[2])
-    dv1 = np.stack(np.broadcast_arrays(*_executed(f1, e1, model.dv1)))
-    dv2 = np.stack(np.broadcast_arrays(*_executed(f2, e2, cmd2)))
-    shape = np.broadcast_shapes(dv1.shape[1:], dv2.shape[1:], np.shape(db))
-    dv1, dv2 = (np.broadcast_to(x, (3,) + shape) for x in (dv1, dv2))
-    db = np.broadcast_to(np.asarray(db, dtype=float), shape) if model.drag_per_db else np.zeros(shape)
-    return arc.roe_m(dv1, dv2, db)[0], db
+    disp = draw_dispersions(model, seed, 0, samples)
+    v1 = np.stack(executed_impulse(disp.f1, *disp.eps1_rad, *model.dv1_rtn_m_s))
+    v2 = np.stack(executed_impulse(disp.f2, *disp.eps2_rad, *model.commanded_dv2_m_s(abs(p_m_s))))
+    db = disp.delta_b_m2_kg if model.drag_m_per_delta_b else np.zeros_like(disp.f1)
+    return arc.roe_m(v1, v2, db)[0], db
 
 
 def safety_horizon(mission: Mission | None = None, *, samples=10_000, seed=None, p_m_s=None,

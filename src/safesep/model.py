@@ -55,9 +55,13 @@ class Model:
         d = design_separation(mission) if design is None else design
         err = mission.errors
         drag_on = mission.drag.enabled and mission.drag.density_kg_m3 > 0.0
+        ue_rad, propagation = d.u2_rad + d.n_rad_s * mission.montecarlo.e24_hours * 3600.0, None
+        if mission.fast_model.dynamics != "keplerian":  # J2 STM, Koenig et al. 2017 (safesep.stm)
+            from .stm import mission_arc
+            arc = mission_arc(mission, d)
+            ue_rad, propagation = arc.ue_rad, arc.propagation()
         return cls(
-            n_rad_s=d.n_rad_s, u1_rad=d.u1_rad, u2_rad=d.u2_rad,
-            ue_rad=d.u2_rad + d.n_rad_s * mission.montecarlo.e24_hours * 3600.0,
+            n_rad_s=d.n_rad_s, u1_rad=d.u1_rad, u2_rad=d.u2_rad, ue_rad=ue_rad, propagation=propagation,
             dv1_rtn_m_s=tuple(d.dv1_rtn_m_s), dv2_rtn_m_s=tuple(d.dv2_relative_rtn_m_s),
             want=1.0 if d.configuration == "leading" else -1.0,
             sigma_f1=err.sigma_f1, sigma_f2=err.sigma_f2, sigma_att_rad=err.attitude_sigma_arcsec * ARCSEC_RAD,

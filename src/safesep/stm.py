@@ -26,7 +26,7 @@ import math
 
 import numpy as np
 
-from .constants import J2_EARTH, MU_EARTH_M3_S2, R_EARTH_M
+from .constants import DEG_RAD, J2_EARTH, MU_EARTH_M3_S2, R_EARTH_M
 from .errors import InputError
 from .impulses import impulse_roe_change
 from .orbit import MAX_ECCENTRICITY
@@ -34,7 +34,7 @@ from .orbit import MAX_ECCENTRICITY
 __all__ = [
     "DYNAMICS", "j2_factors", "j2_secular_rates", "mean_argument_of_latitude_rate",
     "keplerian_stm", "j2_stm", "j2_drag_stm", "drag_rates_from_paper", "apply_stm",
-    "impulse_matrix", "ReleaseArc", "release_arc",
+    "impulse_matrix", "ReleaseArc", "release_arc", "mission_arc",
 ]
 
 #: The fast models' dynamics: the paper's Keplerian Eq. (2), or Koenig's J2 STM.
@@ -335,6 +335,16 @@ class ReleaseArc:
             return np.einsum("ijt,j...->i...t", big[:6], x9)
         return apply_stm(big, x9[..., None])[:6]
 
+    def propagation(self):
+        """This arc as the Monte Carlo engine's :class:`safesep.transitions.Propagation`."""
+        from .transitions import Propagation
+
+        def c(x):
+            return np.ascontiguousarray(x, dtype=float)
+
+        return Propagation(release_to_e2=c(self.m_e2[:, :3]), impulse_e2=c(self.m_e2[:, 3:6]),
+                           drag_e2=c(self.m_e2[:, 6]), e2_to_e24=c(self.phi_2e), drag_e24=c(self.m_e24[:, 6]))
+
     def roe_m(self, dv1_rtn_m_s, dv2_rtn_m_s, delta_b_m2_kg=0.0):
         """Dimensional ROE [m] ``(6, ...)`` at E2 and E24 for executed impulses ``(3, ...)``."""
         dv1 = np.asarray(dv1_rtn_m_s, dtype=float)
@@ -398,3 +408,16 @@ def release_arc(a_m, e, i_rad, u1_rad, u2_rad, e24_s, rho_kg_m3=0.0, dynamics="k
                       phi_12=phi_12, phi_2e=phi_2e, drag_12_m=drag_12, drag_2e_m=drag_2e,
                       m_e2=m_e2, m_e24=m_e24, a_m=float(a_m), e=float(e), i_rad=float(i_rad),
                       argp2_rad=argp2, constants=dict(constants), drag_rates_per_db=rates)
+
+
+def mission_arc(mission, design=None, dynamics=None) -> ReleaseArc:
+    """The release arc of a :class:`safesep.mission.Mission` (its design by default) under
+    ``dynamics`` (default: the mission's ``[fast_model] dynamics``), with the mission's drag
+    density if drag is enabled and E24 ``montecarlo.e24_hours`` after burn 2."""
+    from .design import design_separation
+
+    d = design_separation(mission) if design is None else design
+    rho = mission.drag.density_kg_m3 if mission.drag.enabled else 0.0
+    dyn = mission.fast_model.dynamics if dynamics is None else dynamics
+    return release_arc(d.a_m, mission.carrier.eccentricity, mission.carrier.inclination_deg * DEG_RAD,
+                       d.u1_rad, d.u2_rad, mission.montecarlo.e24_hours * 3600.0, rho, dynamics=dyn)
