@@ -30,11 +30,12 @@ from .constants import DEG_RAD, J2_EARTH, MU_EARTH_M3_S2, R_EARTH_M
 from .errors import InputError
 from .impulses import impulse_roe_change
 from .orbit import MAX_ECCENTRICITY
+from .roe import roe_from_keplerian
 
 __all__ = [
     "DYNAMICS", "j2_factors", "j2_secular_rates", "mean_argument_of_latitude_rate",
     "keplerian_stm", "j2_stm", "j2_drag_stm", "drag_rates_from_paper", "apply_stm",
-    "impulse_matrix", "ReleaseArc", "release_arc", "mission_arc",
+    "impulse_matrix", "mean_impulse_matrix", "ReleaseArc", "release_arc", "mission_arc",
 ]
 
 #: The fast models' dynamics: the paper's Keplerian Eq. (2), or Koenig's J2 STM.
@@ -283,6 +284,43 @@ def impulse_matrix(u_rad, n_rad_s):
     return impulse_roe_change(eye, u, n_rad_s)
 
 
+def mean_impulse_matrix(kep_mean_carrier, j2=J2_EARTH, step_m_s=1e-2):
+    """Eq. (3) for MEAN elements under J2, ``(6, 3)``: dimensional mean ROE change [m] per RTN
+    impulse [m/s] on the deployed satellite at the carrier's mean elements ``kep_mean_carrier``
+    ``(a, e, i, raan, argp, M)`` [m, -, rad, rad, rad, rad].
+
+    Eq. (3) is the Gauss map of the osculating elements; an impulse at a given osculating
+    state changes the MEAN elements (SPEC: the ROE compared are mean ROE) by that change
+    passed through the Jacobian of the osculating -> mean map (first-order J2,
+    Brouwer-Lyddane, :mod:`safesep.meanelements`). The short-period J2 terms of a alone move
+    a da by metres per m/s (about J2 (R_E/a)^2 a 3 de). Computed by central differences
+    (``step_m_s``) around the carrier's osculating state; with J2 = 0 it is Eq. (3).
+
+    >>> import numpy as np
+    >>> kep = np.array([6893137.0, 0.0, 1.7, 0.0, 0.0, 1.5])
+    >>> g = mean_impulse_matrix(kep, j2=0.0)
+    >>> bool(np.allclose(g, impulse_matrix(1.5, np.sqrt(3.986004418e14 / 6893137.0**3)), atol=1e-3))
+    True
+    """
+    from .kepler import cartesian_to_keplerian
+    from .meanelements import cartesian_from_mean_elements, osculating_to_mean
+    from .roe import rtn_basis
+
+    kep = np.array(kep_mean_carrier, dtype=float)
+    kep[3:] = np.mod(kep[3:], 2.0 * math.pi)  # the mean-element map wants angles in [0, 2 pi)
+    _check_chief(kep[0], kep[1], kep[2], MAX_ECCENTRICITY, "near-circular ROE model: Eq. 3")
+    r, v = cartesian_from_mean_elements(kep, j2)
+    basis = np.stack(rtn_basis(r, v), axis=1)  # columns R, T, N in ECI
+    out = np.empty((6, 3))
+    for k in range(3):
+        pair = []
+        for sign in (1.0, -1.0):
+            mean = osculating_to_mean(cartesian_to_keplerian(r, v + sign * step_m_s * basis[:, k]), j2)
+            pair.append(roe_from_keplerian(mean, kep) * kep[0])
+        out[:, k] = (pair[0] - pair[1]) / (2.0 * step_m_s)
+    return out
+
+
 @dataclass(frozen=True)
 class ReleaseArc:
     """The release arc as data, for the fast engines: release (t = 0, u1) -> burn 2 (t2_s, u2)
@@ -356,7 +394,7 @@ class ReleaseArc:
 
 
 def release_arc(a_m, e, i_rad, u1_rad, u2_rad, e24_s, rho_kg_m3=0.0, dynamics="keplerian",
-                argp_rad=0.0, **constants):
+                argp_rad=0.0, impulse_map="eq3", raan_rad=0.0, **constants):
     """Compose the release arc into single matrices (:class:`ReleaseArc`).
 
     The carrier's mean u advances at :func:`mean_argument_of_latitude_rate` (n for the
@@ -366,6 +404,9 @@ def release_arc(a_m, e, i_rad, u1_rad, u2_rad, e24_s, rho_kg_m3=0.0, dynamics="k
     drag from the release on by :func:`j2_drag_stm` (J2 = 0 for the Keplerian model, which
     is the paper's Eqs. 24-25) with the rates of :func:`drag_rates_from_paper` per unit dB.
     The carrier must be near-circular (e < 0.01): Eq. (3) and Eqs. (24)-(25) are.
+    ``impulse_map="mean"`` replaces Eq. (3) by :func:`mean_impulse_matrix` at the carrier's
+    mean elements at u1 and u2 (RAAN ``raan_rad`` at the release, advancing at the J2 rate),
+    so that the arc's ROE are mean ROE also across the impulses.
 
     >>> from safesep.constants import R_EARTH_M, DEG_RAD
     >>> import numpy as np
@@ -398,8 +439,16 @@ def release_arc(a_m, e, i_rad, u1_rad, u2_rad, e24_s, rho_kg_m3=0.0, dynamics="k
     drag_12 = big12[:6, 6:] @ rates
     drag_2e = big2e[:6, 6:] @ rates
     phi_12, phi_2e = big12[:6, :6], big2e[:6, :6]
-    b1 = impulse_matrix(u1_rad, n)
-    b2 = impulse_matrix(u2_rad, n)
+    if impulse_map == "eq3":
+        b1 = impulse_matrix(u1_rad, n)
+        b2 = impulse_matrix(u2_rad, n)
+    elif impulse_map == "mean":
+        j2 = constants.get("j2", J2_EARTH)
+        _, raan_dot, _ = j2_secular_rates(a_m, e, i_rad, **constants)
+        b1 = mean_impulse_matrix([a_m, e, i_rad, raan_rad, argp_rad, u1_rad - argp_rad], j2)
+        b2 = mean_impulse_matrix([a_m, e, i_rad, raan_rad + float(raan_dot) * t2, argp2, u2_rad - argp2], j2)
+    else:
+        raise InputError("impulse_map", impulse_map, "-", "'eq3' or 'mean'")
     m_e2 = np.concatenate([phi_12 @ b1, b2, drag_12[:, None]], axis=1)
     m_e24 = phi_2e @ m_e2
     m_e24[:, 6] += drag_2e
@@ -413,11 +462,15 @@ def release_arc(a_m, e, i_rad, u1_rad, u2_rad, e24_s, rho_kg_m3=0.0, dynamics="k
 def mission_arc(mission, design=None, dynamics=None) -> ReleaseArc:
     """The release arc of a :class:`safesep.mission.Mission` (its design by default) under
     ``dynamics`` (default: the mission's ``[fast_model] dynamics``), with the mission's drag
-    density if drag is enabled and E24 ``montecarlo.e24_hours`` after burn 2."""
+    density if drag is enabled and E24 ``montecarlo.e24_hours`` after burn 2. The Keplerian
+    model is the paper's (Eq. 3 impulses); the J2 model uses the mean-element impulse map
+    (:func:`mean_impulse_matrix`), since its ROE are mean ROE."""
     from .design import design_separation
 
     d = design_separation(mission) if design is None else design
     rho = mission.drag.density_kg_m3 if mission.drag.enabled else 0.0
     dyn = mission.fast_model.dynamics if dynamics is None else dynamics
     return release_arc(d.a_m, mission.carrier.eccentricity, mission.carrier.inclination_deg * DEG_RAD,
-                       d.u1_rad, d.u2_rad, mission.montecarlo.e24_hours * 3600.0, rho, dynamics=dyn)
+                       d.u1_rad, d.u2_rad, mission.montecarlo.e24_hours * 3600.0, rho, dynamics=dyn,
+                       impulse_map="eq3" if dyn == "keplerian" else "mean",
+                       raan_rad=mission.carrier.raan_deg * DEG_RAD)
