@@ -71,6 +71,11 @@ CASES = {
                             lambda s: {"rt_m": s, "rn_m": s, "u_rad": s, "status": s}),
     "within_camera_fov": (lambda g, s: ((aroe(g, s), np.radians(6.8), np.radians(9.15)), {}), lambda s: s),
     "radar_separable": (lambda g, s: ((aroe(g, s), 5000.0), {}), lambda s: s),
+    "j2_secular_rates": (lambda g, s: ((g.uniform(6.8e6, 7.2e6, s), 0.001, 1.7), {}), lambda s: (s, s, s)),
+    "drag_rates_from_paper": (lambda g, s: ((g.uniform(0.01, 0.02, s), 1e-12, 7604.32), {}), lambda s: (3,) + s),
+    # A list is shared by all samples (take() slices arrays only): one STM applied to a batch.
+    "apply_stm": (lambda g, s: ((api.j2_stm(86400.0, 6893137.0, 0.0, 1.7).tolist(), aroe(g, s)), {}),
+                  lambda s: (6,) + s),
 }
 
 #: Public names of safesep.api that are not array functions (scalars, mission, design, types).
@@ -82,6 +87,10 @@ NOT_ARRAY_FUNCTIONS = {
     # Numerical propagation: single, 1-D and 2-D batches are tested in test_propagation.py
     # (a million 33 h releases would take minutes).
     "ForceModel", "ReleaseStates", "propagate_release",
+    # STMs (6, 6, ...) / (9, 9, ...) over a batch of times: shapes in test_stm.py (a million
+    # 9x9 matrices would take 650 MB); the arc and the horizon are per mission.
+    "keplerian_stm", "j2_stm", "j2_drag_stm", "mean_impulse_matrix", "ReleaseArc", "release_arc", "mission_arc",
+    "HorizonResult", "safety_horizon", "figure_rn_distance_history",
 }
 
 

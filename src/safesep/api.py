@@ -18,6 +18,9 @@ from .mission import Mission, default_mission, load_mission, mission_from_dict
 from .design import Design, Check, design_separation, carrier_orbit, delta_b_m2_kg
 from .safety import min_rn_distance, nearest_tn_crossing, within_camera_fov, radar_separable
 from .propagation import ForceModel, ReleaseStates, propagate_release
+from .stm import (j2_secular_rates, keplerian_stm, j2_stm, j2_drag_stm, drag_rates_from_paper, apply_stm,
+                  mean_impulse_matrix, ReleaseArc, release_arc, mission_arc)
+from .horizon import HorizonResult, safety_horizon, figure_rn_distance_history
 from . import status
 
 __all__ = [
@@ -34,5 +37,8 @@ __all__ = [
     "Design", "Check", "design_separation", "carrier_orbit", "delta_b_m2_kg",
     "min_rn_distance", "nearest_tn_crossing", "within_camera_fov", "radar_separable",
     "ForceModel", "ReleaseStates", "propagate_release",
+    "j2_secular_rates", "keplerian_stm", "j2_stm", "j2_drag_stm", "drag_rates_from_paper", "apply_stm",
+    "mean_impulse_matrix", "ReleaseArc", "release_arc", "mission_arc",
+    "HorizonResult", "safety_horizon", "figure_rn_distance_history",
     "status",
 ]
