@@ -21,6 +21,10 @@ from .propagation import ForceModel, ReleaseStates, propagate_release
 from .stm import (j2_secular_rates, keplerian_stm, j2_stm, j2_drag_stm, drag_rates_from_paper, apply_stm,
                   mean_impulse_matrix, ReleaseArc, release_arc, mission_arc)
 from .horizon import HorizonResult, safety_horizon, figure_rn_distance_history
+from .execution import reduced_tangential_m_s, executed_impulse
+from .transitions import Propagation, keplerian_propagation
+from .rng import draw_dispersions
+from .model import Model
 from . import status
 
 __all__ = [
@@ -40,5 +44,7 @@ __all__ = [
     "j2_secular_rates", "keplerian_stm", "j2_stm", "j2_drag_stm", "drag_rates_from_paper", "apply_stm",
     "mean_impulse_matrix", "ReleaseArc", "release_arc", "mission_arc",
     "HorizonResult", "safety_horizon", "figure_rn_distance_history",
+    "reduced_tangential_m_s", "executed_impulse", "Propagation", "keplerian_propagation", "draw_dispersions",
+    "Model",
     "status",
 ]
