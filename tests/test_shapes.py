@@ -91,6 +91,9 @@ NOT_ARRAY_FUNCTIONS = {
     # 9x9 matrices would take 650 MB); the arc and the horizon are per mission.
     "keplerian_stm", "j2_stm", "j2_drag_stm", "mean_impulse_matrix", "ReleaseArc", "release_arc", "mission_arc",
     "HorizonResult", "safety_horizon", "figure_rn_distance_history",
+    # The engine's hooks (exported by the engine branch): tested in test_engine.py.
+    "reduced_tangential_m_s", "executed_impulse", "Propagation", "keplerian_propagation", "draw_dispersions",
+    "Model",
 }
 
 
