@@ -115,3 +115,36 @@ def test_bad_input(mission):
         safety_horizon(mission, samples=0)
     with pytest.raises(InputError, match=r"^horizon\.step_s = -1 s: must be in"):
         safety_horizon(mission, samples=10, step_s=-1.0)
+
+
+def test_phased_design_turns_the_e_vector_only(mission):
+    """The phase offset turns the final e vector by exactly the offset (Eq. 3 with du = 3 pi),
+    keeping a de_F, a di_F, da_F = 0 and the deployer magnitude."""
+    from safesep.horizon import phased_design
+    from safesep.stm import mission_arc
+
+    d = design_separation(mission)
+    arc = mission_arc(mission.replace(drag={"enabled": False}), d, "keplerian")
+    base = arc.roe_m(np.array(d.dv1_rtn_m_s), np.array(d.dv2_relative_rtn_m_s))[0]
+    for off_deg in (-25.0, 10.0):
+        p = phased_design(d, math.radians(off_deg))
+        assert math.sqrt(sum(x * x for x in p.dv1_rtn_m_s)) == pytest.approx(mission.deployer.dv_m_s, rel=1e-12)
+        e2 = arc.roe_m(np.array(p.dv1_rtn_m_s), np.array(p.dv2_relative_rtn_m_s))[0]
+        turn = math.degrees(math.atan2(e2[3], e2[2]) - math.atan2(base[3], base[2]))
+        assert (turn + 180.0) % 360.0 - 180.0 == pytest.approx(off_deg, abs=1e-9)
+        assert math.hypot(e2[2], e2[3]) == pytest.approx(d.ade_f_m, rel=1e-12)
+        np.testing.assert_allclose(e2[[0, 4, 5]], base[[0, 4, 5]], atol=1e-9)
+
+
+def test_design_under_j2_never_worse_than_the_papers_phase(mission):
+    """On the same samples the search keeps the paper's design (mission u1, offset 0) among its
+    candidates, so the chosen one has a p01 horizon at least as long; turning the e vector
+    against the J2 rotation lengthens it."""
+    from safesep.horizon import design_under_j2
+
+    r = design_under_j2(mission, u1_step_deg=360.0, offsets_deg=[-12.0, 0.0, 12.0, 24.0], samples=200,
+                        search_samples=200, seed=5)
+    assert r.best.safety_quantiles_s["p01"] >= r.paper.safety_quantiles_s["p01"]
+    assert r.phase_offset_deg > 0.0  # J2 turns the e vector by -3.5 deg/day: start ahead of it
+    assert r.to_dict()["gain_p01_days"] > 0.5
+    assert "Design under J2" in r.text()

@@ -76,6 +76,8 @@ def build_parser():
     d = sub.add_parser("design", parents=[_mission_parent(), _json_parent(), _dynamics_parent()],
                        help="the separation design: bounds, impulses, k, p range, checks",
                        epilog=EXAMPLES["design"], formatter_class=argparse.RawDescriptionHelpFormatter)
+    d.add_argument("--j2-design", action="store_true",
+                   help="also search u1 and the e/i phase for the longest safety horizon under J2 (slow)")
     d.set_defaults(func=cmd_design)
 
     def runner_options(p, samples_default_text):
@@ -173,10 +175,17 @@ def cmd_design(args):
     d = design_separation(mission)
     from .horizon import DESIGN_SAMPLES, safety_horizon  # the J2 safety horizon (issue 10)
     h = safety_horizon(mission, samples=DESIGN_SAMPLES, design=d)
+    j2d = None
+    if getattr(args, "j2_design", False):
+        from .horizon import design_under_j2
+        j2d = design_under_j2(mission, samples=DESIGN_SAMPLES)
     if args.json:
-        print(dumps({**d.to_dict(), "dynamics": mission.fast_model.dynamics, "safety_horizon": h.to_dict()}, indent=2))
+        extra = {"design_under_j2": j2d.to_dict()} if j2d is not None else {}
+        print(dumps({**d.to_dict(), "dynamics": mission.fast_model.dynamics, "safety_horizon": h.to_dict(), **extra},
+                    indent=2))
     else:
-        print(design_text(d, mission) + f"\n\nrelative dynamics of the fast models: {mission.fast_model.dynamics}\n" + h.text())
+        print(design_text(d, mission) + f"\n\nrelative dynamics of the fast models: {mission.fast_model.dynamics}\n"
+              + h.text() + ("\n" + j2d.text() if j2d is not None else ""))
     return 0
 
 

@@ -38,7 +38,8 @@ from .safety import min_rn_distance
 from .stm import ReleaseArc, mission_arc
 
 __all__ = ["HORIZON_DAYS", "GRID_STEP_S", "DESIGN_SAMPLES", "HorizonResult", "j2_arc", "first_time_below",
-           "rn_distance_history", "camera_margin_m", "safety_horizon", "figure_rn_distance_history"]
+           "rn_distance_history", "camera_margin_m", "safety_horizon", "figure_rn_distance_history",
+           "phased_design", "J2Design", "design_under_j2"]
 
 #: Window searched and plotted after burn 2 [days].
 HORIZON_DAYS = 30.0
@@ -282,3 +283,139 @@ def figure_rn_distance_history(h: HorizonResult):
     ax.set_title(f"Safety horizon under J2 (|p| = {h.p_m_s:g} m/s)")
     ax.legend(loc="upper right")
     return fig
+
+
+# --- The design under J2 (issue 10, item 4): the e/i phase and u1 for the longest horizon -------
+
+
+def phased_design(design: Design, offset_rad) -> Design:
+    """``design`` with the aimed relative e vector turned by ``offset_rad`` from the paper's
+    phase u1 + eta (Eq. 10), the same a de_F, a di_F, da_F = 0 and deployer magnitude.
+
+    With du = k pi (k odd) Eq. (3) gives the final e vector (4 dv_T1 / n) along u1 plus
+    ((dv_R1 - dv_R2) / n) along u1 - 90 deg (Eqs. 7-8 with chi = 0), so
+    dv_T1 = -dv_T2 = (n a de_F / 4) cos(eta + offset), dv_R2 = dv_R1 + n a de_F sin(eta + offset),
+    dv_N1 = n a di_F and dv_R1 from the deployer magnitude (Eq. 13). Offset 0 is the paper's.
+
+    >>> from safesep.mission import default_mission
+    >>> d = design_separation(default_mission())
+    >>> p = phased_design(d, 0.0)
+    >>> bool(np.allclose(p.dv1_rtn_m_s, d.dv1_rtn_m_s) and np.allclose(p.dv2_relative_rtn_m_s, d.dv2_relative_rtn_m_s))
+    True
+    """
+    from dataclasses import replace
+
+    n, ade, adi = design.n_rad_s, design.ade_f_m, design.adi_f_m
+    phase = design.eta_rad + float(offset_rad)
+    dv_t1 = 0.25 * n * ade * math.cos(phase)
+    dv_n1 = math.copysign(n * adi, design.dv1_rtn_m_s[2])
+    dv = math.sqrt(sum(x * x for x in design.dv1_rtn_m_s))
+    rest = dv * dv - dv_t1 * dv_t1 - dv_n1 * dv_n1
+    if rest <= 0.0:
+        raise InputError("horizon.phase_offset_deg", math.degrees(offset_rad), "deg",
+                         "such that the deployer magnitude can reach a de_F, a di_F (Eq. 13)")
+    dv_r1 = math.copysign(math.sqrt(rest), design.dv1_rtn_m_s[0])
+    dv_r2 = dv_r1 + n * ade * math.sin(phase)
+    dv2 = (dv_r2, -dv_t1, 0.0)
+    return replace(design, dv1_rtn_m_s=(dv_r1, dv_t1, dv_n1), dv2_relative_rtn_m_s=dv2,
+                   dv2_carrier_burn_rtn_m_s=tuple(-x for x in dv2))
+
+
+def _nominal(mission, design, arc, p_m_s, grid):
+    """Nominal E2 ROE [m], dB and the nominal safety horizon [s] of ``design`` on ``arc``."""
+    drag_on = mission.drag.enabled and mission.drag.density_kg_m3 > 0.0
+    db = design.delta_b_m2_kg if drag_on else 0.0
+    dv2 = np.array(design.dv2_relative_rtn_m_s)
+    dv2[1] = dv2[1] - math.copysign(abs(p_m_s), dv2[1])
+    e2 = arc.roe_m(np.array(design.dv1_rtn_m_s), dv2, db)[0]
+    t, _ = first_time_below(lambda t: rn_distance_history(arc, e2, t, db), grid,
+                            mission.constraints.min_rn_distance_m)
+    return e2, float(t)
+
+
+@dataclass(frozen=True)
+class J2Design:
+    """The separation chosen under J2 for the longest safety horizon (p01), against the
+    paper's (u1 of the mission, phase offset 0). Horizons in seconds after burn 2."""
+
+    u1_deg: float
+    phase_offset_deg: float
+    paper: HorizonResult
+    best: HorizonResult
+    searched: int
+
+    @property
+    def gain_s(self):
+        """Nominal horizon gained [s] (inf - inf is reported as 0)."""
+        a, b = self.best.nominal_safety_s, self.paper.nominal_safety_s
+        return 0.0 if a == b else a - b
+
+    def to_dict(self):
+        p01 = self.best.safety_quantiles_s["p01"] - self.paper.safety_quantiles_s["p01"]
+        return {"u1_deg": self.u1_deg, "phase_offset_deg": self.phase_offset_deg, "searched": self.searched,
+                "paper": self.paper.to_dict(), "best": self.best.to_dict(),
+                "gain_nominal_days": self.gain_s / SECONDS_PER_DAY if math.isfinite(self.gain_s) else None,
+                "gain_p01_days": p01 / SECONDS_PER_DAY if math.isfinite(p01) else None}
+
+    def text(self):
+        def d(x):
+            return "beyond the window" if not math.isfinite(x) else f"{x / SECONDS_PER_DAY:.2f} d"
+        p, b = self.paper, self.best
+        return "\n".join([
+            f"Design under J2 (longest safety horizon at the 1 % level, Table 1 met; {self.searched} designs searched):",
+            f"  u1 = {self.u1_deg:.1f} deg, aimed e vector turned by {self.phase_offset_deg:+.1f} deg from the "
+            f"paper's phase",
+            f"  nominal horizon {d(b.nominal_safety_s)} (paper's phase {d(p.nominal_safety_s)}); samples p01 "
+            f"{d(b.safety_quantiles_s['p01'])} (paper's {d(p.safety_quantiles_s['p01'])})",
+        ])
+
+
+def design_under_j2(mission: Mission | None = None, *, u1_step_deg=45.0, offsets_deg=None, samples=2000,
+                    search_samples=300, seed=None, p_m_s=None) -> J2Design:
+    """Choose u1 (a grid of ``u1_step_deg``, and the mission's) and the aimed e/i phase offset
+    (``offsets_deg``, default -40..40 deg by 4 deg) for the longest safety horizon under J2 at
+    the 1 % level: the p01 of the horizon over ``search_samples`` Monte Carlo samples, the
+    nominal horizon breaking ties. Only designs whose Table 1 checks pass
+    (:func:`design_separation` at that u1) and whose nominal E2 keeps the minimum R-N distance
+    and the along-track window are kept. The best and the paper's (mission u1, offset 0) are
+    then evaluated over ``samples`` samples."""
+    from .errors import InfeasibleDesignError
+
+    mission = default_mission() if mission is None else mission
+    p = mission.montecarlo.p_m_s if p_m_s is None else float(p_m_s)
+    offsets = np.arange(-40.0, 40.5, 4.0) if offsets_deg is None else np.asarray(offsets_deg, dtype=float)
+    grid = np.arange(0.0, HORIZON_DAYS * SECONDS_PER_DAY + 1.0, GRID_STEP_S)
+    con = mission.constraints
+    want = 1.0 if con.configuration == "leading" else -1.0
+    u1s = sorted(set(np.arange(0.0, 360.0, float(u1_step_deg)).tolist()) | {mission.deployer.u1_deg})
+    best = ((-1.0, -1.0), mission.deployer.u1_deg, 0.0)
+    searched = 0
+    for u1 in u1s:
+        m = mission.replace(deployer={"u1_deg": float(u1)})
+        try:
+            d = design_separation(m)
+        except InfeasibleDesignError:
+            continue
+        if not all(c.passed for c in d.checks):
+            continue
+        arc = j2_arc(m, d)
+        for off in offsets:
+            try:
+                dd = phased_design(d, math.radians(off))
+            except InputError:
+                continue
+            e2, t = _nominal(m, dd, arc, p, grid)
+            if not (float(min_rn_distance(e2)) >= con.min_rn_distance_m
+                    and con.adlambda_min_m <= want * e2[1] <= con.adlambda_max_m):
+                continue
+            searched += 1
+            h = safety_horizon(m, samples=search_samples, seed=seed, p_m_s=p, design=dd)
+            score = (h.safety_quantiles_s["p01"], t)
+            if score > best[0]:
+                best = (score, float(u1), float(off))
+    _, u1_best, off_best = best
+    m_best = mission.replace(deployer={"u1_deg": u1_best})
+    d_best = phased_design(design_separation(m_best), math.radians(off_best))
+    return J2Design(u1_deg=u1_best, phase_offset_deg=off_best, searched=searched,
+                    paper=safety_horizon(mission, samples=samples, seed=seed, p_m_s=p),
+                    best=safety_horizon(m_best, samples=samples, seed=seed, p_m_s=p, design=d_best))
