@@ -1,0 +1,518 @@
+"""Nonlinear Monte Carlo: the linear engine's releases, propagated numerically (J2, drag).
+
+Sample i here is the same physical release as sample i of :func:`safesep.montecarlo.run_montecarlo`
+for the same seed: f1, f2, the attitude errors of both maneuvers and dB come from the same
+per-source Philox streams by sample index (:func:`safesep.montecarlo._draws`), the executed
+impulses from the same Eq. (23) function, the commanded second tangential component is reduced
+by |p| (Eq. 19). The carrier commands the negative of the relative-equivalent second impulse.
+
+Both bodies are propagated in the inertial frame by :func:`safesep.propagation.propagate_release`
+from the osculating carrier state whose mean elements are the mission's (carrier altitude,
+inclination, eccentricity, RAAN and u1 are mean elements). Burn 2 is when the carrier's mean
+argument of latitude reaches u2 = u1 + k pi; E2 is just after it and E24 is ``e24_hours`` later
+in time. Each body has its own ballistic coefficient: B_deployed = dB + B_carrier per sample.
+The outcomes (approach, evaporation, radar lost, overtaken, visibility, Eq. (26)) are those of
+the linear engine, evaluated on the mean ROE of the two bodies (dimensional, metres).
+
+Along the trajectory, the minimum 3-D distance and the minimum R-N distance (carrier RTN
+frame) are found from half a revolution after the release (before it the bodies are still
+leaving each other; at t = 0 they coincide) to E24: the states are sampled every
+1/:data:`NODES_PER_REV` of a revolution, and around the smallest sampled value the relative
+position is interpolated by cubic Hermite polynomials (positions and velocities of both
+nodes) over the two adjacent intervals, evaluated on :data:`REFINE_POINTS` points each and
+refined by a parabola through the three smallest. The interpolation error is below a
+millimetre for relative orbits of kilometres. The nearest T-N crossing (Figure 9) is found the
+same way on the trajectory between the release and burn 2.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+import math
+
+import numpy as np
+
+from . import status
+from .constants import MU_EARTH_M3_S2, R_EARTH_M
+from .design import Design, design_separation, carrier_orbit
+from .drag import ballistic_drag_coefficient
+from .errors import InputError
+from .kepler import keplerian_to_cartesian, cartesian_to_keplerian
+from .mission import Mission, default_mission
+from .montecarlo import (EVENTS, SAMPLE_FIELDS, Model, _chunk_stats, _draws, _executed, simulate)
+from .roe import roe_from_keplerian, rtn_basis
+from .safety import min_rn_distance
+from .stats import Probability, Summary
+
+__all__ = [
+    "FORCES", "NODES_PER_REV", "REFINE_POINTS", "ROE_NAMES", "NonlinearModel", "executed_impulses",
+    "carrier_initial_state", "mean_aroe_m", "trajectory_minima", "nearest_tn_crossing_trajectory",
+    "simulate_nonlinear", "run_nonlinear", "NonlinearResult", "event_flags", "check_horizon",
+]
+
+#: ``--forces`` choices: name -> (zonal degree, drag). "point-mass" serves the tests of the
+#: linear limit.
+FORCES = {"point-mass": (0, False), "j2": (2, False), "j2+drag": (2, True)}
+
+#: Output nodes per carrier revolution along the trajectory (for the minima).
+NODES_PER_REV = 64
+
+#: Points of the Hermite refinement in each of the two intervals around a minimum.
+REFINE_POINTS = 33
+
+#: Names of the ROE components, SPEC order (dimensional, metres).
+ROE_NAMES = ("ada", "adlambda", "adex", "adey", "adix", "adiy")
+
+#: Altitude [m] taken as re-entry by :func:`check_horizon`.
+REENTRY_ALTITUDE_M = 100e3
+
+#: Samples per chunk (one propagation call) by default.
+DEFAULT_CHUNK = 256
+
+
+@dataclass(frozen=True)
+class NonlinearModel:
+    """Everything a worker needs to propagate releases (small and picklable)."""
+
+    linear: Model
+    p_m_s: float
+    forces: str
+    zonal_degree: int
+    drag: bool
+    rho_ref_kg_m3: float
+    h_ref_m: float
+    scale_height_m: float
+    rotating_atmosphere: bool
+    b_carrier_m2_kg: float
+    r0_m: tuple
+    v0_m_s: tuple
+    t2_s: float
+    te24_s: float
+    period_s: float
+    mu_m3_s2: float = MU_EARTH_M3_S2
+
+    @classmethod
+    def from_mission(cls, mission: Mission, forces="j2+drag", p_m_s=None, design: Design | None = None):
+        if forces not in FORCES:
+            raise InputError("--forces", forces, "-", f"one of {', '.join(FORCES)}")
+        zonal, drag = FORCES[forces]
+        drag = drag and mission.drag.enabled and mission.drag.density_kg_m3 > 0.0
+        if not drag:  # the linear model without drag too: the budget compares like with like
+            mission = mission.replace(drag={"enabled": False})
+        d = design_separation(mission) if design is None else design
+        lin = Model.from_mission(mission, d)
+        p = mission.montecarlo.p_m_s if p_m_s is None else float(p_m_s)
+        if not (math.isfinite(p) and 0.0 <= p <= 10.0):
+            raise InputError("--p", p, "m/s", "in [0, 10]")
+        r0, v0 = carrier_initial_state(mission, zonal)
+        atm = _atmosphere(mission)
+        c = mission.carrier
+        b_c = ballistic_drag_coefficient(c.drag_coefficient, c.area_m2, c.mass_kg)
+        period = 2.0 * math.pi / d.n_rad_s
+        t2 = _burn2_time(r0, v0, d.u2_rad, d.u2_rad - d.u1_rad, d.n_rad_s, zonal)
+        return cls(linear=lin, p_m_s=p, forces=forces, zonal_degree=zonal, drag=drag,
+                   rho_ref_kg_m3=atm["rho_ref_kg_m3"], h_ref_m=atm["h_ref_m"],
+                   scale_height_m=atm["scale_height_m"], rotating_atmosphere=atm["rotating_atmosphere"],
+                   b_carrier_m2_kg=b_c, r0_m=tuple(map(float, r0)), v0_m_s=tuple(map(float, v0)),
+                   t2_s=float(t2), te24_s=float(t2 + mission.montecarlo.e24_hours * 3600.0),
+                   period_s=period)
+
+    def force_model(self, b_deployed_m2_kg):
+        """The propagator's :class:`safesep.propagation.ForceModel` for these deployed B [m^2/kg]."""
+        from .propagation import ForceModel
+        return ForceModel(zonal_degree=self.zonal_degree, drag=self.drag, rho_ref_kg_m3=self.rho_ref_kg_m3,
+                          h_ref_m=self.h_ref_m, scale_height_m=self.scale_height_m,
+                          rotating_atmosphere=self.rotating_atmosphere, b_carrier_m2_kg=self.b_carrier_m2_kg,
+                          b_deployed_m2_kg=b_deployed_m2_kg)
+
+    def output_times_s(self):
+        """Output nodes [s from release]: a uniform grid (at most a revolution / NODES_PER_REV
+        apart) from 0 to E24 with burn 2 and E24 as nodes, and a node 1 ms before burn 2 (the
+        state just before it, so that no interpolation interval holds the burn)."""
+        t2, te = self.t2_s, self.te24_s
+        h = self.period_s / NODES_PER_REV
+        before = np.linspace(0.0, t2, max(2, int(math.ceil(t2 / h)) + 1))
+        after = np.linspace(t2, te, max(2, int(math.ceil((te - t2) / h)) + 1))
+        pre = t2 - 1e-3
+        return np.concatenate([before[:-1][before[:-1] < pre], [pre], after])
+
+
+def _atmosphere(mission):
+    """Density model of the mission: the nonlinear branch's mission section when present,
+    else the paper's constant density, not rotating."""
+    dyn = getattr(mission, "atmosphere", None) or getattr(mission, "dynamics", None)
+    out = {"rho_ref_kg_m3": float(mission.drag.density_kg_m3), "h_ref_m": float(mission.carrier.altitude_m),
+           "scale_height_m": math.inf, "rotating_atmosphere": False}
+    if dyn is not None:
+        for key in ("rho_ref_kg_m3", "h_ref_m", "scale_height_m", "rotating_atmosphere"):
+            val = getattr(dyn, key, None)
+            if val is not None:
+                out[key] = val
+    return out
+
+
+def carrier_initial_state(mission: Mission, zonal_degree=2):
+    """Osculating ECI position [m] and velocity [m/s], each ``(3,)``, of the carrier at the
+    release, whose mean elements are the mission's (a = R_E + altitude, e, i, RAAN, argument of
+    perigee 0, mean anomaly u1). Without zonal terms mean and osculating elements coincide.
+
+    >>> r, v = carrier_initial_state(default_mission(), zonal_degree=0)
+    >>> round(float(np.linalg.norm(r)) - 6893137.0, 6)
+    0.0
+    """
+    orb = carrier_orbit(mission)
+    mean = np.array([orb.a_m, orb.eccentricity, orb.inclination_rad, orb.raan_rad, 0.0,
+                     math.radians(mission.deployer.u1_deg)])
+    osc = mean if zonal_degree == 0 else _mean_to_osculating(mean)
+    return keplerian_to_cartesian(osc)
+
+
+def _mean_to_osculating(mean):
+    from . import meanelements
+    return np.asarray(meanelements.mean_to_osculating(mean), dtype=float)
+
+
+def _osculating_to_mean(kep):
+    from . import meanelements
+    return np.asarray(meanelements.osculating_to_mean(kep), dtype=float)
+
+
+def _burn2_time(r0, v0, u2_rad, du_rad, n_rad_s, zonal_degree):
+    """Time [s] from the release when the carrier's mean u reaches u2 (SPEC). The carrier
+    flies alone until then, so the time is the same for every sample. Point mass: du / n."""
+    if zonal_degree == 0:
+        return du_rad / n_rad_s
+    from . import propagation
+    return float(propagation.find_time_of_mean_argument_of_latitude(r0, v0, u2_rad))
+
+
+def executed_impulses(model: Model, seed, start, stop, p_m_s):
+    """Executed impulses of samples start..stop-1 of the linear engine's releases.
+
+    Returns ``(dv1, dv2, f1, f2, delta_b)``: the deployer impulse on the deployed satellite and
+    the relative-equivalent second impulse, each ``(3, N)`` [m/s] in RTN (Eq. 23 applied to the
+    commanded impulses; the commanded dv_T2 reduced by |p|, Eq. 19), factors ``(N,)`` and dB
+    ``(N,)`` [m^2/kg]. The carrier's commanded burn is ``-dv2``.
+    """
+    size = stop - start
+    f1, f2, e1, e2, db = _draws(model, seed, start, stop)
+    cmd2 = (model.dv2[0], model.dv2[1] - model.sign_t2 * abs(float(p_m_s)), model.dv2[2])  # Eq. (19)
+    dv1 = np.stack([np.broadcast_to(x, (size,)) for x in _executed(f1, e1, model.dv1)])
+    dv2 = np.stack([np.broadcast_to(x, (size,)) for x in _executed(f2, e2, cmd2)])
+    b = lambda x: np.array(np.broadcast_to(x, (size,)), dtype=float)  # noqa: E731
+    return dv1, dv2, b(f1), b(f2), b(db)
+
+
+def mean_aroe_m(r_d, v_d, r_c, v_c, zonal_degree=2, mu_m3_s2=MU_EARTH_M3_S2):
+    """Dimensional mean ROE [m] ``(6, ...)`` of the deployed satellite relative to the carrier
+    from their osculating ECI states ``(3, ...)``: ``a_c * roe_from_keplerian(mean_d, mean_c)``
+    (Eq. 1 on mean elements; a_c the carrier's mean semi-major axis)."""
+    kd = cartesian_to_keplerian(r_d, v_d, mu_m3_s2)
+    kc = cartesian_to_keplerian(r_c, v_c, mu_m3_s2)
+    if zonal_degree != 0:
+        kd, kc = _osculating_to_mean(kd), _osculating_to_mean(kc)
+    return kc[0] * roe_from_keplerian(kd, kc)
+
+
+def _hermite(p0, m0, p1, m1, h, s):
+    """Cubic Hermite interpolation at fractions ``s`` of an interval of length ``h``."""
+    s2, s3 = s * s, s * s * s
+    return ((2 * s3 - 3 * s2 + 1) * p0 + (s3 - 2 * s2 + s) * h * m0
+            + (-2 * s3 + 3 * s2) * p1 + (s3 - s2) * h * m1)
+
+
+def _gather(x, k):
+    """x[:, i, k[i]] for x ``(3, N, T)`` and k ``(N,)``."""
+    return np.take_along_axis(x, k[None, :, None], axis=2)[..., 0]
+
+
+def _refined(t, k, fields, metric):
+    """Minimum of ``metric`` near node k (per sample) by Hermite interpolation over the two
+    adjacent intervals: ``fields`` is a list of (position (3,N,T), rate (3,N,T)) pairs that
+    ``metric`` takes (as (3,N,M) arrays) and turns into a squared distance (N,M)."""
+    n_t = t.size
+    best = np.full(k.shape, np.inf)
+    s = np.linspace(0.0, 1.0, REFINE_POINTS)
+    for lo in (k - 1, k):
+        ok = (lo >= 0) & (lo + 1 < n_t)
+        lo = np.clip(lo, 0, n_t - 2)
+        h = (t[lo + 1] - t[lo])[:, None]
+        pts = [_hermite(_gather(p, lo)[..., None], _gather(m, lo)[..., None], _gather(p, lo + 1)[..., None],
+                        _gather(m, lo + 1)[..., None], h, s) for p, m in fields]
+        d2 = metric(*pts)
+        j = np.clip(np.argmin(d2, axis=1), 1, REFINE_POINTS - 2)
+        y0, y1, y2 = (np.take_along_axis(d2, (j + o)[:, None], axis=1)[:, 0] for o in (-1, 0, 1))
+        curv = y0 - 2.0 * y1 + y2
+        ymin = np.where(curv > 0.0, y1 - 0.125 * (y2 - y0) ** 2 / np.where(curv > 0.0, curv, 1.0), y1)
+        ymin = np.minimum(ymin, d2.min(axis=1))
+        best = np.where(ok, np.minimum(best, ymin), best)
+    return np.sqrt(np.maximum(best, 0.0))
+
+
+def trajectory_minima(t_s, r_c, v_c, r_d, v_d, t_from_s, t_to_s):
+    """True minimum 3-D distance and minimum R-N distance [m], each ``(N,)``, between the
+    bodies for ``t_from_s <= t <= t_to_s`` from states ``(3, N, T)`` at nodes ``t_s`` (T,)
+    (method in the module docstring). NaN where a sample's states are not finite.
+
+    >>> t = np.linspace(0.0, 100.0, 11)
+    >>> rc = np.zeros((3, 1, 11)); vc = np.zeros((3, 1, 11)); rc[0] = 7e6; vc[1] = 7e3
+    >>> rd = rc.copy(); vd = vc.copy(); rd[1, 0] = 3.0 * (t - 42.0); vd[1] = vc[1] + 3.0
+    >>> rd[2, 0] = 5.0
+    >>> [round(float(x[0]), 6) for x in trajectory_minima(t, rc, vc, rd, vd, 0.0, 100.0)]
+    [5.0, 5.0]
+    """
+    t = np.asarray(t_s, dtype=float)
+    rho, rho_dot = r_d - r_c, v_d - v_c
+    win = (t >= t_from_s) & (t <= t_to_s)
+    finite = np.all(np.isfinite(rho) & np.isfinite(rho_dot), axis=(0, 2))
+    rho_s = np.where(finite[None, :, None], rho, 0.0)
+    rdot_s = np.where(finite[None, :, None], rho_dot, 0.0)
+    rc = np.where(finite[None, :, None], r_c, 1.0)
+    vc = np.where(finite[None, :, None], v_c, 1.0)
+    e_r, _, e_n = rtn_basis(rc, vc)
+    d2 = np.where(win, np.sum(rho_s * rho_s, axis=0), np.inf)
+    k3 = np.argmin(d2, axis=1)
+    d3 = _refined(t, k3, [(rho_s, rdot_s)], lambda p: np.sum(p * p, axis=0))
+    rn2 = np.where(win, np.sum(rho_s * e_r, axis=0) ** 2 + np.sum(rho_s * e_n, axis=0) ** 2, np.inf)
+    kr = np.argmin(rn2, axis=1)
+
+    def rn_metric(p, rcar, hvec):
+        er = rcar / np.sqrt(np.sum(rcar * rcar, axis=0))
+        en = hvec / np.sqrt(np.sum(hvec * hvec, axis=0))
+        return np.sum(p * er, axis=0) ** 2 + np.sum(p * en, axis=0) ** 2
+
+    # The carrier's position by Hermite too; its orbit normal varies slowly: interpolated
+    # (cubically, with zero rate: between nodes it moves by microradians) and renormalised.
+    zero = np.zeros_like(e_n)
+    drn = _refined(t, kr, [(rho_s, rdot_s), (rc, vc), (e_n, zero)], rn_metric)
+    nan = ~finite
+    return np.where(nan, np.nan, d3), np.where(nan, np.nan, drn)
+
+
+def nearest_tn_crossing_trajectory(t_s, r_c, v_c, r_d, v_d, t_from_s, t_to_s):
+    """Along-track distance |r_T| [m] ``(N,)`` at the crossing of the T-N plane (r_R = 0, carrier
+    RTN frame) nearest in the T-N plane for ``t_from_s < t <= t_to_s`` (Figure 9), and a
+    status ``(N,)`` (:data:`safesep.status.NO_CROSSING` where r_R keeps its sign). Each
+    crossing is located by Hermite interpolation within its interval (``REFINE_POINTS``
+    points, then linearly between the two around the sign change)."""
+    t = np.asarray(t_s, dtype=float)
+    rho, rho_dot = r_d - r_c, v_d - v_c
+    finite = np.all(np.isfinite(rho) & np.isfinite(rho_dot), axis=(0, 2))
+    sel = (t > t_from_s) & (t <= t_to_s)
+    idx = np.flatnonzero(sel)
+    e_r, e_t, e_n = rtn_basis(np.where(finite[None, :, None], r_c, 1.0), np.where(finite[None, :, None], v_c, 1.0))
+    rr = np.sum(np.where(finite[None, :, None], rho, 0.0) * e_r, axis=0)
+    n_s = rho.shape[1]
+    best_d = np.full(n_s, np.inf)
+    best = np.full(n_s, np.nan)
+    s = np.linspace(0.0, 1.0, REFINE_POINTS)
+    for a, b in zip(idx[:-1], idx[1:]):
+        change = finite & (np.sign(rr[:, a]) != np.sign(rr[:, b])) & (rr[:, a] != 0.0)
+        if not np.any(change):
+            continue
+        cols = np.flatnonzero(change)
+        h = t[b] - t[a]
+        herm = lambda x, m: _hermite(x[:, cols, a, None], m[:, cols, a, None], x[:, cols, b, None],  # noqa: E731
+                                     m[:, cols, b, None], h, s)
+        p = herm(rho, rho_dot)
+        rcar = herm(r_c, v_c)
+        en = e_n[:, cols, a, None] + (e_n[:, cols, b, None] - e_n[:, cols, a, None]) * s
+        er = rcar / np.sqrt(np.sum(rcar * rcar, axis=0))
+        en = en / np.sqrt(np.sum(en * en, axis=0))
+        et = np.cross(en, er, axis=0)
+        pr, pt, pn = (np.sum(p * e, axis=0) for e in (er, et, en))
+        j = np.argmax(np.sign(pr[:, 1:]) != np.sign(pr[:, :1]), axis=1)
+        take = lambda x, o: np.take_along_axis(x, (j + o)[:, None], axis=1)[:, 0]  # noqa: E731
+        r0_, r1_ = take(pr, 0), take(pr, 1)
+        w = np.where(r1_ != r0_, r0_ / np.where(r1_ != r0_, r0_ - r1_, 1.0), 0.0)
+        rt = take(pt, 0) + w * (take(pt, 1) - take(pt, 0))
+        rn = take(pn, 0) + w * (take(pn, 1) - take(pn, 0))
+        dist = np.hypot(rt, rn)
+        better = dist < best_d[cols]
+        best_d[cols] = np.where(better, dist, best_d[cols])
+        best[cols] = np.where(better, np.abs(rt), best[cols])
+    st = np.where(np.isfinite(best), status.OK, np.where(finite, status.NO_CROSSING, status.NON_FINITE))
+    return best, st.astype(np.uint8)
+
+
+def simulate_nonlinear(nm: NonlinearModel, seed, start, stop, nominal=False, keep_trajectory=False):
+    """Propagate samples start..stop-1 (or, with ``nominal``, the undispersed release).
+
+    Returns a dict of ``(N,)`` arrays: the linear engine's per-sample outputs under
+    ``linear_<field>``, the nonlinear mean-ROE outcomes under the linear engine's field names
+    (:data:`safesep.montecarlo.SAMPLE_FIELDS`), the six mean ROE at E24 (``<name>_e24``), the
+    trajectory minima ``min_distance_3d`` and ``min_rn_trajectory``, and ``status``. With
+    ``keep_trajectory`` also ``t_s`` and the mean ROE at every node, ``aroe_t`` (6, N, T).
+    """
+    lin = nm.linear
+    if nominal:
+        lin = replace(lin, sigma_f1=0.0, sigma_f2=0.0, sigma_att_rad=0.0, delta_b_sigma=0.0)
+        start, stop = 0, 1
+    size = stop - start
+    dv1, dv2, f1, f2, db = executed_impulses(lin, seed, start, stop, nm.p_m_s)
+    lin_out, _ = simulate(lin, seed, start, stop, nm.p_m_s)
+    t = nm.output_times_s()
+    i2 = int(np.flatnonzero(t == nm.t2_s)[0])
+    forces = nm.force_model(db + nm.b_carrier_m2_kg if nm.drag else nm.b_carrier_m2_kg + 0.0 * db)
+    from .propagation import propagate_release
+    r0 = np.broadcast_to(np.asarray(nm.r0_m)[:, None], (3, size))
+    v0 = np.broadcast_to(np.asarray(nm.v0_m_s)[:, None], (3, size))
+    r_c, v_c, r_d, v_d = propagate_release(r0, v0, dv1, np.full(size, nm.t2_s), -dv2, t, forces)
+    r_c, v_c, r_d, v_d = (np.asarray(x, dtype=float) for x in (r_c, v_c, r_d, v_d))
+    finite = np.all(np.isfinite(r_c) & np.isfinite(v_c) & np.isfinite(r_d) & np.isfinite(v_d), axis=(0, 2))
+    if keep_trajectory:
+        aroe_t = mean_aroe_m(r_d, v_d, r_c, v_c, nm.zonal_degree, nm.mu_m3_s2)
+        a2, a24 = aroe_t[:, :, i2], aroe_t[:, :, -1]
+    else:
+        pick = [i2, t.size - 1]
+        aroe_t = mean_aroe_m(r_d[..., pick], v_d[..., pick], r_c[..., pick], v_c[..., pick], nm.zonal_degree,
+                             nm.mu_m3_s2)
+        a2, a24 = aroe_t[:, :, 0], aroe_t[:, :, 1]
+    a2 = np.where(finite, a2, np.nan)
+    a24 = np.where(finite, a24, np.nan)
+    d3, drn = trajectory_minima(t, r_c, v_c, r_d, v_d, 0.5 * nm.period_s, nm.te24_s)
+    tn, tn_status = nearest_tn_crossing_trajectory(t, r_c, v_c, r_d, v_d, 0.0, nm.t2_s)
+    out = {f"linear_{k}": np.array(np.broadcast_to(v, (size,)), dtype=float) for k, v in lin_out.items()}
+    out.update({"f1": f1, "f2": f2, "delta_b": db})
+    for j, name in enumerate(ROE_NAMES):
+        out[f"{name}_e2"] = a2[j]
+        out[f"{name}_e24"] = a24[j]
+    out["ade_e2"] = np.hypot(a2[2], a2[3])
+    out["adi_e2"] = np.hypot(a2[4], a2[5])
+    out["min_rn_e2"] = min_rn_distance(a2)  # Eq. (26) on the mean ROE at E2
+    out["tn_crossing"] = tn
+    out["min_distance_3d"] = d3
+    out["min_rn_trajectory"] = drn
+    out["status"] = np.where(finite, tn_status, status.NON_FINITE).astype(np.uint8)
+    out["dv1_rtn_m_s"] = dv1
+    out["dv2_relative_rtn_m_s"] = dv2
+    if keep_trajectory:
+        out["t_s"] = t
+        out["aroe_t"] = aroe_t
+    return out
+
+
+def event_flags(out, model: Model):
+    """Per-sample events ``{event: bool (N,)}`` of per-sample outputs ``out`` (the linear
+    engine's field names), with the linear engine's thresholds (``model``). Their counts equal
+    those of :func:`safesep.montecarlo._chunk_stats` (a test checks it on both engines)."""
+    w = model.want
+    ada2, sep24 = w * out["ada_e2"], w * out["adlambda_e24"]
+    return {
+        "approach_e2": ada2 > 0.0,
+        "evaporation_e24": sep24 > model.evaporation,
+        "radar_lost_e24": sep24 < model.adlambda_min,
+        "overtaken_e24": sep24 < 0.0,
+        "visibility_e2": (out["ade_e2"] > model.ade_max) | (out["adi_e2"] > model.adi_max),
+        "rn_distance_below_min_e2": out["min_rn_e2"] < model.min_rn,
+        "tn_crossing_below_min": out["tn_crossing"] < model.min_rn,
+    }
+
+
+def _chunk(args):
+    nm, seed, start, stop = args
+    with np.errstate(all="raise"):
+        return simulate_nonlinear(nm, seed, start, stop)
+
+
+def check_horizon(nm: NonlinearModel):
+    """Refuse (InputError) a carrier too low for the horizon: the body with the larger B
+    would fall below :data:`REENTRY_ALTITUDE_M` before E24 under the mission's atmosphere
+    (circular decay da/dt = -rho(h) B sqrt(mu a), integrated over the altitude)."""
+    if not nm.drag:
+        return
+    from scipy.integrate import quad
+    lin = nm.linear
+    b = max(nm.b_carrier_m2_kg, nm.b_carrier_m2_kg + lin.delta_b_nom * (1.0 + 3.0 * lin.delta_b_sigma))
+    a0 = float(np.linalg.norm(nm.r0_m))
+    h0 = a0 - R_EARTH_M
+    hs = nm.scale_height_m
+
+    def rho(h):
+        return nm.rho_ref_kg_m3 * (1.0 if math.isinf(hs) else math.exp(-(h - nm.h_ref_m) / hs))
+
+    fall_s, _ = quad(lambda h: 1.0 / (rho(h) * b * math.sqrt(nm.mu_m3_s2 * (R_EARTH_M + h))),
+                     REENTRY_ALTITUDE_M, h0, limit=200)
+    if fall_s < 1.5 * nm.te24_s:
+        raise InputError("carrier.altitude_m", h0, "m",
+                         f"high enough to stay in orbit until E24 ({nm.te24_s / 3600:.1f} h after the release): "
+                         f"with B = {b:.4g} m^2/kg the orbit decays to {REENTRY_ALTITUDE_M / 1e3:.0f} km "
+                         f"in about {fall_s / 3600:.1f} h")
+
+
+@dataclass
+class NonlinearResult:
+    """Per-sample outputs of a nonlinear run and their event counts (mean ROE, metres)."""
+
+    mission_name: str
+    samples: int
+    seed: int
+    p_m_s: float
+    forces: str
+    chunk_size: int
+    model: NonlinearModel
+    per_sample: dict
+    probabilities: dict = field(default_factory=dict)
+    summaries: dict = field(default_factory=dict)
+
+    def to_dict(self):
+        return {"mission": self.mission_name, "samples": self.samples, "seed": self.seed, "p_m_s": self.p_m_s,
+                "forces": self.forces, "chunk_size": self.chunk_size,
+                "burn2_s": self.model.t2_s, "e24_s": self.model.te24_s,
+                "probabilities": {k: v.to_dict() for k, v in self.probabilities.items()},
+                "event_definitions": dict(EVENTS), "summaries_m": self.summaries}
+
+
+def run_nonlinear(mission: Mission | None = None, *, samples=None, seed=None, forces="j2+drag", p_m_s=None,
+                  chunk_size=DEFAULT_CHUNK, workers=1, scheduler=None, model: NonlinearModel | None = None):
+    """Nonlinear Monte Carlo of ``samples`` releases (the linear engine's, same seed).
+
+    ``workers`` local processes or a Dask ``scheduler`` (address or Client); results are
+    bit-identical whatever they are, for a given ``chunk_size``.
+    """
+    mission = default_mission() if mission is None else mission
+    samples = mission.montecarlo.samples if samples is None else int(samples)
+    seed = mission.montecarlo.seed if seed is None else int(seed)
+    if not 1 <= samples <= 10 ** 7:
+        raise InputError("--samples", samples, "-", "in [1, 10000000]")
+    if not 0 <= seed < 2 ** 63:
+        raise InputError("--seed", seed, "-", "in [0, 2**63)")
+    if not 1 <= int(chunk_size) <= 65536:
+        raise InputError("--chunk-size", chunk_size, "-", "in [1, 65536]")
+    if not 1 <= int(workers) <= 256:
+        raise InputError("--workers", workers, "-", "in [1, 256]")
+    nm = NonlinearModel.from_mission(mission, forces, p_m_s) if model is None else model
+    check_horizon(nm)
+    ranges = [(s, min(samples, s + int(chunk_size))) for s in range(0, samples, int(chunk_size))]
+    tasks = [(nm, seed, a, b) for a, b in ranges]
+    parts = _execute(tasks, int(workers), scheduler)
+    per = {k: np.concatenate([p[k] for p in parts], axis=-1) for k in parts[0]}
+    st = _chunk_stats({k: per[k] for k in SAMPLE_FIELDS}, None, nm.linear, 0, 1)
+    probs = {e: Probability.from_counts(st.counts[e], samples) for e in EVENTS}
+    summ = {q: st.summaries[q].to_dict() for q in st.summaries}
+    for q in ("min_distance_3d", "min_rn_trajectory"):
+        summ[q] = Summary.of(per[q]).to_dict(per[q])
+    return NonlinearResult(mission.name, samples, seed, nm.p_m_s, forces, int(chunk_size), nm, per, probs, summ)
+
+
+def _execute(tasks, workers, scheduler):
+    """Results of :func:`_chunk` over ``tasks``, in task order (processes or Dask)."""
+    if scheduler is not None:
+        try:
+            from distributed import Client
+        except ImportError:  # pragma: no cover - depends on the installation
+            raise InputError("--scheduler", scheduler, "-",
+                             "usable only with the 'distributed' extra installed") from None
+        own = isinstance(scheduler, str)
+        client = Client(scheduler) if own else scheduler
+        try:
+            return client.gather(client.map(_chunk, tasks, pure=False))
+        finally:
+            if own:
+                client.close()
+    if workers == 1 or len(tasks) <= 1:
+        return [_chunk(t) for t in tasks]
+    import concurrent.futures as cf
+    import multiprocessing as mp
+    with cf.ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
+        return list(pool.map(_chunk, tasks))
