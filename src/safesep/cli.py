@@ -103,6 +103,8 @@ def build_parser():
     r.add_argument("--parquet", action="store_true", help="also write every sample's outcomes as samples.parquet")
     r.set_defaults(func=cmd_run)
 
+    _add_validate_parser(sub, runner_options)
+
     sc = sub.add_parser("schema", help="print the JSON Schema of mission files", epilog=EXAMPLES["schema"],
                         formatter_class=argparse.RawDescriptionHelpFormatter)
     sc.set_defaults(func=cmd_schema)
@@ -233,6 +235,27 @@ def cmd_sweep(args):
     lines.append(f"\nminimum risk ({sw.to_dict()['risk_definition']}): {100 * sw.risk[sw.best_index]:.4f} % "
                  f"at |p| = {sw.best_p_m_s:.4f} m/s")
     print("\n".join(lines))
+    return 0
+
+
+def _add_validate_parser(sub, runner_options):
+    v = sub.add_parser("validate", parents=[_mission_parent(), _json_parent()],
+                       help="fidelity budget: the linear model against the nonlinear propagation (J2, drag)",
+                       epilog="examples:\n  safesep validate --samples 200\n"
+                              "  safesep validate --forces j2 --samples 1000 --workers 2 --json",
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
+    runner_options(v, "100")
+    v.add_argument("--forces", default="j2+drag", metavar="MODEL",
+                   help="forces of the nonlinear run: j2 or j2+drag (default)")
+    v.set_defaults(func=cmd_validate, samples=100)
+
+
+def cmd_validate(args):
+    from .validate import budget_text, run_validation
+
+    v = run_validation(load_mission(args.mission), samples=args.samples, seed=args.seed, forces=args.forces,
+                       workers=1 if args.workers is None else args.workers, scheduler=args.scheduler)
+    print(dumps(v.to_dict(), indent=2) if args.json else budget_text(v))
     return 0
 
 

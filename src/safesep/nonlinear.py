@@ -14,9 +14,11 @@ in time. Each body has its own ballistic coefficient: B_deployed = dB + B_carrie
 The outcomes (approach, evaporation, radar lost, overtaken, visibility, Eq. (26)) are those of
 the linear engine, evaluated on the mean ROE of the two bodies (dimensional, metres).
 
-Along the trajectory, the minimum 3-D distance and the minimum R-N distance (carrier RTN
-frame) are found from half a revolution after the release (before it the bodies are still
-leaving each other; at t = 0 they coincide) to E24: the states are sampled every
+Along the trajectory, the minimum 3-D distance is found from half a revolution after the
+release (before it the bodies are still leaving each other; at t = 0 they coincide) to E24,
+and the minimum R-N distance (carrier RTN frame) from E2 to E24 (before burn 2 the R-N
+distance returns to about zero one revolution after the release, 2.8 km along-track: that is
+Figure 9's T-N crossing, reported separately). The states are sampled every
 1/:data:`NODES_PER_REV` of a revolution, and around the smallest sampled value the relative
 position is interpolated by cubic Hermite polynomials (positions and velocities of both
 nodes) over the two adjacent intervals, evaluated on :data:`REFINE_POINTS` points each and
@@ -353,12 +355,7 @@ def simulate_nonlinear(nm: NonlinearModel, seed, start, stop, nominal=False, kee
     lin_out, _ = simulate(lin, seed, start, stop, nm.p_m_s)
     t = nm.output_times_s()
     i2 = int(np.flatnonzero(t == nm.t2_s)[0])
-    forces = nm.force_model(db + nm.b_carrier_m2_kg if nm.drag else nm.b_carrier_m2_kg + 0.0 * db)
-    from .propagation import propagate_release
-    r0 = np.broadcast_to(np.asarray(nm.r0_m)[:, None], (3, size))
-    v0 = np.broadcast_to(np.asarray(nm.v0_m_s)[:, None], (3, size))
-    r_c, v_c, r_d, v_d = propagate_release(r0, v0, dv1, np.full(size, nm.t2_s), -dv2, t, forces)
-    r_c, v_c, r_d, v_d = (np.asarray(x, dtype=float) for x in (r_c, v_c, r_d, v_d))
+    r_c, v_c, r_d, v_d, prop_status = _propagate(nm, dv1, -dv2, db + nm.b_carrier_m2_kg, t)
     finite = np.all(np.isfinite(r_c) & np.isfinite(v_c) & np.isfinite(r_d) & np.isfinite(v_d), axis=(0, 2))
     if keep_trajectory:
         aroe_t = mean_aroe_m(r_d, v_d, r_c, v_c, nm.zonal_degree, nm.mu_m3_s2)
@@ -370,7 +367,8 @@ def simulate_nonlinear(nm: NonlinearModel, seed, start, stop, nominal=False, kee
         a2, a24 = aroe_t[:, :, 0], aroe_t[:, :, 1]
     a2 = np.where(finite, a2, np.nan)
     a24 = np.where(finite, a24, np.nan)
-    d3, drn = trajectory_minima(t, r_c, v_c, r_d, v_d, 0.5 * nm.period_s, nm.te24_s)
+    d3, _ = trajectory_minima(t, r_c, v_c, r_d, v_d, 0.5 * nm.period_s, nm.te24_s)
+    _, drn = trajectory_minima(t, r_c, v_c, r_d, v_d, nm.t2_s, nm.te24_s)
     tn, tn_status = nearest_tn_crossing_trajectory(t, r_c, v_c, r_d, v_d, 0.0, nm.t2_s)
     out = {f"linear_{k}": np.array(np.broadcast_to(v, (size,)), dtype=float) for k, v in lin_out.items()}
     out.update({"f1": f1, "f2": f2, "delta_b": db})
@@ -383,13 +381,42 @@ def simulate_nonlinear(nm: NonlinearModel, seed, start, stop, nominal=False, kee
     out["tn_crossing"] = tn
     out["min_distance_3d"] = d3
     out["min_rn_trajectory"] = drn
-    out["status"] = np.where(finite, tn_status, status.NON_FINITE).astype(np.uint8)
+    out["status"] = np.where(prop_status != status.OK, prop_status,
+                             np.where(finite, tn_status, status.NON_FINITE)).astype(np.uint8)
     out["dv1_rtn_m_s"] = dv1
     out["dv2_relative_rtn_m_s"] = dv2
     if keep_trajectory:
         out["t_s"] = t
         out["aroe_t"] = aroe_t
     return out
+
+
+def _propagate(nm: NonlinearModel, dv1, dv2_carrier, b_deployed, t):
+    """Both bodies of each sample at times ``t``: states ``(3, N, T)`` and a status ``(N,)``.
+
+    Each sample has its own deployed B. The propagator's ForceModel takes one B per call:
+    samples are then propagated one by one (a batch of one lane, so that a sample's result
+    does not depend on the samples beside it)."""
+    from .propagation import propagate_release
+    size = dv1.shape[1]
+    r0 = np.broadcast_to(np.asarray(nm.r0_m)[:, None], (3, size))
+    v0 = np.broadcast_to(np.asarray(nm.v0_m_s)[:, None], (3, size))
+    t2 = np.full(size, nm.t2_s)
+    b = np.asarray(b_deployed, dtype=float) if nm.drag else np.full(size, nm.b_carrier_m2_kg)
+    if not nm.drag or np.all(b == b[0]):
+        groups = [np.arange(size)]
+    else:
+        groups = [np.array([i]) for i in range(size)]
+    states = [np.full((3, size, t.size), np.nan) for _ in range(4)]
+    st = np.zeros(size, dtype=np.uint8)
+    for g in groups:
+        forces = nm.force_model(float(b[g[0]]))
+        res = propagate_release(r0[:, g], v0[:, g], dv1[:, g], t2[g], dv2_carrier[:, g], t, forces,
+                                **({"batch_size": 1} if g.size == 1 else {}))
+        for k in range(4):
+            states[k][:, g] = np.asarray(res[k], dtype=float)
+        st[g] = np.asarray(getattr(res, "status", np.zeros(g.size, dtype=np.uint8)), dtype=np.uint8)
+    return (*states, st)
 
 
 def event_flags(out, model: Model):
@@ -411,8 +438,7 @@ def event_flags(out, model: Model):
 
 def _chunk(args):
     nm, seed, start, stop = args
-    with np.errstate(all="raise"):
-        return simulate_nonlinear(nm, seed, start, stop)
+    return simulate_nonlinear(nm, seed, start, stop)
 
 
 def check_horizon(nm: NonlinearModel):
