@@ -106,11 +106,15 @@ class NonlinearModel:
         p = mission.montecarlo.p_m_s if p_m_s is None else float(p_m_s)
         if not (math.isfinite(p) and 0.0 <= p <= 10.0):
             raise InputError("--p", p, "m/s", "in [0, 10]")
-        r0, v0 = carrier_initial_state(mission, zonal)
         atm = _atmosphere(mission)
         c = mission.carrier
         b_c = ballistic_drag_coefficient(c.drag_coefficient, c.area_m2, c.mass_kg)
         period = 2.0 * math.pi / d.n_rad_s
+        if drag:  # before any propagation: refuse a carrier that re-enters before E24
+            horizon = (d.u2_rad - d.u1_rad) / d.n_rad_s + mission.montecarlo.e24_hours * 3600.0
+            b_max = max(b_c, b_c + lin.delta_b_nom * (1.0 + 3.0 * lin.delta_b_sigma))
+            check_horizon(d.a_m - R_EARTH_M, b_max, horizon, atm)
+        r0, v0 = carrier_initial_state(mission, zonal)
         t2 = _burn2_time(r0, v0, d.u2_rad, d.u2_rad - d.u1_rad, d.n_rad_s, zonal)
         return cls(linear=lin, p_m_s=p, forces=forces, zonal_degree=zonal, drag=drag,
                    rho_ref_kg_m3=atm["rho_ref_kg_m3"], h_ref_m=atm["h_ref_m"],
@@ -251,15 +255,25 @@ def _refined(t, k, fields, metric):
     return np.sqrt(np.maximum(best, 0.0))
 
 
+def _safe_carrier(r_c, v_c, finite):
+    """Carrier states with samples that are not finite replaced by a harmless unit circle
+    state (their results are set to NaN afterwards)."""
+    one_x = np.array([1.0, 0.0, 0.0])[:, None, None]
+    one_y = np.array([0.0, 1.0, 0.0])[:, None, None]
+    ok = finite[None, :, None]
+    return np.where(ok, r_c, one_x), np.where(ok, v_c, one_y)
+
+
 def trajectory_minima(t_s, r_c, v_c, r_d, v_d, t_from_s, t_to_s):
     """True minimum 3-D distance and minimum R-N distance [m], each ``(N,)``, between the
     bodies for ``t_from_s <= t <= t_to_s`` from states ``(3, N, T)`` at nodes ``t_s`` (T,)
     (method in the module docstring). NaN where a sample's states are not finite.
 
     >>> t = np.linspace(0.0, 100.0, 11)
-    >>> rc = np.zeros((3, 1, 11)); vc = np.zeros((3, 1, 11)); rc[0] = 7e6; vc[1] = 7e3
-    >>> rd = rc.copy(); vd = vc.copy(); rd[1, 0] = 3.0 * (t - 42.0); vd[1] = vc[1] + 3.0
-    >>> rd[2, 0] = 5.0
+    >>> rc = np.zeros((3, 1, 11)); vc = np.zeros((3, 1, 11))     # straight lines, 5 m apart at t = 42 s
+    >>> rc[0], rc[1, 0], vc[1] = 7e6, 7e3 * t, 7e3
+    >>> rd, vd = rc.copy(), vc.copy()
+    >>> rd[1, 0] += 3.0 * (t - 42.0); vd[1] += 3.0; rd[2] = 5.0
     >>> [round(float(x[0]), 6) for x in trajectory_minima(t, rc, vc, rd, vd, 0.0, 100.0)]
     [5.0, 5.0]
     """
@@ -269,8 +283,7 @@ def trajectory_minima(t_s, r_c, v_c, r_d, v_d, t_from_s, t_to_s):
     finite = np.all(np.isfinite(rho) & np.isfinite(rho_dot), axis=(0, 2))
     rho_s = np.where(finite[None, :, None], rho, 0.0)
     rdot_s = np.where(finite[None, :, None], rho_dot, 0.0)
-    rc = np.where(finite[None, :, None], r_c, 1.0)
-    vc = np.where(finite[None, :, None], v_c, 1.0)
+    rc, vc = _safe_carrier(r_c, v_c, finite)
     e_r, _, e_n = rtn_basis(rc, vc)
     d2 = np.where(win, np.sum(rho_s * rho_s, axis=0), np.inf)
     k3 = np.argmin(d2, axis=1)
@@ -302,7 +315,8 @@ def nearest_tn_crossing_trajectory(t_s, r_c, v_c, r_d, v_d, t_from_s, t_to_s):
     finite = np.all(np.isfinite(rho) & np.isfinite(rho_dot), axis=(0, 2))
     sel = (t > t_from_s) & (t <= t_to_s)
     idx = np.flatnonzero(sel)
-    e_r, e_t, e_n = rtn_basis(np.where(finite[None, :, None], r_c, 1.0), np.where(finite[None, :, None], v_c, 1.0))
+    r_c, v_c = _safe_carrier(r_c, v_c, finite)
+    e_r, e_t, e_n = rtn_basis(r_c, v_c)
     rr = np.sum(np.where(finite[None, :, None], rho, 0.0) * e_r, axis=0)
     n_s = rho.shape[1]
     best_d = np.full(n_s, np.inf)
@@ -394,25 +408,22 @@ def simulate_nonlinear(nm: NonlinearModel, seed, start, stop, nominal=False, kee
 def _propagate(nm: NonlinearModel, dv1, dv2_carrier, b_deployed, t):
     """Both bodies of each sample at times ``t``: states ``(3, N, T)`` and a status ``(N,)``.
 
-    Each sample has its own deployed B. The propagator's ForceModel takes one B per call:
-    samples are then propagated one by one (a batch of one lane, so that a sample's result
-    does not depend on the samples beside it)."""
+    Samples are propagated one by one (a batch of one lane): each has its own deployed B and
+    the propagator's ForceModel takes one B per call, and a sample's numbers must not depend
+    on the samples beside it in a batch (same numbers whatever the chunking)."""
     from .propagation import propagate_release
     size = dv1.shape[1]
     r0 = np.broadcast_to(np.asarray(nm.r0_m)[:, None], (3, size))
     v0 = np.broadcast_to(np.asarray(nm.v0_m_s)[:, None], (3, size))
     t2 = np.full(size, nm.t2_s)
     b = np.asarray(b_deployed, dtype=float) if nm.drag else np.full(size, nm.b_carrier_m2_kg)
-    if not nm.drag or np.all(b == b[0]):
-        groups = [np.arange(size)]
-    else:
-        groups = [np.array([i]) for i in range(size)]
+    groups = [np.array([i]) for i in range(size)]
     states = [np.full((3, size, t.size), np.nan) for _ in range(4)]
     st = np.zeros(size, dtype=np.uint8)
     for g in groups:
         forces = nm.force_model(float(b[g[0]]))
         res = propagate_release(r0[:, g], v0[:, g], dv1[:, g], t2[g], dv2_carrier[:, g], t, forces,
-                                **({"batch_size": 1} if g.size == 1 else {}))
+                                batch_size=1, threads=1)
         for k in range(4):
             states[k][:, g] = np.asarray(res[k], dtype=float)
         st[g] = np.asarray(getattr(res, "status", np.zeros(g.size, dtype=np.uint8)), dtype=np.uint8)
@@ -441,29 +452,34 @@ def _chunk(args):
     return simulate_nonlinear(nm, seed, start, stop)
 
 
-def check_horizon(nm: NonlinearModel):
-    """Refuse (InputError) a carrier too low for the horizon: the body with the larger B
-    would fall below :data:`REENTRY_ALTITUDE_M` before E24 under the mission's atmosphere
-    (circular decay da/dt = -rho(h) B sqrt(mu a), integrated over the altitude)."""
-    if not nm.drag:
-        return
+def check_horizon(altitude_m, b_m2_kg, horizon_s, atmosphere, mu_m3_s2=MU_EARTH_M3_S2):
+    """Refuse (InputError) a carrier too low for the horizon: a body of ballistic coefficient
+    ``b_m2_kg`` starting at ``altitude_m`` would fall below :data:`REENTRY_ALTITUDE_M` before
+    ``horizon_s`` (with a margin of 1.5) under ``atmosphere`` (circular decay
+    da/dt = -rho(h) B sqrt(mu a), integrated over the altitude).
+
+    >>> atm = {"rho_ref_kg_m3": 1e-7, "h_ref_m": 200e3, "scale_height_m": math.inf}
+    >>> check_horizon(200e3, 0.03, 95000.0, atm)
+    Traceback (most recent call last):
+    ...
+    safesep.errors.InputError: carrier.altitude_m = 200000 m: must be high enough to stay in orbit until E24 (26.4 h after the release): with B = 0.03 m^2/kg and the mission's atmosphere the orbit decays to 100 km in about 0.2 h
+    """
     from scipy.integrate import quad
-    lin = nm.linear
-    b = max(nm.b_carrier_m2_kg, nm.b_carrier_m2_kg + lin.delta_b_nom * (1.0 + 3.0 * lin.delta_b_sigma))
-    a0 = float(np.linalg.norm(nm.r0_m))
-    h0 = a0 - R_EARTH_M
-    hs = nm.scale_height_m
-
-    def rho(h):
-        return nm.rho_ref_kg_m3 * (1.0 if math.isinf(hs) else math.exp(-(h - nm.h_ref_m) / hs))
-
-    fall_s, _ = quad(lambda h: 1.0 / (rho(h) * b * math.sqrt(nm.mu_m3_s2 * (R_EARTH_M + h))),
-                     REENTRY_ALTITUDE_M, h0, limit=200)
-    if fall_s < 1.5 * nm.te24_s:
-        raise InputError("carrier.altitude_m", h0, "m",
-                         f"high enough to stay in orbit until E24 ({nm.te24_s / 3600:.1f} h after the release): "
-                         f"with B = {b:.4g} m^2/kg the orbit decays to {REENTRY_ALTITUDE_M / 1e3:.0f} km "
-                         f"in about {fall_s / 3600:.1f} h")
+    rho_ref, h_ref, hs = atmosphere["rho_ref_kg_m3"], atmosphere["h_ref_m"], atmosphere["scale_height_m"]
+    if rho_ref <= 0.0 or b_m2_kg <= 0.0:
+        return
+    if altitude_m <= REENTRY_ALTITUDE_M:
+        fall_s = 0.0
+    else:
+        def rate(h):  # dt/dh [s/m] of the circular decay
+            rho = rho_ref * (1.0 if math.isinf(hs) else math.exp(-(h - h_ref) / hs))
+            return 1.0 / (rho * b_m2_kg * math.sqrt(mu_m3_s2 * (R_EARTH_M + h)))
+        fall_s, _ = quad(rate, REENTRY_ALTITUDE_M, altitude_m, limit=200)
+    if fall_s < 1.5 * horizon_s:
+        raise InputError("carrier.altitude_m", altitude_m, "m",
+                         f"high enough to stay in orbit until E24 ({horizon_s / 3600:.1f} h after the release): "
+                         f"with B = {b_m2_kg:.4g} m^2/kg and the mission's atmosphere the orbit decays to "
+                         f"{REENTRY_ALTITUDE_M / 1e3:.0f} km in about {fall_s / 3600:.1f} h")
 
 
 @dataclass
@@ -508,7 +524,6 @@ def run_nonlinear(mission: Mission | None = None, *, samples=None, seed=None, fo
     if not 1 <= int(workers) <= 256:
         raise InputError("--workers", workers, "-", "in [1, 256]")
     nm = NonlinearModel.from_mission(mission, forces, p_m_s) if model is None else model
-    check_horizon(nm)
     ranges = [(s, min(samples, s + int(chunk_size))) for s in range(0, samples, int(chunk_size))]
     tasks = [(nm, seed, a, b) for a, b in ranges]
     parts = _execute(tasks, int(workers), scheduler)

@@ -23,7 +23,7 @@ from .drag import drag_roe_m
 from .mission import Mission, default_mission
 from .montecarlo import EVENTS
 from .nonlinear import (DEFAULT_CHUNK, ROE_NAMES, NonlinearModel, event_flags, run_nonlinear,
-                        simulate_nonlinear, check_horizon)
+                        simulate_nonlinear)
 from .roe import propagate_keplerian
 from .stats import Probability
 
@@ -143,7 +143,6 @@ def run_validation(mission: Mission | None = None, *, samples=100, seed=None, fo
     seed = mission.montecarlo.seed if seed is None else int(seed)
     _checked(mission, samples, forces, allowed_forces)
     nm = NonlinearModel.from_mission(mission, forces, p_m_s)
-    check_horizon(nm)
     nom = simulate_nonlinear(nm, seed, 0, 1, nominal=True, keep_trajectory=True)
     nominal = {}
     for ep in EPOCHS:

@@ -1,0 +1,188 @@
+"""The nonlinear Monte Carlo: same releases as the linear engine, linear limit to second order,
+bit-identical across workers, trajectory minima against brute force, shapes."""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from safesep import status
+from safesep.impulses import impulse_roe_change
+from safesep.jsonout import dumps
+from safesep.montecarlo import EVENTS, Model, _chunk_stats, run_chunk, simulate
+from safesep.nonlinear import (ROE_NAMES, NonlinearModel, event_flags, executed_impulses,
+                               nearest_tn_crossing_trajectory, run_nonlinear, simulate_nonlinear,
+                               trajectory_minima)
+from safesep.roe import propagate_keplerian
+
+#: Tolerances with physical names.
+one_micrometre = 1e-6
+one_millimetre = 1e-3
+one_centimetre = 1e-2
+
+SEED = 11
+
+
+@pytest.fixture(scope="module")
+def point_mass(request):
+    from safesep.mission import default_mission
+    return NonlinearModel.from_mission(default_mission(), "point-mass")
+
+
+def test_same_draws_and_impulses_as_the_linear_engine(mission, design):
+    """Sample i's factors are the linear engines' bit for bit (numpy transcription and compiled
+    kernel), and its executed impulses reproduce the linear engine's ROE at E2 through Eq. (3)
+    (Eq. 2 between the maneuvers): the same physical releases."""
+    model = Model.from_mission(mission, design)
+    start, stop, p = 70000, 70040, mission.montecarlo.p_m_s  # across a random-number block edge
+    dv1, dv2, f1, f2, db = executed_impulses(model, SEED, start, stop, p)
+    lin, _ = simulate(model, SEED, start, stop, p)
+    _, compiled = run_chunk(model, SEED, start, stop, p, keep_samples=True)
+    for name, mine in (("f1", f1), ("f2", f2), ("delta_b", db)):
+        assert np.array_equal(mine, lin[name])
+        assert np.array_equal(mine, compiled[name])
+    aroe = propagate_keplerian(impulse_roe_change(dv1, model.u1, model.n), model.u1, model.u2)
+    aroe = aroe + impulse_roe_change(dv2, model.u2, model.n)
+    for j, name in enumerate(("adex", "adey", "adix", "adiy")):
+        assert np.max(np.abs(aroe[2 + j] - compiled[f"{name}_e2"])) < one_micrometre
+    assert np.max(np.abs(aroe[0] - lin["ada_e2"] - model.drag_per_db * db * (model.u2 - model.u1))) < one_micrometre
+    # The f1 = 1 deployer impulse with no attitude error is the design's dv1 (SPEC numbers).
+    nominal = replace(model, sigma_f1=0.0, sigma_f2=0.0, sigma_att_rad=0.0, delta_b_sigma=0.0)
+    d1, d2, *_ = executed_impulses(nominal, SEED, 0, 1, 0.0)
+    assert np.allclose(d1[:, 0], [-1.329250, -0.162718, 0.441269], atol=1e-6)
+    assert np.allclose(d2[:, 0], [-1.329250, 0.162718, 0.0], atol=1e-6)
+
+
+def test_point_mass_agrees_with_the_linear_model_to_second_order(point_mass):
+    """Forces off: nonlinear minus linear mean ROE at E2 and E24 shrink 4x per halving of both
+    impulses (the linear model is exact to first order in the separation)."""
+    errors = []
+    for scale in (1.0, 0.5, 0.25):
+        lin = replace(point_mass.linear, dv1=tuple(scale * x for x in point_mass.linear.dv1),
+                      dv2=tuple(scale * x for x in point_mass.linear.dv2))
+        nm = replace(point_mass, linear=lin, p_m_s=scale * point_mass.p_m_s)
+        out = simulate_nonlinear(nm, SEED, 0, 1, nominal=True)
+        # The linear model's e vector does not change after E2.
+        err = [abs(out[f"{k}_{ep}"][0] - out[f"linear_{k}_{ep if k != 'adey' else 'e2'}"][0])
+               for ep in ("e2", "e24") for k in ("ada", "adlambda", "adey")]
+        errors.append(np.array(err))
+    # At the paper's impulses the linear model is already good to a few metres (a dlambda at E24).
+    assert np.all(errors[0] < 10.0)
+    for big, small in zip(errors[:-1], errors[1:]):
+        ratio = big / small
+        assert np.all((ratio > 3.6) & (ratio < 4.4)), ratio
+
+
+def test_bit_identical_across_workers(mission):
+    """Same numbers with 1 and 2 local worker processes (fixed chunking)."""
+    kw = dict(samples=6, seed=SEED, forces="point-mass", chunk_size=3)
+    one = run_nonlinear(mission, workers=1, **kw)
+    two = run_nonlinear(mission, workers=2, **kw)
+    assert set(one.per_sample) == set(two.per_sample)
+    for k in one.per_sample:
+        assert np.array_equal(one.per_sample[k], two.per_sample[k], equal_nan=True), k
+    assert dumps(one.to_dict()) == dumps(two.to_dict())
+
+
+def test_same_result_whatever_the_chunk_size(mission):
+    """Each sample is propagated on its own numbers: chunking does not change any of them."""
+    a = run_nonlinear(mission, samples=5, seed=SEED, forces="point-mass", chunk_size=5)
+    b = run_nonlinear(mission, samples=5, seed=SEED, forces="point-mass", chunk_size=2)
+    for k in a.per_sample:
+        assert np.array_equal(a.per_sample[k], b.per_sample[k], equal_nan=True), k
+
+
+def test_outputs_shapes_and_counts(mission, point_mass):
+    """Per-sample arrays (N,), impulses (3, N); counts from the linear engine's definitions."""
+    res = run_nonlinear(mission, samples=4, seed=SEED, forces="point-mass")
+    per = res.per_sample
+    for name in ROE_NAMES:
+        assert per[f"{name}_e2"].shape == (4,) and per[f"{name}_e24"].shape == (4,)
+    assert per["dv1_rtn_m_s"].shape == (3, 4)
+    assert per["status"].dtype == np.uint8 and np.all(per["status"] == status.OK)
+    flags = event_flags(per, point_mass.linear)
+    for e in EVENTS:
+        assert res.probabilities[e].count == int(np.count_nonzero(flags[e]))
+    # Physical: the first revolution brings the deployed satellite back 2.8 km behind
+    # (Figure 9, nominal 2780.3 m); dispersed releases stay above the paper's 1600 m.
+    assert np.all(per["tn_crossing"] > 1600.0)
+    assert np.all(per["min_distance_3d"] <= per["tn_crossing"] + one_centimetre)
+
+
+def test_event_flags_match_the_linear_engine_counts(mission, design):
+    """The per-sample events give the linear engine's own counts on its own outputs."""
+    model = Model.from_mission(mission.replace(montecarlo={"p_m_s": 0.0}), design)
+    out, _ = simulate(model, SEED, 0, 5000, 0.0)
+    st = _chunk_stats(out, None, model, 0, 1)
+    flags = event_flags(out, model)
+    assert st.counts["approach_e2"] > 0  # the check is not vacuous
+    for e in EVENTS:
+        assert st.counts[e] == int(np.count_nonzero(flags[e])), e
+
+
+def _circle(t, n, rad_m, offset_m):
+    """A carrier on a circle and a deployed satellite ``offset_m(t)`` (3, T) away in RTN."""
+    c, s = np.cos(n * t), np.sin(n * t)
+    rc = rad_m * np.stack([c, s, 0 * t])
+    vc = rad_m * n * np.stack([-s, c, 0 * t])
+    er, et, en = rc / rad_m, vc / (rad_m * n), np.stack([0 * t, 0 * t, 1 + 0 * t])
+    return rc, vc, er, et, en
+
+
+def test_trajectory_minima_against_brute_force():
+    """Relative motion of kilometres sampled at 64 nodes per revolution: the refined minima
+    match a brute-force evaluation 1000x denser to a millimetre."""
+    n, rad = 1.1e-3, 6.9e6
+    period = 2 * np.pi / n
+    t_fine = np.linspace(0.0, 3 * period, 192 * 1000 + 1)
+    t = t_fine[::1000]
+
+    def rel(tt, k):  # RTN offset: an e/i-separated ellipse drifting along-track
+        u = n * tt
+        return np.stack([-300.0 * np.cos(u + k) + 20.0, 600.0 * np.sin(u + k) - 0.05 * tt + 800.0,
+                         150.0 * np.sin(u + 0.3 * k)])
+
+    def states(tt, k):
+        rc, vc, er, et, en = _circle(tt, n, rad, None)
+        h = 1e-3
+        off = rel(tt, k)
+        doff = (rel(tt + h, k) - rel(tt - h, k)) / (2 * h)
+        # Inertial relative velocity = rotation of the RTN rate plus omega x offset.
+        der = n * et
+        det = -n * er
+        rd = rc + er * off[0] + et * off[1] + en * off[2]
+        vd = vc + er * doff[0] + et * doff[1] + en * doff[2] + der * off[0] + det * off[1]
+        return rc, vc, rd, vd, off
+
+    ks = [0.0, 1.0, 2.5]
+    coarse = [states(t, k) for k in ks]
+    fields = [np.stack([c[i] for c in coarse], axis=1) for i in range(4)]
+    d3, drn = trajectory_minima(t, *fields, 0.5 * period, 3 * period)
+    win = t_fine >= 0.5 * period
+    for j, k in enumerate(ks):
+        off = rel(t_fine, k)[:, win]
+        assert abs(d3[j] - np.sqrt(np.sum(off ** 2, axis=0)).min()) < one_millimetre
+        assert abs(drn[j] - np.hypot(off[0], off[2]).min()) < one_millimetre
+    # The T-N crossing: r_R = 0 where cos(u + k) = 20/300.
+    tn, st = nearest_tn_crossing_trajectory(t, *fields, 0.0, 3 * period)
+    assert np.all(st == status.OK)
+    for j, k in enumerate(ks):
+        off = rel(t_fine, k)
+        cross = np.flatnonzero(np.sign(off[0, 1:]) != np.sign(off[0, :-1]))
+        dist = np.hypot(off[1, cross], off[2, cross])
+        assert abs(tn[j] - abs(off[1, cross[np.argmin(dist)]])) < one_centimetre
+
+
+def test_non_finite_states_give_nan_not_an_exception():
+    t = np.linspace(0.0, 100.0, 11)
+    rc = np.zeros((3, 2, 11))
+    rc[0], rc[1] = 7e6, 7e3 * t
+    vc = np.zeros((3, 2, 11))
+    vc[1] = 7e3
+    rd, vd = rc.copy(), vc.copy()
+    rd[2] = 5.0
+    rd[:, 1, 4] = np.nan
+    d3, drn = trajectory_minima(t, rc, vc, rd, vd, 0.0, 100.0)
+    assert np.isnan(d3[1]) and np.isnan(drn[1]) and abs(d3[0] - 5.0) < one_micrometre
+    tn, st = nearest_tn_crossing_trajectory(t, rc, vc, rd, vd, 0.0, 100.0)
+    assert st[1] == status.NON_FINITE and st[0] == status.NO_CROSSING and np.all(np.isnan(tn))
