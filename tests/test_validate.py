@@ -1,0 +1,129 @@
+"""`safesep validate` and the fidelity budget: JSON contract, agreement counts, figures, errors."""
+
+import json
+
+import numpy as np
+import pytest
+
+from safesep.cli import main
+from safesep.errors import InputError
+from safesep.jsonout import dumps
+from safesep.montecarlo import EVENTS
+from safesep.nonlinear import ROE_NAMES
+from safesep.validate import (budget_text, figure_fidelity_nominal, figure_fidelity_scatter,
+                              fidelity_summary, linear_nominal_series, run_validation)
+
+#: Tolerances with physical names.
+one_micrometre = 1e-6
+one_millimetre = 1e-3
+
+needs_mean_elements = pytest.mark.skipif(
+    not __import__("importlib").util.find_spec("safesep.meanelements"),
+    reason="J2 runs need safesep.meanelements (the nonlinear branch's osculating <-> mean elements)")
+
+
+def run_cli(capsys, *argv):
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+@pytest.fixture(scope="module")
+def point_mass_validation():
+    from safesep.mission import default_mission
+    return run_validation(default_mission(), samples=8, seed=4, forces="point-mass",
+                          allowed_forces=("point-mass",))
+
+
+def check_contract(d, samples):
+    """The JSON object's contract (issue 9): keys, shapes, counts that add up."""
+    for ep in ("e2", "e24"):
+        assert len(d["nominal"][ep]["linear_m"]) == 6 and len(d["nominal"][ep]["nonlinear_m"]) == 6
+        assert set(d["difference_m"][ep]) == set(ROE_NAMES)
+        for stats in d["difference_m"][ep].values():
+            assert set(stats) == {"mean", "std", "max_abs"}
+            assert abs(stats["mean"]) <= stats["max_abs"] + one_micrometre
+    assert set(d["agreement"]) == set(EVENTS)
+    for counts in d["agreement"].values():
+        assert set(counts) == {"both", "linear_only", "nonlinear_only", "neither"}
+        assert sum(counts.values()) == samples
+    for e, p in d["probabilities_nonlinear"].items():
+        assert set(p) >= {"estimate", "count", "samples", "ci95"}
+        a = d["agreement"][e]
+        assert p["count"] == a["both"] + a["nonlinear_only"]
+        assert p["ci95"][0] <= p["estimate"] <= p["ci95"][1]
+    m = d["min_distance_3d_m"]
+    assert m["min"] <= m["p01"] <= m["p50"]
+
+
+def test_budget_contract_and_linear_limit(point_mass_validation):
+    """Point mass, no drag: the budget holds only the second-order terms (well below 10 m at
+    the paper's impulses) and both models flag the same events."""
+    v = point_mass_validation
+    d = json.loads(dumps(v.to_dict()))
+    check_contract(d, 8)
+    for ep in ("e2", "e24"):
+        lin, non = np.array(d["nominal"][ep]["linear_m"]), np.array(d["nominal"][ep]["nonlinear_m"])
+        assert np.all(np.abs(non - lin) < 10.0)
+        # The nominal in-plane geometry of the paper's design (Eq. 16: a de_F = 590 m was aimed
+        # before the p reduction moves it): a de within tens of metres of it.
+        assert abs(np.hypot(lin[2], lin[3]) - 490.0) < 10.0
+    for e, a in d["agreement"].items():
+        assert a["linear_only"] == 0 and a["nonlinear_only"] == 0, e
+    text = budget_text(v)
+    assert "nominal release" in text and "adlambda" in text and "minimum 3-D distance" in text
+
+
+def test_nominal_series_matches_the_epochs(point_mass_validation):
+    """The linear nominal series at E2 and E24 (the linear model's own u) equals the linear
+    engine's nominal ROE there; the nonlinear series at its last node is its E24 value."""
+    v = point_mass_validation
+    m = v.model.linear
+    t_lin = np.array([(m.u2 - m.u1) / m.n, (m.ue - m.u1) / m.n])
+    s = linear_nominal_series(v.model, t_lin)
+    assert np.allclose(s[:, 0], v.nominal["e2"]["linear_m"], atol=one_millimetre)
+    assert np.allclose(s[:, 1], v.nominal["e24"]["linear_m"], atol=one_millimetre)
+    assert np.allclose(v.nominal["nonlinear_series_m"][:, -1], v.nominal["e24"]["nonlinear_m"], atol=one_micrometre)
+
+
+def test_fidelity_summary_and_figures(point_mass_validation):
+    d = fidelity_summary(validation=point_mass_validation)
+    assert [row["component"] for row in d["table"]] == list(ROE_NAMES)
+    assert d["table"][1]["e24_max_abs_m"] == d["difference_m"]["e24"]["adlambda"]["max_abs"]
+    json.loads(dumps(d))  # valid strict JSON
+    assert len(figure_fidelity_nominal(point_mass_validation).axes) == 6
+    assert len(figure_fidelity_scatter(point_mass_validation).axes) == 6
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--forces", "kepler"], "--forces = 'kepler': must be one of j2, j2+drag"),
+    (["--samples", "0"], "--samples = 0: must be a whole number in [1, 1000000]"),
+])
+def test_cli_bad_input_one_line_exit_2(capsys, argv, message):
+    code, out, err = run_cli(capsys, "validate", *argv)
+    assert code == 2 and out == ""
+    assert err.strip() == f"safesep: error: {message}"
+
+
+def test_carrier_too_low_for_the_horizon(capsys, tmp_path):
+    """A dense atmosphere: the deployed satellite would re-enter long before E24."""
+    f = tmp_path / "low.toml"
+    f.write_text("[carrier]\naltitude_m = 200000.0\n[drag]\ndensity_kg_m3 = 1e-7\n")
+    code, out, err = run_cli(capsys, "validate", str(f), "--samples", "2")
+    assert code == 2 and out == "" and len(err.strip().splitlines()) == 1
+    assert err.startswith("safesep: error: carrier.altitude_m = 200000 m: must be high enough to stay in orbit")
+    with pytest.raises(InputError, match="decays to 100 km"):
+        from safesep.mission import load_mission
+        run_validation(load_mission(f), samples=2)
+
+
+@needs_mean_elements
+def test_cli_json_j2(capsys):
+    """The J2 budget of the paper's mission: the contract, and the size of J2's effect on the
+    nominal release (tens of metres at most at E2, SPEC)."""
+    code, out, err = run_cli(capsys, "validate", "--samples", "4", "--seed", "2", "--forces", "j2", "--json")
+    assert code == 0, err
+    d = json.loads(out)
+    check_contract(d, 4)
+    lin, non = np.array(d["nominal"]["e2"]["linear_m"]), np.array(d["nominal"]["e2"]["nonlinear_m"])
+    assert np.all(np.abs(non - lin)[[0, 2, 3, 4, 5]] < 50.0)
