@@ -186,3 +186,15 @@ def test_non_finite_states_give_nan_not_an_exception():
     assert np.isnan(d3[1]) and np.isnan(drn[1]) and abs(d3[0] - 5.0) < one_micrometre
     tn, st = nearest_tn_crossing_trajectory(t, rc, vc, rd, vd, 0.0, 100.0)
     assert st[1] == status.NON_FINITE and st[0] == status.NO_CROSSING and np.all(np.isnan(tn))
+
+
+def test_bit_identical_on_a_dask_local_cluster(mission):
+    distributed = pytest.importorskip("distributed")
+    kw = dict(samples=4, seed=SEED, forces="point-mass", chunk_size=2)
+    local = run_nonlinear(mission, **kw)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster:
+        on_dask = run_nonlinear(mission, scheduler=cluster.scheduler_address, **kw)
+    assert dumps(local.to_dict()) == dumps(on_dask.to_dict())
+    for k in local.per_sample:
+        assert np.array_equal(local.per_sample[k], on_dask.per_sample[k], equal_nan=True), k

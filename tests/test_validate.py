@@ -10,8 +10,9 @@ from safesep.errors import InputError
 from safesep.jsonout import dumps
 from safesep.montecarlo import EVENTS
 from safesep.nonlinear import ROE_NAMES
-from safesep.validate import (budget_text, figure_fidelity_nominal, figure_fidelity_scatter,
-                              fidelity_summary, linear_nominal_series, run_validation)
+from safesep.validate import (FIDELITY_FIGURES, budget_text, fidelity_figures, fidelity_section_html,
+                              figure_fidelity_nominal, figure_fidelity_scatter, fidelity_summary,
+                              linear_nominal_series, run_validation)
 
 #: Tolerances with physical names.
 one_micrometre = 1e-6
@@ -93,6 +94,11 @@ def test_fidelity_summary_and_figures(point_mass_validation):
     json.loads(dumps(d))  # valid strict JSON
     assert len(figure_fidelity_nominal(point_mass_validation).axes) == 6
     assert len(figure_fidelity_scatter(point_mass_validation).axes) == 6
+    figs = fidelity_figures(point_mass_validation)
+    assert set(figs) == set(FIDELITY_FIGURES)
+    html = fidelity_section_html(json.loads(dumps(d)), {"fidelity_nominal": "<figure>x</figure>"})
+    assert html.count("<tr>") == 6 + 1 + len(EVENTS) + 1 and "<figure>x</figure>" in html
+    assert f"{d['table'][0]['e24_max_abs_m']:.2f}" in html
 
 
 @pytest.mark.parametrize("argv, message", [
