@@ -115,13 +115,29 @@ class NonlinearModel:
             b_max = max(b_c, b_c + lin.delta_b_nom * (1.0 + 3.0 * lin.delta_b_sigma))
             check_horizon(d.a_m - R_EARTH_M, b_max, horizon, atm)
         r0, v0 = carrier_initial_state(mission, zonal)
-        t2 = _burn2_time(r0, v0, d.u2_rad, d.u2_rad - d.u1_rad, d.n_rad_s, zonal)
-        return cls(linear=lin, p_m_s=p, forces=forces, zonal_degree=zonal, drag=drag,
-                   rho_ref_kg_m3=atm["rho_ref_kg_m3"], h_ref_m=atm["h_ref_m"],
-                   scale_height_m=atm["scale_height_m"], rotating_atmosphere=atm["rotating_atmosphere"],
-                   b_carrier_m2_kg=b_c, r0_m=tuple(map(float, r0)), v0_m_s=tuple(map(float, v0)),
-                   t2_s=float(t2), te24_s=float(t2 + mission.montecarlo.e24_hours * 3600.0),
-                   period_s=period)
+        nm = cls(linear=lin, p_m_s=p, forces=forces, zonal_degree=zonal, drag=drag,
+                 rho_ref_kg_m3=atm["rho_ref_kg_m3"], h_ref_m=atm["h_ref_m"],
+                 scale_height_m=atm["scale_height_m"], rotating_atmosphere=atm["rotating_atmosphere"],
+                 b_carrier_m2_kg=b_c, r0_m=tuple(map(float, r0)), v0_m_s=tuple(map(float, v0)),
+                 t2_s=math.nan, te24_s=math.nan, period_s=period)
+        t2 = nm.burn2_time_s()
+        return replace(nm, t2_s=t2, te24_s=t2 + mission.montecarlo.e24_hours * 3600.0)
+
+    def burn2_time_s(self):
+        """Time [s] from the release when the carrier's mean u has advanced by k pi (SPEC: burn 2
+        at u2). The carrier flies alone until then: the same time for every sample. Point
+        mass: k pi / n exactly (mean and osculating elements coincide, e = 0)."""
+        du = self.linear.u2 - self.linear.u1
+        if self.zonal_degree == 0:
+            return du / self.linear.n
+        from .propagation import find_time_of_argument_of_latitude
+        t2, st = find_time_of_argument_of_latitude(np.asarray(self.r0_m), np.asarray(self.v0_m_s), du,
+                                                   self.force_model(self.b_carrier_m2_kg), kind="mean")
+        t2 = float(np.asarray(t2).reshape(-1)[0])
+        if not math.isfinite(t2):
+            raise InputError("carrier", "burn 2", "-", "an orbit on which the carrier's mean argument of latitude "
+                             "reaches u2 (the search failed)")
+        return t2
 
     def force_model(self, b_deployed_m2_kg):
         """The propagator's :class:`safesep.propagation.ForceModel` for these deployed B [m^2/kg]."""
@@ -174,22 +190,13 @@ def carrier_initial_state(mission: Mission, zonal_degree=2):
 
 
 def _mean_to_osculating(mean):
-    from . import meanelements
-    return np.asarray(meanelements.mean_to_osculating(mean), dtype=float)
+    from .meanelements import mean_to_osculating
+    return np.asarray(mean_to_osculating(mean), dtype=float)
 
 
 def _osculating_to_mean(kep):
-    from . import meanelements
-    return np.asarray(meanelements.osculating_to_mean(kep), dtype=float)
-
-
-def _burn2_time(r0, v0, u2_rad, du_rad, n_rad_s, zonal_degree):
-    """Time [s] from the release when the carrier's mean u reaches u2 (SPEC). The carrier
-    flies alone until then, so the time is the same for every sample. Point mass: du / n."""
-    if zonal_degree == 0:
-        return du_rad / n_rad_s
-    from . import propagation
-    return float(propagation.find_time_of_mean_argument_of_latitude(r0, v0, u2_rad))
+    from .meanelements import osculating_to_mean
+    return np.asarray(osculating_to_mean(kep), dtype=float)
 
 
 def executed_impulses(model: Model, seed, start, stop, p_m_s):
