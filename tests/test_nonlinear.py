@@ -11,7 +11,7 @@ from safesep.impulses import impulse_roe_change
 from safesep.jsonout import dumps
 from safesep.montecarlo import EVENTS, Model, _chunk_stats, run_chunk, simulate
 from safesep.nonlinear import (ROE_NAMES, NonlinearModel, event_flags, executed_impulses,
-                               nearest_tn_crossing_trajectory, run_nonlinear, simulate_nonlinear,
+                               nearest_tn_crossing_trajectory, run_nonlinear, curvilinear_rtn, simulate_nonlinear,
                                trajectory_minima)
 from safesep.roe import propagate_keplerian
 
@@ -131,7 +131,8 @@ def _circle(t, n, rad_m, offset_m):
 
 def test_trajectory_minima_against_brute_force():
     """Relative motion of kilometres sampled at 64 nodes per revolution: the refined minima
-    match a brute-force evaluation 1000x denser to a millimetre."""
+    match a brute-force evaluation 1000x denser to a millimetre (3-D) and a centimetre (R-N,
+    curvilinear), and so does the nearest T-N crossing."""
     n, rad = 1.1e-3, 6.9e6
     period = 2 * np.pi / n
     t_fine = np.linspace(0.0, 3 * period, 192 * 1000 + 1)
@@ -147,30 +148,27 @@ def test_trajectory_minima_against_brute_force():
         h = 1e-3
         off = rel(tt, k)
         doff = (rel(tt + h, k) - rel(tt - h, k)) / (2 * h)
-        # Inertial relative velocity = rotation of the RTN rate plus omega x offset.
-        der = n * et
-        det = -n * er
+        # Inertial relative velocity: the RTN rate plus the rotation of the frame.
         rd = rc + er * off[0] + et * off[1] + en * off[2]
-        vd = vc + er * doff[0] + et * doff[1] + en * doff[2] + der * off[0] + det * off[1]
-        return rc, vc, rd, vd, off
+        vd = vc + er * doff[0] + et * doff[1] + en * doff[2] + n * et * off[0] - n * er * off[1]
+        return rc, vc, rd, vd, en
 
     ks = [0.0, 1.0, 2.5]
-    coarse = [states(t, k) for k in ks]
-    fields = [np.stack([c[i] for c in coarse], axis=1) for i in range(4)]
-    d3, drn = trajectory_minima(t, *fields, 0.5 * period, 3 * period)
-    win = t_fine >= 0.5 * period
-    for j, k in enumerate(ks):
-        off = rel(t_fine, k)[:, win]
-        assert abs(d3[j] - np.sqrt(np.sum(off ** 2, axis=0)).min()) < one_millimetre
-        assert abs(drn[j] - np.hypot(off[0], off[2]).min()) < one_millimetre
-    # The T-N crossing: r_R = 0 where cos(u + k) = 20/300.
-    tn, st = nearest_tn_crossing_trajectory(t, *fields, 0.0, 3 * period)
+    stack = lambda tt: [np.stack([states(tt, k)[i] for k in ks], axis=1) for i in range(5)]  # noqa: E731
+    rc, vc, rd, vd, _ = stack(t)
+    d3, drn = trajectory_minima(t, rc, vc, rd, vd, 0.5 * period, 3 * period)
+    tn, st = nearest_tn_crossing_trajectory(t, rc, vc, rd, vd, 0.0, 3 * period)
     assert np.all(st == status.OK)
-    for j, k in enumerate(ks):
-        off = rel(t_fine, k)
-        cross = np.flatnonzero(np.sign(off[0, 1:]) != np.sign(off[0, :-1]))
-        dist = np.hypot(off[1, cross], off[2, cross])
-        assert abs(tn[j] - abs(off[1, cross[np.argmin(dist)]])) < one_centimetre
+    frc, _, frd, _, fen = stack(t_fine)
+    curv = curvilinear_rtn(frc, frd - frc, fen)
+    win = t_fine >= 0.5 * period
+    for j in range(len(ks)):
+        dist = np.sqrt(np.sum((frd - frc)[:, j, win] ** 2, axis=0))
+        assert abs(d3[j] - dist.min()) < one_millimetre
+        assert abs(drn[j] - np.hypot(curv[0, j, win], curv[2, j, win]).min()) < one_centimetre
+        cross = np.flatnonzero(np.sign(curv[0, j, 1:]) != np.sign(curv[0, j, :-1]))
+        nearest = cross[np.argmin(np.hypot(curv[1, j, cross], curv[2, j, cross]))]
+        assert abs(tn[j] - abs(curv[1, j, nearest])) < one_centimetre
 
 
 def test_non_finite_states_give_nan_not_an_exception():

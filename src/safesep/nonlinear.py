@@ -14,7 +14,8 @@ in time. Each body has its own ballistic coefficient: B_deployed = dB + B_carrie
 The outcomes (approach, evaporation, radar lost, overtaken, visibility, Eq. (26)) are those of
 the linear engine, evaluated on the mean ROE of the two bodies (dimensional, metres).
 
-Along the trajectory, the minimum 3-D distance is found from half a revolution after the
+Along the trajectory (R, T, N in curvilinear coordinates, :func:`curvilinear_rtn`, those of
+the linear model), the minimum 3-D distance is found from half a revolution after the
 release (before it the bodies are still leaving each other; at t = 0 they coincide) to E24,
 and the minimum R-N distance (carrier RTN frame) from E2 to E24 (before burn 2 the R-N
 distance returns to about zero one revolution after the release, 2.8 km along-track: that is
@@ -23,7 +24,7 @@ Figure 9's T-N crossing, reported separately). The states are sampled every
 position is interpolated by cubic Hermite polynomials (positions and velocities of both
 nodes) over the two adjacent intervals, evaluated on :data:`REFINE_POINTS` points each and
 refined by a parabola through the three smallest. The interpolation error is below a
-millimetre for relative orbits of kilometres. The nearest T-N crossing (Figure 9) is found the
+centimetre for relative orbits of kilometres. The nearest T-N crossing (Figure 9) is found the
 same way on the trajectory between the release and burn 2.
 """
 
@@ -42,13 +43,13 @@ from .errors import InputError
 from .kepler import keplerian_to_cartesian, cartesian_to_keplerian
 from .mission import Mission, default_mission
 from .montecarlo import (EVENTS, SAMPLE_FIELDS, Model, _chunk_stats, _draws, _executed, simulate)
-from .roe import roe_from_keplerian, rtn_basis
+from .roe import roe_from_keplerian
 from .safety import min_rn_distance
 from .stats import Probability, Summary
 
 __all__ = [
     "FORCES", "NODES_PER_REV", "REFINE_POINTS", "ROE_NAMES", "NonlinearModel", "executed_impulses",
-    "carrier_initial_state", "mean_aroe_m", "trajectory_minima", "nearest_tn_crossing_trajectory",
+    "carrier_initial_state", "mean_aroe_m", "curvilinear_rtn", "trajectory_minima", "nearest_tn_crossing_trajectory",
     "simulate_nonlinear", "run_nonlinear", "NonlinearResult", "event_flags", "check_horizon",
 ]
 
@@ -239,6 +240,45 @@ def _gather(x, k):
     return np.take_along_axis(x, k[None, :, None], axis=2)[..., 0]
 
 
+def _safe_carrier(r_c, v_c, finite):
+    """Carrier states with samples that are not finite replaced by a harmless unit circle
+    state (their results are set to NaN afterwards)."""
+    one_x = np.array([1.0, 0.0, 0.0])[:, None, None]
+    one_y = np.array([0.0, 1.0, 0.0])[:, None, None]
+    ok = finite[None, :, None]
+    return np.where(ok, r_c, one_x), np.where(ok, v_c, one_y)
+
+
+def curvilinear_rtn(r_c, rho, e_n):
+    """Curvilinear RTN coordinates [m] ``(3, ...)`` of the deployed satellite at ``r_c + rho``
+    relative to the carrier at ``r_c`` (ECI ``(3, ...)``), ``e_n`` the carrier's orbit normal:
+    radial = difference of the radii, along-track = carrier radius times the in-plane angle,
+    cross-track = carrier radius times the out-of-plane angle. These are the coordinates of the
+    linear ROE map (SPEC); the rectilinear RTN components differ from them by the curvature,
+    r_T^2 / (2a) in r_R (61 m at 29 km along-track).
+
+    >>> a, th = 6.9e6, 29e3 / 6.9e6    # the same circular orbit, 29 km ahead
+    >>> rc = np.array([a, 0.0, 0.0]); rd = a * np.array([np.cos(th), np.sin(th), 0.0])
+    >>> [round(float(x), 6) for x in curvilinear_rtn(rc, rd - rc, np.array([0.0, 0.0, 1.0]))]
+    [0.0, 29000.0, 0.0]
+    """
+    rd = r_c + rho
+    rc_n = np.sqrt(np.sum(r_c * r_c, axis=0))
+    rd_n = np.sqrt(np.sum(rd * rd, axis=0))
+    e_r = r_c / rc_n
+    e_t = np.cross(e_n, e_r, axis=0)
+    x, y, z = (np.sum(rd * e, axis=0) for e in (e_r, e_t, e_n))
+    return np.stack([rd_n - rc_n, rc_n * np.arctan2(y, x), rc_n * np.arcsin(np.clip(z / rd_n, -1.0, 1.0))])
+
+
+def _interp_nodes(t, lo, s, fields):
+    """Hermite interpolation of ``fields`` [(position (3,N,T), rate (3,N,T)), ...] in the
+    interval starting at node ``lo`` (N,) at fractions ``s`` (M,): a list of (3, N, M)."""
+    h = (t[lo + 1] - t[lo])[:, None]
+    return [_hermite(_gather(p, lo)[..., None], _gather(m, lo)[..., None], _gather(p, lo + 1)[..., None],
+                     _gather(m, lo + 1)[..., None], h, s) for p, m in fields]
+
+
 def _refined(t, k, fields, metric):
     """Minimum of ``metric`` near node k (per sample) by Hermite interpolation over the two
     adjacent intervals: ``fields`` is a list of (position (3,N,T), rate (3,N,T)) pairs that
@@ -249,10 +289,7 @@ def _refined(t, k, fields, metric):
     for lo in (k - 1, k):
         ok = (lo >= 0) & (lo + 1 < n_t)
         lo = np.clip(lo, 0, n_t - 2)
-        h = (t[lo + 1] - t[lo])[:, None]
-        pts = [_hermite(_gather(p, lo)[..., None], _gather(m, lo)[..., None], _gather(p, lo + 1)[..., None],
-                        _gather(m, lo + 1)[..., None], h, s) for p, m in fields]
-        d2 = metric(*pts)
+        d2 = metric(*_interp_nodes(t, lo, s, fields))
         j = np.clip(np.argmin(d2, axis=1), 1, REFINE_POINTS - 2)
         y0, y1, y2 = (np.take_along_axis(d2, (j + o)[:, None], axis=1)[:, 0] for o in (-1, 0, 1))
         curv = y0 - 2.0 * y1 + y2
@@ -262,19 +299,23 @@ def _refined(t, k, fields, metric):
     return np.sqrt(np.maximum(best, 0.0))
 
 
-def _safe_carrier(r_c, v_c, finite):
-    """Carrier states with samples that are not finite replaced by a harmless unit circle
-    state (their results are set to NaN afterwards)."""
-    one_x = np.array([1.0, 0.0, 0.0])[:, None, None]
-    one_y = np.array([0.0, 1.0, 0.0])[:, None, None]
-    ok = finite[None, :, None]
-    return np.where(ok, r_c, one_x), np.where(ok, v_c, one_y)
+def _unit_normal(r, v):
+    h = np.cross(r, v, axis=0)
+    return h / np.sqrt(np.sum(h * h, axis=0))
+
+
+def _rn_squared(rho, r_car, normal):
+    """Squared curvilinear R-N distance [m^2] (normal renormalised after interpolation)."""
+    e_n = normal / np.sqrt(np.sum(normal * normal, axis=0))
+    c = curvilinear_rtn(r_car, rho, e_n)
+    return c[0] ** 2 + c[2] ** 2
 
 
 def trajectory_minima(t_s, r_c, v_c, r_d, v_d, t_from_s, t_to_s):
-    """True minimum 3-D distance and minimum R-N distance [m], each ``(N,)``, between the
-    bodies for ``t_from_s <= t <= t_to_s`` from states ``(3, N, T)`` at nodes ``t_s`` (T,)
-    (method in the module docstring). NaN where a sample's states are not finite.
+    """True minimum 3-D distance and minimum R-N distance (curvilinear, as
+    :func:`curvilinear_rtn`) [m], each ``(N,)``, between the bodies for
+    ``t_from_s <= t <= t_to_s`` from states ``(3, N, T)`` at nodes ``t_s`` (T,) (method in the
+    module docstring). NaN where a sample's states are not finite.
 
     >>> t = np.linspace(0.0, 100.0, 11)
     >>> rc = np.zeros((3, 1, 11)); vc = np.zeros((3, 1, 11))     # straight lines, 5 m apart at t = 42 s
@@ -287,63 +328,52 @@ def trajectory_minima(t_s, r_c, v_c, r_d, v_d, t_from_s, t_to_s):
     t = np.asarray(t_s, dtype=float)
     rho, rho_dot = r_d - r_c, v_d - v_c
     win = (t >= t_from_s) & (t <= t_to_s)
-    finite = np.all(np.isfinite(rho) & np.isfinite(rho_dot), axis=(0, 2))
+    finite = np.all(np.isfinite(rho) & np.isfinite(rho_dot) & np.isfinite(r_c) & np.isfinite(v_c), axis=(0, 2))
     rho_s = np.where(finite[None, :, None], rho, 0.0)
     rdot_s = np.where(finite[None, :, None], rho_dot, 0.0)
     rc, vc = _safe_carrier(r_c, v_c, finite)
-    e_r, _, e_n = rtn_basis(rc, vc)
     d2 = np.where(win, np.sum(rho_s * rho_s, axis=0), np.inf)
-    k3 = np.argmin(d2, axis=1)
-    d3 = _refined(t, k3, [(rho_s, rdot_s)], lambda p: np.sum(p * p, axis=0))
-    rn2 = np.where(win, np.sum(rho_s * e_r, axis=0) ** 2 + np.sum(rho_s * e_n, axis=0) ** 2, np.inf)
-    kr = np.argmin(rn2, axis=1)
-
-    def rn_metric(p, rcar, hvec):
-        er = rcar / np.sqrt(np.sum(rcar * rcar, axis=0))
-        en = hvec / np.sqrt(np.sum(hvec * hvec, axis=0))
-        return np.sum(p * er, axis=0) ** 2 + np.sum(p * en, axis=0) ** 2
-
-    # The carrier's position by Hermite too; its orbit normal varies slowly: interpolated
-    # (cubically, with zero rate: between nodes it moves by microradians) and renormalised.
-    zero = np.zeros_like(e_n)
-    drn = _refined(t, kr, [(rho_s, rdot_s), (rc, vc), (e_n, zero)], rn_metric)
+    d3 = _refined(t, np.argmin(d2, axis=1), [(rho_s, rdot_s)], lambda p: np.sum(p * p, axis=0))
+    e_n = _unit_normal(rc, vc)
+    rn2 = np.where(win, _rn_squared(rho_s, rc, e_n), np.inf)
+    # The orbit normal moves by microradians between nodes: interpolated with zero rate and
+    # renormalised; positions by Hermite.
+    drn = _refined(t, np.argmin(rn2, axis=1), [(rho_s, rdot_s), (rc, vc), (e_n, np.zeros_like(e_n))],
+                   _rn_squared)
     nan = ~finite
     return np.where(nan, np.nan, d3), np.where(nan, np.nan, drn)
 
 
 def nearest_tn_crossing_trajectory(t_s, r_c, v_c, r_d, v_d, t_from_s, t_to_s):
-    """Along-track distance |r_T| [m] ``(N,)`` at the crossing of the T-N plane (r_R = 0, carrier
-    RTN frame) nearest in the T-N plane for ``t_from_s < t <= t_to_s`` (Figure 9), and a
-    status ``(N,)`` (:data:`safesep.status.NO_CROSSING` where r_R keeps its sign). Each
-    crossing is located by Hermite interpolation within its interval (``REFINE_POINTS``
-    points, then linearly between the two around the sign change)."""
+    """Along-track distance |r_T| [m] ``(N,)`` at the crossing of the T-N plane (r_R = 0, the
+    curvilinear coordinates of :func:`curvilinear_rtn`) nearest in the T-N plane for
+    ``t_from_s < t <= t_to_s`` (Figure 9), and a status ``(N,)``
+    (:data:`safesep.status.NO_CROSSING` where r_R keeps its sign). Each crossing is located by
+    Hermite interpolation within its interval (``REFINE_POINTS`` points, then linearly between
+    the two around the sign change)."""
     t = np.asarray(t_s, dtype=float)
     rho, rho_dot = r_d - r_c, v_d - v_c
-    finite = np.all(np.isfinite(rho) & np.isfinite(rho_dot), axis=(0, 2))
-    sel = (t > t_from_s) & (t <= t_to_s)
-    idx = np.flatnonzero(sel)
+    finite = np.all(np.isfinite(rho) & np.isfinite(rho_dot) & np.isfinite(r_c) & np.isfinite(v_c), axis=(0, 2))
+    rho = np.where(finite[None, :, None], rho, 0.0)
+    rho_dot = np.where(finite[None, :, None], rho_dot, 0.0)
     r_c, v_c = _safe_carrier(r_c, v_c, finite)
-    e_r, e_t, e_n = rtn_basis(r_c, v_c)
-    rr = np.sum(np.where(finite[None, :, None], rho, 0.0) * e_r, axis=0)
+    e_n = _unit_normal(r_c, v_c)
+    rr = curvilinear_rtn(r_c, rho, e_n)[0]
+    idx = np.flatnonzero((t > t_from_s) & (t <= t_to_s))
     n_s = rho.shape[1]
     best_d = np.full(n_s, np.inf)
     best = np.full(n_s, np.nan)
     s = np.linspace(0.0, 1.0, REFINE_POINTS)
+    zero = np.zeros_like(e_n)
     for a, b in zip(idx[:-1], idx[1:]):
         change = finite & (np.sign(rr[:, a]) != np.sign(rr[:, b])) & (rr[:, a] != 0.0)
         if not np.any(change):
             continue
         cols = np.flatnonzero(change)
-        h = t[b] - t[a]
-        herm = lambda x, m: _hermite(x[:, cols, a, None], m[:, cols, a, None], x[:, cols, b, None],  # noqa: E731
-                                     m[:, cols, b, None], h, s)
-        p = herm(rho, rho_dot)
-        rcar = herm(r_c, v_c)
-        en = e_n[:, cols, a, None] + (e_n[:, cols, b, None] - e_n[:, cols, a, None]) * s
-        er = rcar / np.sqrt(np.sum(rcar * rcar, axis=0))
-        en = en / np.sqrt(np.sum(en * en, axis=0))
-        et = np.cross(en, er, axis=0)
-        pr, pt, pn = (np.sum(p * e, axis=0) for e in (er, et, en))
+        sub = lambda x: x[:, cols]  # noqa: E731
+        lo = np.full(cols.size, a)
+        p, rcar, nrm = _interp_nodes(t, lo, s, [(sub(rho), sub(rho_dot)), (sub(r_c), sub(v_c)), (sub(e_n), sub(zero))])
+        pr, pt, pn = curvilinear_rtn(rcar, p, nrm / np.sqrt(np.sum(nrm * nrm, axis=0)))
         j = np.argmax(np.sign(pr[:, 1:]) != np.sign(pr[:, :1]), axis=1)
         take = lambda x, o: np.take_along_axis(x, (j + o)[:, None], axis=1)[:, 0]  # noqa: E731
         r0_, r1_ = take(pr, 0), take(pr, 1)
