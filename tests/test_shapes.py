@@ -82,6 +82,8 @@ NOT_ARRAY_FUNCTIONS = {
     # Numerical propagation: single, 1-D and 2-D batches are tested in test_propagation.py
     # (a million 33 h releases would take minutes).
     "ForceModel", "ReleaseStates", "propagate_release",
+    # Monte Carlo runners (per-sample shapes are tested in test_nonlinear.py).
+    "NonlinearModel", "NonlinearResult", "run_nonlinear", "Validation", "run_validation", "fidelity_summary",
 }
 
 

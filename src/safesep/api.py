@@ -18,6 +18,8 @@ from .mission import Mission, default_mission, load_mission, mission_from_dict
 from .design import Design, Check, design_separation, carrier_orbit, delta_b_m2_kg
 from .safety import min_rn_distance, nearest_tn_crossing, within_camera_fov, radar_separable
 from .propagation import ForceModel, ReleaseStates, propagate_release
+from .nonlinear import NonlinearModel, NonlinearResult, run_nonlinear
+from .validate import Validation, run_validation, fidelity_summary
 from . import status
 
 __all__ = [
@@ -34,5 +36,6 @@ __all__ = [
     "Design", "Check", "design_separation", "carrier_orbit", "delta_b_m2_kg",
     "min_rn_distance", "nearest_tn_crossing", "within_camera_fov", "radar_separable",
     "ForceModel", "ReleaseStates", "propagate_release",
+    "NonlinearModel", "NonlinearResult", "run_nonlinear", "Validation", "run_validation", "fidelity_summary",
     "status",
 ]
