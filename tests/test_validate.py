@@ -133,3 +133,20 @@ def test_cli_json_j2(capsys):
     check_contract(d, 4)
     lin, non = np.array(d["nominal"]["e2"]["linear_m"]), np.array(d["nominal"]["e2"]["nonlinear_m"])
     assert np.all(np.abs(non - lin)[[0, 2, 3, 4, 5]] < 50.0)
+
+
+def test_exponential_atmosphere_too_low_for_the_horizon(capsys, tmp_path):
+    """The mission's exponential atmosphere (Vallado's 150 km values): the orbit decays in hours."""
+    f = tmp_path / "low.toml"
+    f.write_text("[carrier]\naltitude_m = 150000.0\n[dynamics]\ndensity_model = \"exponential\"\n"
+                 "rho_ref_kg_m3 = 2.07e-9\nh_ref_m = 150000.0\nscale_height_m = 22523.0\n")
+    code, out, err = run_cli(capsys, "validate", str(f), "--samples", "2", "--json")
+    assert code == 2 and out == "" and len(err.strip().splitlines()) == 1
+    assert err.startswith("safesep: error: carrier.altitude_m = 150000 m: must be high enough to stay in orbit")
+
+
+def test_paper_atmosphere_by_default(mission):
+    """Without an exponential model the nonlinear run uses the paper's constant density, at rest."""
+    from safesep.nonlinear import NonlinearModel
+    nm = NonlinearModel.from_mission(mission, "point-mass")
+    assert (nm.rho_ref_kg_m3, nm.scale_height_m, nm.rotating_atmosphere) == (1e-12, float("inf"), False)

@@ -99,15 +99,18 @@ class NonlinearModel:
         if forces not in FORCES:
             raise InputError("--forces", forces, "-", f"one of {', '.join(FORCES)}")
         zonal, drag = FORCES[forces]
-        drag = drag and mission.drag.enabled and mission.drag.density_kg_m3 > 0.0
+        atm = _atmosphere(mission)
+        drag = drag and mission.drag.enabled and atm["rho_ref_kg_m3"] > 0.0
         if not drag:  # the linear model without drag too: the budget compares like with like
             mission = mission.replace(drag={"enabled": False})
+        elif math.isfinite(atm["scale_height_m"]):  # the linear model's constant density: the carrier's
+            rho_c = atm["rho_ref_kg_m3"] * math.exp(-(mission.carrier.altitude_m - atm["h_ref_m"]) / atm["scale_height_m"])
+            mission = mission.replace(drag={"density_kg_m3": min(rho_c, 1e-6)})
         d = design_separation(mission) if design is None else design
         lin = Model.from_mission(mission, d)
         p = mission.montecarlo.p_m_s if p_m_s is None else float(p_m_s)
         if not (math.isfinite(p) and 0.0 <= p <= 10.0):
             raise InputError("--p", p, "m/s", "in [0, 10]")
-        atm = _atmosphere(mission)
         c = mission.carrier
         b_c = ballistic_drag_coefficient(c.drag_coefficient, c.area_m2, c.mass_kg)
         period = 2.0 * math.pi / d.n_rad_s
@@ -161,16 +164,16 @@ class NonlinearModel:
 
 
 def _atmosphere(mission):
-    """Density model of the mission: the nonlinear branch's mission section when present,
-    else the paper's constant density, not rotating."""
-    dyn = getattr(mission, "atmosphere", None) or getattr(mission, "dynamics", None)
+    """Density model of the mission's [dynamics] section: the paper's constant density of
+    [drag] (default) or the exponential model; atmosphere at rest or co-rotating."""
+    dyn = getattr(mission, "dynamics", None)
     out = {"rho_ref_kg_m3": float(mission.drag.density_kg_m3), "h_ref_m": float(mission.carrier.altitude_m),
            "scale_height_m": math.inf, "rotating_atmosphere": False}
     if dyn is not None:
-        for key in ("rho_ref_kg_m3", "h_ref_m", "scale_height_m", "rotating_atmosphere"):
-            val = getattr(dyn, key, None)
-            if val is not None:
-                out[key] = val
+        out["rotating_atmosphere"] = bool(dyn.rotating_atmosphere)
+        if dyn.density_model == "exponential":
+            out.update(rho_ref_kg_m3=float(dyn.rho_ref_kg_m3), h_ref_m=float(dyn.h_ref_m),
+                       scale_height_m=float(dyn.scale_height_m))
     return out
 
 
