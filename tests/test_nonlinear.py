@@ -75,7 +75,7 @@ def test_point_mass_agrees_with_the_linear_model_to_second_order(point_mass):
 
 def test_bit_identical_across_workers(mission):
     """Same numbers with 1 and 2 local worker processes (fixed chunking)."""
-    kw = dict(samples=6, seed=SEED, forces="point-mass", chunk_size=3)
+    kw = dict(samples=6, seed=SEED, forces="j2+drag", chunk_size=3)
     one = run_nonlinear(mission, workers=1, **kw)
     two = run_nonlinear(mission, workers=2, **kw)
     assert set(one.per_sample) == set(two.per_sample)
@@ -86,10 +86,11 @@ def test_bit_identical_across_workers(mission):
 
 def test_same_result_whatever_the_chunk_size(mission):
     """Each sample is propagated on its own numbers: chunking does not change any of them."""
-    a = run_nonlinear(mission, samples=5, seed=SEED, forces="point-mass", chunk_size=5)
-    b = run_nonlinear(mission, samples=5, seed=SEED, forces="point-mass", chunk_size=2)
-    for k in a.per_sample:
-        assert np.array_equal(a.per_sample[k], b.per_sample[k], equal_nan=True), k
+    a = run_nonlinear(mission, samples=7, seed=SEED, forces="j2+drag", chunk_size=7)
+    for chunk in (2, 3):
+        b = run_nonlinear(mission, samples=7, seed=SEED, forces="j2+drag", chunk_size=chunk)
+        for k in a.per_sample:
+            assert np.array_equal(a.per_sample[k], b.per_sample[k], equal_nan=True), (chunk, k)
 
 
 def test_outputs_shapes_and_counts(mission, point_mass):
@@ -188,7 +189,7 @@ def test_non_finite_states_give_nan_not_an_exception():
 
 def test_bit_identical_on_a_dask_local_cluster(mission):
     distributed = pytest.importorskip("distributed")
-    kw = dict(samples=4, seed=SEED, forces="point-mass", chunk_size=2)
+    kw = dict(samples=4, seed=SEED, forces="j2+drag", chunk_size=2)
     local = run_nonlinear(mission, **kw)
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   dashboard_address=None) as cluster:

@@ -445,29 +445,24 @@ def simulate_nonlinear(nm: NonlinearModel, seed, start, stop, nominal=False, kee
     return out
 
 
-def _propagate(nm: NonlinearModel, dv1, dv2_carrier, b_deployed, t):
-    """Both bodies of each sample at times ``t``: states ``(3, N, T)`` and a status ``(N,)``.
+#: Lanes per Taylor-integrator batch in :func:`_propagate` (each lane steps on its own: a
+#: sample's numbers do not depend on the samples beside it, whatever the chunking; a test
+#: checks it bit for bit).
+LANES = 4
 
-    Samples are propagated one by one (a batch of one lane): each has its own deployed B and
-    the propagator's ForceModel takes one B per call, and a sample's numbers must not depend
-    on the samples beside it in a batch (same numbers whatever the chunking)."""
+
+def _propagate(nm: NonlinearModel, dv1, dv2_carrier, b_deployed, t, lanes=None):
+    """Both bodies of each sample at times ``t``: states ``(3, N, T)`` and a status ``(N,)``;
+    each sample with its own deployed B [m^2/kg] (``(N,)``)."""
     from .propagation import propagate_release
     size = dv1.shape[1]
     r0 = np.broadcast_to(np.asarray(nm.r0_m)[:, None], (3, size))
     v0 = np.broadcast_to(np.asarray(nm.v0_m_s)[:, None], (3, size))
-    t2 = np.full(size, nm.t2_s)
     b = np.asarray(b_deployed, dtype=float) if nm.drag else np.full(size, nm.b_carrier_m2_kg)
-    groups = [np.array([i]) for i in range(size)]
-    states = [np.full((3, size, t.size), np.nan) for _ in range(4)]
-    st = np.zeros(size, dtype=np.uint8)
-    for g in groups:
-        forces = nm.force_model(float(b[g[0]]))
-        res = propagate_release(r0[:, g], v0[:, g], dv1[:, g], t2[g], dv2_carrier[:, g], t, forces,
-                                batch_size=1, threads=1)
-        for k in range(4):
-            states[k][:, g] = np.asarray(res[k], dtype=float)
-        st[g] = np.asarray(getattr(res, "status", np.zeros(g.size, dtype=np.uint8)), dtype=np.uint8)
-    return (*states, st)
+    res = propagate_release(r0, v0, dv1, np.full(size, nm.t2_s), dv2_carrier, t, nm.force_model(nm.b_carrier_m2_kg),
+                            b_deployed_m2_kg=b, batch_size=LANES if lanes is None else lanes)
+    st = np.asarray(getattr(res, "status", np.zeros(size, dtype=np.uint8)), dtype=np.uint8)
+    return (*(np.asarray(x, dtype=float) for x in res), st)
 
 
 def event_flags(out, model: Model):
