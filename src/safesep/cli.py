@@ -245,6 +245,9 @@ def _add_validate_parser(sub, runner_options):
                               "  safesep validate --forces j2 --samples 1000 --workers 2 --json",
                        formatter_class=argparse.RawDescriptionHelpFormatter)
     runner_options(v, "100")
+    for action in v._actions:
+        if action.dest == "workers":
+            action.help = "local worker processes (default: 1)"
     v.add_argument("--forces", default="j2+drag", metavar="MODEL",
                    help="forces of the nonlinear run: j2 or j2+drag (default)")
     v.set_defaults(func=cmd_validate, samples=100)

@@ -541,11 +541,12 @@ class NonlinearResult:
 
 
 def run_nonlinear(mission: Mission | None = None, *, samples=None, seed=None, forces="j2+drag", p_m_s=None,
-                  chunk_size=DEFAULT_CHUNK, workers=1, scheduler=None, model: NonlinearModel | None = None):
+                  chunk_size=None, workers=1, scheduler=None, model: NonlinearModel | None = None):
     """Nonlinear Monte Carlo of ``samples`` releases (the linear engine's, same seed).
 
     ``workers`` local processes or a Dask ``scheduler`` (address or Client); results are
-    bit-identical whatever they are, for a given ``chunk_size``.
+    bit-identical whatever they and ``chunk_size`` (default: at most :data:`DEFAULT_CHUNK`,
+    at least two chunks per worker) are.
     """
     mission = default_mission() if mission is None else mission
     samples = mission.montecarlo.samples if samples is None else int(samples)
@@ -554,6 +555,8 @@ def run_nonlinear(mission: Mission | None = None, *, samples=None, seed=None, fo
         raise InputError("--samples", samples, "-", "in [1, 10000000]")
     if not 0 <= seed < 2 ** 63:
         raise InputError("--seed", seed, "-", "in [0, 2**63)")
+    if chunk_size is None:
+        chunk_size = max(1, min(DEFAULT_CHUNK, -(-samples // (2 * int(workers)))))
     if not 1 <= int(chunk_size) <= 65536:
         raise InputError("--chunk-size", chunk_size, "-", "in [1, 65536]")
     if not 1 <= int(workers) <= 256:

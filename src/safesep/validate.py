@@ -22,7 +22,7 @@ from .impulses import impulse_roe_change
 from .drag import drag_roe_m
 from .mission import Mission, default_mission
 from .montecarlo import EVENTS
-from .nonlinear import (DEFAULT_CHUNK, ROE_NAMES, NonlinearModel, event_flags, run_nonlinear,
+from .nonlinear import (ROE_NAMES, NonlinearModel, event_flags, run_nonlinear,
                         simulate_nonlinear)
 from .roe import propagate_keplerian
 from .stats import Probability
@@ -132,7 +132,7 @@ def _checked(mission, samples, forces, allowed):
 
 
 def run_validation(mission: Mission | None = None, *, samples=100, seed=None, forces="j2+drag", p_m_s=None,
-                   workers=1, scheduler=None, chunk_size=DEFAULT_CHUNK, allowed_forces=VALIDATE_FORCES):
+                   workers=1, scheduler=None, chunk_size=None, allowed_forces=VALIDATE_FORCES):
     """Both models on the nominal release and ``samples`` dispersed releases of ``seed``.
 
     >>> run_validation(samples=0)
