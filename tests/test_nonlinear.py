@@ -197,3 +197,12 @@ def test_bit_identical_on_a_dask_local_cluster(mission):
     assert dumps(local.to_dict()) == dumps(on_dask.to_dict())
     for k in local.per_sample:
         assert np.array_equal(local.per_sample[k], on_dask.per_sample[k], equal_nan=True), k
+
+
+def test_nominal_tn_crossing_is_figure_9s(point_mass, design):
+    """Point mass: the nominal release returns to the T-N plane one revolution later at the
+    design's 2780.3 m (Figure 9), within the model's second-order terms."""
+    out = simulate_nonlinear(point_mass, SEED, 0, 1, nominal=True)
+    assert out["status"][0] == status.OK
+    assert abs(out["tn_crossing"][0] - design.nearest_tn_crossing_m) < 5.0
+    assert abs(out["tn_crossing"][0] - out["linear_tn_crossing"][0]) < 5.0
