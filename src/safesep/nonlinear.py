@@ -17,7 +17,7 @@ the linear engine, evaluated on the mean ROE of the two bodies (dimensional, met
 Along the trajectory (R, T, N in curvilinear coordinates, :func:`curvilinear_rtn`, those of
 the linear model), the minimum 3-D distance is found from half a revolution after the
 release (before it the bodies are still leaving each other; at t = 0 they coincide) to E24,
-and the minimum R-N distance (carrier RTN frame) from E2 to E24 (before burn 2 the R-N
+and the minimum R-N distance from E2 to E24 (before burn 2 the R-N
 distance returns to about zero one revolution after the release, 2.8 km along-track: that is
 Figure 9's T-N crossing, reported separately). The states are sampled every
 1/:data:`NODES_PER_REV` of a revolution, and around the smallest sampled value the relative
@@ -53,8 +53,9 @@ __all__ = [
     "simulate_nonlinear", "run_nonlinear", "NonlinearResult", "event_flags", "check_horizon",
 ]
 
-#: ``--forces`` choices: name -> (zonal degree, drag). "point-mass" serves the tests of the
-#: linear limit.
+#: ``--forces`` choices: name -> (zonal degree, drag). "j2" is J2 alone whatever the mission's
+#: [dynamics] zonal_degree; "point-mass" serves the tests of the linear limit. The density
+#: model and the rotation of the atmosphere are the mission's ([dynamics], [drag]).
 FORCES = {"point-mass": (0, False), "j2": (2, False), "j2+drag": (2, True)}
 
 #: Output nodes per carrier revolution along the trajectory (for the minima).
@@ -130,7 +131,7 @@ class NonlinearModel:
     def burn2_time_s(self):
         """Time [s] from the release when the carrier's mean u has advanced by k pi (SPEC: burn 2
         at u2). The carrier flies alone until then: the same time for every sample. Point
-        mass: k pi / n exactly (mean and osculating elements coincide, e = 0)."""
+        mass: k pi / n exactly (u = argp + M advances at n)."""
         du = self.linear.u2 - self.linear.u1
         if self.zonal_degree == 0:
             return du / self.linear.n
