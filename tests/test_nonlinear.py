@@ -9,7 +9,7 @@ import pytest
 from safesep import status
 from safesep.impulses import impulse_roe_change
 from safesep.jsonout import dumps
-from safesep.montecarlo import EVENTS, Model, _chunk_stats, run_chunk, simulate
+from safesep.montecarlo import EVENTS, Model, run_chunk, simulate
 from safesep.nonlinear import (ROE_NAMES, NonlinearModel, event_flags, executed_impulses,
                                nearest_tn_crossing_trajectory, run_nonlinear, curvilinear_rtn, simulate_nonlinear,
                                trajectory_minima)
@@ -41,11 +41,11 @@ def test_same_draws_and_impulses_as_the_linear_engine(mission, design):
     for name, mine in (("f1", f1), ("f2", f2), ("delta_b", db)):
         assert np.array_equal(mine, lin[name])
         assert np.array_equal(mine, compiled[name])
-    aroe = propagate_keplerian(impulse_roe_change(dv1, model.u1, model.n), model.u1, model.u2)
-    aroe = aroe + impulse_roe_change(dv2, model.u2, model.n)
+    u1, u2, n = model.u1_rad, model.u2_rad, model.n_rad_s
+    aroe = propagate_keplerian(impulse_roe_change(dv1, u1, n), u1, u2) + impulse_roe_change(dv2, u2, n)
     for j, name in enumerate(("adex", "adey", "adix", "adiy")):
         assert np.max(np.abs(aroe[2 + j] - compiled[f"{name}_e2"])) < one_micrometre
-    assert np.max(np.abs(aroe[0] - lin["ada_e2"] - model.drag_per_db * db * (model.u2 - model.u1))) < one_micrometre
+    assert np.max(np.abs(aroe[0] - lin["ada_e2"] - model.drag_m_per_delta_b * db * (u2 - u1))) < one_micrometre
     # The f1 = 1 deployer impulse with no attitude error is the design's dv1 (SPEC numbers).
     nominal = replace(model, sigma_f1=0.0, sigma_f2=0.0, sigma_att_rad=0.0, delta_b_sigma=0.0)
     d1, d2, *_ = executed_impulses(nominal, SEED, 0, 1, 0.0)
@@ -58,12 +58,11 @@ def test_point_mass_agrees_with_the_linear_model_to_second_order(point_mass):
     impulses (the linear model is exact to first order in the separation)."""
     errors = []
     for scale in (1.0, 0.5, 0.25):
-        lin = replace(point_mass.linear, dv1=tuple(scale * x for x in point_mass.linear.dv1),
-                      dv2=tuple(scale * x for x in point_mass.linear.dv2))
+        lin = replace(point_mass.linear, dv1_rtn_m_s=tuple(scale * x for x in point_mass.linear.dv1_rtn_m_s),
+                      dv2_rtn_m_s=tuple(scale * x for x in point_mass.linear.dv2_rtn_m_s))
         nm = replace(point_mass, linear=lin, p_m_s=scale * point_mass.p_m_s)
         out = simulate_nonlinear(nm, SEED, 0, 1, nominal=True)
-        # The linear model's e vector does not change after E2.
-        err = [abs(out[f"{k}_{ep}"][0] - out[f"linear_{k}_{ep if k != 'adey' else 'e2'}"][0])
+        err = [abs(out[f"{k}_{ep}"][0] - out[f"linear_{k}_{ep}"][0])
                for ep in ("e2", "e24") for k in ("ada", "adlambda", "adey")]
         errors.append(np.array(err))
     # At the paper's impulses the linear model is already good to a few metres (a dlambda at E24).
@@ -108,17 +107,6 @@ def test_outputs_shapes_and_counts(mission, point_mass):
     # (Figure 9, nominal 2780.3 m); dispersed releases stay above the paper's 1600 m.
     assert np.all(per["tn_crossing"] > 1600.0)
     assert np.all(per["min_distance_3d"] <= per["tn_crossing"] + one_centimetre)
-
-
-def test_event_flags_match_the_linear_engine_counts(mission, design):
-    """The per-sample events give the linear engine's own counts on its own outputs."""
-    model = Model.from_mission(mission.replace(montecarlo={"p_m_s": 0.0}), design)
-    out, _ = simulate(model, SEED, 0, 5000, 0.0)
-    st = _chunk_stats(out, None, model, 0, 1)
-    flags = event_flags(out, model)
-    assert st.counts["approach_e2"] > 0  # the check is not vacuous
-    for e in EVENTS:
-        assert st.counts[e] == int(np.count_nonzero(flags[e])), e
 
 
 def _circle(t, n, rad_m, offset_m):

@@ -84,6 +84,10 @@ NOT_ARRAY_FUNCTIONS = {
     "ForceModel", "ReleaseStates", "propagate_release",
     # Monte Carlo runners (per-sample shapes are tested in test_nonlinear.py).
     "NonlinearModel", "NonlinearResult", "run_nonlinear", "Validation", "run_validation", "fidelity_summary",
+    # The engine's hooks (exported by the engine branch; classified here so that the merged
+    # suite runs: their batch behaviour is tested in test_engine.py).
+    "reduced_tangential_m_s", "executed_impulse", "Propagation", "keplerian_propagation", "draw_dispersions",
+    "Model",
 }
 
 

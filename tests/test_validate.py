@@ -80,7 +80,7 @@ def test_nominal_series_matches_the_epochs(point_mass_validation):
     engine's nominal ROE there; the nonlinear series at its last node is its E24 value."""
     v = point_mass_validation
     m = v.model.linear
-    t_lin = np.array([(m.u2 - m.u1) / m.n, (m.ue - m.u1) / m.n])
+    t_lin = np.array([(m.u2_rad - m.u1_rad) / m.n_rad_s, (m.ue_rad - m.u1_rad) / m.n_rad_s])
     s = linear_nominal_series(v.model, t_lin)
     assert np.allclose(s[:, 0], v.nominal["e2"]["linear_m"], atol=one_millimetre)
     assert np.allclose(s[:, 1], v.nominal["e24"]["linear_m"], atol=one_millimetre)

@@ -20,6 +20,10 @@ from .safety import min_rn_distance, nearest_tn_crossing, within_camera_fov, rad
 from .propagation import ForceModel, ReleaseStates, propagate_release
 from .nonlinear import NonlinearModel, NonlinearResult, run_nonlinear
 from .validate import Validation, run_validation, fidelity_summary
+from .execution import reduced_tangential_m_s, executed_impulse
+from .transitions import Propagation, keplerian_propagation
+from .rng import draw_dispersions
+from .model import Model
 from . import status
 
 __all__ = [
@@ -37,5 +41,7 @@ __all__ = [
     "min_rn_distance", "nearest_tn_crossing", "within_camera_fov", "radar_separable",
     "ForceModel", "ReleaseStates", "propagate_release",
     "NonlinearModel", "NonlinearResult", "run_nonlinear", "Validation", "run_validation", "fidelity_summary",
+    "reduced_tangential_m_s", "executed_impulse", "Propagation", "keplerian_propagation", "draw_dispersions",
+    "Model",
     "status",
 ]

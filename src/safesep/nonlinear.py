@@ -2,17 +2,20 @@
 
 Sample i here is the same physical release as sample i of :func:`safesep.montecarlo.run_montecarlo`
 for the same seed: f1, f2, the attitude errors of both maneuvers and dB come from the same
-per-source Philox streams by sample index (:func:`safesep.montecarlo._draws`), the executed
-impulses from the same Eq. (23) function, the commanded second tangential component is reduced
-by |p| (Eq. 19). The carrier commands the negative of the relative-equivalent second impulse.
+per-source Philox streams by sample index (:func:`safesep.rng.draw_dispersions`), the executed
+impulses from the same Eq. (23) function (:func:`safesep.execution.executed_impulse`), the
+commanded second tangential component is reduced by |p| (Eq. 19,
+:meth:`safesep.model.Model.commanded_dv2_m_s`). The carrier commands the negative of the
+relative-equivalent second impulse.
 
 Both bodies are propagated in the inertial frame by :func:`safesep.propagation.propagate_release`
 from the osculating carrier state whose mean elements are the mission's (carrier altitude,
 inclination, eccentricity, RAAN and u1 are mean elements). Burn 2 is when the carrier's mean
 argument of latitude reaches u2 = u1 + k pi; E2 is just after it and E24 is ``e24_hours`` later
 in time. Each body has its own ballistic coefficient: B_deployed = dB + B_carrier per sample.
-The outcomes (approach, evaporation, radar lost, overtaken, visibility, Eq. (26)) are those of
-the linear engine, evaluated on the mean ROE of the two bodies (dimensional, metres).
+The outcomes (approach, evaporation, radar lost, overtaken, visibility, Eq. (26)) are the
+linear engine's (:func:`safesep.outcomes.event_flags`), evaluated on the mean ROE of the two
+bodies (dimensional, metres).
 
 Along the trajectory (R, T, N in curvilinear coordinates, :func:`curvilinear_rtn`, those of
 the linear model), the minimum 3-D distance is found from half a revolution after the
@@ -42,15 +45,21 @@ from .drag import ballistic_drag_coefficient
 from .errors import InputError
 from .kepler import keplerian_to_cartesian, cartesian_to_keplerian
 from .mission import Mission, default_mission
-from .montecarlo import (EVENTS, SAMPLE_FIELDS, Model, _chunk_stats, _draws, _executed, simulate)
+from .execution import executed_impulse
+from .model import Model
+from .montecarlo import simulate
+from .outcomes import EVENTS, QUANTITIES, event_flags as _event_flags, quantity_values
+from .rng import draw_dispersions
+from .transitions import apply_propagation
 from .roe import roe_from_keplerian
 from .safety import min_rn_distance
+from .executors import run_tasks
 from .stats import Probability, Summary
 
 __all__ = [
     "FORCES", "NODES_PER_REV", "REFINE_POINTS", "ROE_NAMES", "NonlinearModel", "executed_impulses",
     "carrier_initial_state", "mean_aroe_m", "curvilinear_rtn", "trajectory_minima", "nearest_tn_crossing_trajectory",
-    "simulate_nonlinear", "run_nonlinear", "NonlinearResult", "event_flags", "check_horizon",
+    "simulate_nonlinear", "run_nonlinear", "NonlinearResult", "event_flags", "check_horizon", "linear_epochs",
 ]
 
 #: ``--forces`` choices: name -> (zonal degree, drag). "j2" is J2 alone whatever the mission's
@@ -117,7 +126,7 @@ class NonlinearModel:
         period = 2.0 * math.pi / d.n_rad_s
         if drag:  # before any propagation: refuse a carrier that re-enters before E24
             horizon = (d.u2_rad - d.u1_rad) / d.n_rad_s + mission.montecarlo.e24_hours * 3600.0
-            b_max = max(b_c, b_c + lin.delta_b_nom * (1.0 + 3.0 * lin.delta_b_sigma))
+            b_max = max(b_c, b_c + lin.delta_b_nom_m2_kg * (1.0 + 3.0 * lin.delta_b_sigma))
             check_horizon(d.a_m - R_EARTH_M, b_max, horizon, atm)
         r0, v0 = carrier_initial_state(mission, zonal)
         nm = cls(linear=lin, p_m_s=p, forces=forces, zonal_degree=zonal, drag=drag,
@@ -132,9 +141,9 @@ class NonlinearModel:
         """Time [s] from the release when the carrier's mean u has advanced by k pi (SPEC: burn 2
         at u2). The carrier flies alone until then: the same time for every sample. Point
         mass: k pi / n exactly (u = argp + M advances at n)."""
-        du = self.linear.u2 - self.linear.u1
+        du = self.linear.u2_rad - self.linear.u1_rad
         if self.zonal_degree == 0:
-            return du / self.linear.n
+            return du / self.linear.n_rad_s
         from .propagation import find_time_of_argument_of_latitude
         t2, st = find_time_of_argument_of_latitude(np.asarray(self.r0_m), np.asarray(self.v0_m_s), du,
                                                    self.force_model(self.b_carrier_m2_kg), kind="mean")
@@ -212,13 +221,12 @@ def executed_impulses(model: Model, seed, start, stop, p_m_s):
     commanded impulses; the commanded dv_T2 reduced by |p|, Eq. 19), factors ``(N,)`` and dB
     ``(N,)`` [m^2/kg]. The carrier's commanded burn is ``-dv2``.
     """
+    d = draw_dispersions(model, seed, start, stop)
     size = stop - start
-    f1, f2, e1, e2, db = _draws(model, seed, start, stop)
-    cmd2 = (model.dv2[0], model.dv2[1] - model.sign_t2 * abs(float(p_m_s)), model.dv2[2])  # Eq. (19)
-    dv1 = np.stack([np.broadcast_to(x, (size,)) for x in _executed(f1, e1, model.dv1)])
-    dv2 = np.stack([np.broadcast_to(x, (size,)) for x in _executed(f2, e2, cmd2)])
-    b = lambda x: np.array(np.broadcast_to(x, (size,)), dtype=float)  # noqa: E731
-    return dv1, dv2, b(f1), b(f2), b(db)
+    full = lambda x: np.array(np.broadcast_to(x, (size,)), dtype=float)  # noqa: E731
+    dv1 = np.stack([full(x) for x in executed_impulse(d.f1, *d.eps1_rad, *model.dv1_rtn_m_s)])
+    dv2 = np.stack([full(x) for x in executed_impulse(d.f2, *d.eps2_rad, *model.commanded_dv2_m_s(abs(float(p_m_s))))])
+    return dv1, dv2, full(d.f1), full(d.f2), full(d.delta_b_m2_kg)
 
 
 def mean_aroe_m(r_d, v_d, r_c, v_c, zonal_degree=2, mu_m3_s2=MU_EARTH_M3_S2):
@@ -407,7 +415,8 @@ def simulate_nonlinear(nm: NonlinearModel, seed, start, stop, nominal=False, kee
         start, stop = 0, 1
     size = stop - start
     dv1, dv2, f1, f2, db = executed_impulses(lin, seed, start, stop, nm.p_m_s)
-    lin_out, _ = simulate(lin, seed, start, stop, nm.p_m_s)
+    lin_out, _ = simulate(lin, seed, start, stop, nm.p_m_s, engine="compiled")  # the linear engine's rows
+    x2_lin, x24_lin = linear_epochs(lin, dv1, dv2, db)
     t = nm.output_times_s()
     i2 = int(np.flatnonzero(t == nm.t2_s)[0])
     r_c, v_c, r_d, v_d, prop_status = _propagate(nm, dv1, -dv2, db + nm.b_carrier_m2_kg, t)
@@ -426,6 +435,9 @@ def simulate_nonlinear(nm: NonlinearModel, seed, start, stop, nominal=False, kee
     _, drn = trajectory_minima(t, r_c, v_c, r_d, v_d, nm.t2_s, nm.te24_s)
     tn, tn_status = nearest_tn_crossing_trajectory(t, r_c, v_c, r_d, v_d, 0.0, nm.t2_s)
     out = {f"linear_{k}": np.array(np.broadcast_to(v, (size,)), dtype=float) for k, v in lin_out.items()}
+    for j, name in enumerate(ROE_NAMES):
+        out[f"linear_{name}_e2"] = x2_lin[j]
+        out[f"linear_{name}_e24"] = x24_lin[j]
     out.update({"f1": f1, "f2": f2, "delta_b": db})
     for j, name in enumerate(ROE_NAMES):
         out[f"{name}_e2"] = a2[j]
@@ -466,21 +478,36 @@ def _propagate(nm: NonlinearModel, dv1, dv2_carrier, b_deployed, t, lanes=None):
     return (*(np.asarray(x, dtype=float) for x in res), st)
 
 
+def linear_epochs(model: Model, dv1, dv2, delta_b):
+    """The linear model's six dimensional ROE [m] ``(6, N)`` at E2 and at E24 of executed
+    impulses ``(3, N)`` [m/s] and dB ``(N,)``: :func:`safesep.transitions.apply_propagation`'s
+    affine map (the model's propagation, by default Eqs. 2-3 and 24-25) written as element-wise
+    sums, so that a sample's numbers do not depend on how many samples share the call (a
+    matrix product's rounding does).
+
+    >>> m = Model.from_mission()
+    >>> v = np.array([[-1.3], [-0.16], [0.44]])
+    >>> x2, x24 = linear_epochs(m, v, -v, np.array([0.0151]))
+    >>> y2, y24 = apply_propagation(m.transitions(), v, -v, np.array([0.0151]))
+    >>> bool(np.allclose(x2, y2, rtol=0, atol=1e-9) and np.allclose(x24, y24, rtol=0, atol=1e-9))
+    True
+    """
+    prop = model.transitions()
+
+    def affine(mat, vec):
+        return [sum(mat[i, j] * vec[j] for j in range(mat.shape[1])) for i in range(mat.shape[0])]
+
+    x2k = [a + b for a, b in zip(affine(prop.release_to_e2, dv1), affine(prop.impulse_e2, dv2))]
+    db = np.asarray(delta_b, dtype=float)
+    x2 = np.stack([x + prop.drag_e2[i] * db for i, x in enumerate(x2k)])
+    x24 = np.stack([x + prop.drag_e24[i] * db for i, x in enumerate(affine(prop.e2_to_e24, x2k))])
+    return x2, x24
+
+
 def event_flags(out, model: Model):
     """Per-sample events ``{event: bool (N,)}`` of per-sample outputs ``out`` (the linear
-    engine's field names), with the linear engine's thresholds (``model``). Their counts equal
-    those of :func:`safesep.montecarlo._chunk_stats` (a test checks it on both engines)."""
-    w = model.want
-    ada2, sep24 = w * out["ada_e2"], w * out["adlambda_e24"]
-    return {
-        "approach_e2": ada2 > 0.0,
-        "evaporation_e24": sep24 > model.evaporation,
-        "radar_lost_e24": sep24 < model.adlambda_min,
-        "overtaken_e24": sep24 < 0.0,
-        "visibility_e2": (out["ade_e2"] > model.ade_max) | (out["adi_e2"] > model.adi_max),
-        "rn_distance_below_min_e2": out["min_rn_e2"] < model.min_rn,
-        "tn_crossing_below_min": out["tn_crossing"] < model.min_rn,
-    }
+    engine's field names) with ``model``'s thresholds: :func:`safesep.outcomes.event_flags`."""
+    return dict(zip(EVENTS, _event_flags(out, model.thresholds())))
 
 
 def _chunk(args):
@@ -564,35 +591,17 @@ def run_nonlinear(mission: Mission | None = None, *, samples=None, seed=None, fo
         raise InputError("--workers", workers, "-", "in [1, 256]")
     nm = NonlinearModel.from_mission(mission, forces, p_m_s) if model is None else model
     ranges = [(s, min(samples, s + int(chunk_size))) for s in range(0, samples, int(chunk_size))]
-    tasks = [(nm, seed, a, b) for a, b in ranges]
-    parts = _execute(tasks, int(workers), scheduler)
+    tasks = {i: (nm, seed, a, b) for i, (a, b) in enumerate(ranges)}
+    parts = {}
+    run_tasks(_chunk, tasks, parts.__setitem__, workers=int(workers), scheduler=scheduler)
+    parts = [parts[i] for i in range(len(ranges))]
     per = {k: np.concatenate([p[k] for p in parts], axis=-1) for k in parts[0]}
-    st = _chunk_stats({k: per[k] for k in SAMPLE_FIELDS}, None, nm.linear, 0, 1)
-    probs = {e: Probability.from_counts(st.counts[e], samples) for e in EVENTS}
-    summ = {q: st.summaries[q].to_dict() for q in st.summaries}
+    flags = event_flags(per, nm.linear)
+    probs = {e: Probability.from_counts(int(np.count_nonzero(flags[e])), samples) for e in EVENTS}
+    summ = {}
+    for q, (x, inc) in quantity_values(per, nm.linear.ada_band_m).items():
+        x = x if inc is None else x[inc]
+        summ[q] = Summary.of(x).to_dict(x)
     for q in ("min_distance_3d", "min_rn_trajectory"):
         summ[q] = Summary.of(per[q]).to_dict(per[q])
     return NonlinearResult(mission.name, samples, seed, nm.p_m_s, forces, int(chunk_size), nm, per, probs, summ)
-
-
-def _execute(tasks, workers, scheduler):
-    """Results of :func:`_chunk` over ``tasks``, in task order (processes or Dask)."""
-    if scheduler is not None:
-        try:
-            from distributed import Client
-        except ImportError:  # pragma: no cover - depends on the installation
-            raise InputError("--scheduler", scheduler, "-",
-                             "usable only with the 'distributed' extra installed") from None
-        own = isinstance(scheduler, str)
-        client = Client(scheduler) if own else scheduler
-        try:
-            return client.gather(client.map(_chunk, tasks, pure=False))
-        finally:
-            if own:
-                client.close()
-    if workers == 1 or len(tasks) <= 1:
-        return [_chunk(t) for t in tasks]
-    import concurrent.futures as cf
-    import multiprocessing as mp
-    with cf.ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
-        return list(pool.map(_chunk, tasks))

@@ -55,14 +55,10 @@ class Validation:
 
     def aroe_m(self, which, epoch, rows=None):
         """``(6, N)`` dimensional mean ROE [m] of ``which`` ("linear" or "nonlinear") at
-        ``epoch``; the linear model's e and i vectors do not change after E2."""
+        ``epoch``."""
         rows = self.per_sample if rows is None else rows
         pre = "linear_" if which == "linear" else ""
-        out = []
-        for name in ROE_NAMES:
-            ep = epoch if (which != "linear" or epoch == "e2" or name in ("ada", "adlambda")) else "e2"
-            out.append(np.asarray(rows[f"{pre}{name}_{ep}"], dtype=float))
-        return np.stack(out)
+        return np.stack([np.asarray(rows[f"{pre}{name}_{epoch}"], dtype=float) for name in ROE_NAMES])
 
     def difference_m(self):
         """{epoch: {component: {mean, std, max_abs}}} of nonlinear minus linear [m]."""
@@ -159,16 +155,16 @@ def run_validation(mission: Mission | None = None, *, samples=100, seed=None, fo
 
 def linear_nominal_series(nm: NonlinearModel, t_s):
     """The linear model's nominal dimensional ROE [m] ``(6, T)`` at times ``t_s`` from the release
-    (u = u1 + n t): Eq. (3) for both impulses, Eq. (2) between them and Eqs. (24)-(25) from u1."""
+    (u = u1 + n t): Eq. (3) for both impulses (the second reduced by |p|, Eq. 19), Eq. (2)
+    between them and Eqs. (24)-(25) from u1."""
     m = nm.linear
-    u = m.u1 + m.n * np.asarray(t_s, dtype=float)
-    a1 = impulse_roe_change(np.asarray(m.dv1), m.u1, m.n)
-    cmd2 = np.array([m.dv2[0], m.dv2[1] - m.sign_t2 * abs(nm.p_m_s), m.dv2[2]])  # Eq. (19)
-    a2 = impulse_roe_change(cmd2, m.u2, m.n)
-    aroe = propagate_keplerian(a1, m.u1, u)
-    after = u >= m.u2
-    aroe = aroe + np.where(after, propagate_keplerian(a2, m.u2, np.maximum(u, m.u2)), 0.0)
-    drag = drag_roe_m(m.drag_per_db * m.delta_b_nom, u, m.u1)
+    u1, u2, n = m.u1_rad, m.u2_rad, m.n_rad_s
+    u = u1 + n * np.asarray(t_s, dtype=float)
+    a1 = impulse_roe_change(np.asarray(m.dv1_rtn_m_s), u1, n)
+    a2 = impulse_roe_change(np.asarray(m.commanded_dv2_m_s(abs(nm.p_m_s))), u2, n)
+    aroe = propagate_keplerian(a1, u1, u)
+    aroe = aroe + np.where(u >= u2, propagate_keplerian(a2, u2, np.maximum(u, u2)), 0.0)
+    drag = drag_roe_m(m.drag_m_per_delta_b * m.delta_b_nom_m2_kg, u, u1)
     aroe[0] += drag[0]
     aroe[1] += drag[1]
     return aroe
