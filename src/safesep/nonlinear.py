@@ -1,0 +1,607 @@
+"""Nonlinear Monte Carlo: the linear engine's releases, propagated numerically (J2, drag).
+
+Sample i here is the same physical release as sample i of :func:`safesep.montecarlo.run_montecarlo`
+for the same seed: f1, f2, the attitude errors of both maneuvers and dB come from the same
+per-source Philox streams by sample index (:func:`safesep.rng.draw_dispersions`), the executed
+impulses from the same Eq. (23) function (:func:`safesep.execution.executed_impulse`), the
+commanded second tangential component is reduced by |p| (Eq. 19,
+:meth:`safesep.model.Model.commanded_dv2_m_s`). The carrier commands the negative of the
+relative-equivalent second impulse.
+
+Both bodies are propagated in the inertial frame by :func:`safesep.propagation.propagate_release`
+from the osculating carrier state whose mean elements are the mission's (carrier altitude,
+inclination, eccentricity, RAAN and u1 are mean elements). Burn 2 is when the carrier's mean
+argument of latitude reaches u2 = u1 + k pi; E2 is just after it and E24 is ``e24_hours`` later
+in time. Each body has its own ballistic coefficient: B_deployed = dB + B_carrier per sample.
+The outcomes (approach, evaporation, radar lost, overtaken, visibility, Eq. (26)) are the
+linear engine's (:func:`safesep.outcomes.event_flags`), evaluated on the mean ROE of the two
+bodies (dimensional, metres).
+
+Along the trajectory (R, T, N in curvilinear coordinates, :func:`curvilinear_rtn`, those of
+the linear model), the minimum 3-D distance is found from half a revolution after the
+release (before it the bodies are still leaving each other; at t = 0 they coincide) to E24,
+and the minimum R-N distance from E2 to E24 (before burn 2 the R-N
+distance returns to about zero one revolution after the release, 2.8 km along-track: that is
+Figure 9's T-N crossing, reported separately). The states are sampled every
+1/:data:`NODES_PER_REV` of a revolution, and around the smallest sampled value the relative
+position is interpolated by cubic Hermite polynomials (positions and velocities of both
+nodes) over the two adjacent intervals, evaluated on :data:`REFINE_POINTS` points each and
+refined by a parabola through the three smallest. The interpolation error is below a
+centimetre for relative orbits of kilometres. The nearest T-N crossing (Figure 9) is found the
+same way on the trajectory between the release and burn 2.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+import math
+
+import numpy as np
+
+from . import status
+from .constants import MU_EARTH_M3_S2, R_EARTH_M
+from .design import Design, design_separation, carrier_orbit
+from .drag import ballistic_drag_coefficient
+from .errors import InputError
+from .kepler import keplerian_to_cartesian, cartesian_to_keplerian
+from .mission import Mission, default_mission
+from .execution import executed_impulse
+from .model import Model
+from .montecarlo import simulate
+from .outcomes import EVENTS, QUANTITIES, event_flags as _event_flags, quantity_values
+from .rng import draw_dispersions
+from .transitions import apply_propagation
+from .roe import roe_from_keplerian
+from .safety import min_rn_distance
+from .executors import run_tasks
+from .stats import Probability, Summary
+
+__all__ = [
+    "FORCES", "NODES_PER_REV", "REFINE_POINTS", "ROE_NAMES", "NonlinearModel", "executed_impulses",
+    "carrier_initial_state", "mean_aroe_m", "curvilinear_rtn", "trajectory_minima", "nearest_tn_crossing_trajectory",
+    "simulate_nonlinear", "run_nonlinear", "NonlinearResult", "event_flags", "check_horizon", "linear_epochs",
+]
+
+#: ``--forces`` choices: name -> (zonal degree, drag). "j2" is J2 alone whatever the mission's
+#: [dynamics] zonal_degree; "point-mass" serves the tests of the linear limit. The density
+#: model and the rotation of the atmosphere are the mission's ([dynamics], [drag]).
+FORCES = {"point-mass": (0, False), "j2": (2, False), "j2+drag": (2, True)}
+
+#: Output nodes per carrier revolution along the trajectory (for the minima).
+NODES_PER_REV = 64
+
+#: Points of the Hermite refinement in each of the two intervals around a minimum.
+REFINE_POINTS = 33
+
+#: Names of the ROE components, SPEC order (dimensional, metres).
+ROE_NAMES = ("ada", "adlambda", "adex", "adey", "adix", "adiy")
+
+#: Altitude [m] taken as re-entry by :func:`check_horizon`.
+REENTRY_ALTITUDE_M = 100e3
+
+#: Samples per chunk (one propagation call) by default.
+DEFAULT_CHUNK = 256
+
+
+@dataclass(frozen=True)
+class NonlinearModel:
+    """Everything a worker needs to propagate releases (small and picklable)."""
+
+    linear: Model
+    p_m_s: float
+    forces: str
+    zonal_degree: int
+    drag: bool
+    rho_ref_kg_m3: float
+    h_ref_m: float
+    scale_height_m: float
+    rotating_atmosphere: bool
+    b_carrier_m2_kg: float
+    r0_m: tuple
+    v0_m_s: tuple
+    t2_s: float
+    te24_s: float
+    period_s: float
+    mu_m3_s2: float = MU_EARTH_M3_S2
+
+    @classmethod
+    def from_mission(cls, mission: Mission, forces="j2+drag", p_m_s=None, design: Design | None = None):
+        if forces not in FORCES:
+            raise InputError("--forces", forces, "-", f"one of {', '.join(FORCES)}")
+        zonal, drag = FORCES[forces]
+        atm = _atmosphere(mission)
+        drag = drag and mission.drag.enabled and atm["rho_ref_kg_m3"] > 0.0
+        if not drag:  # the linear model without drag too: the budget compares like with like
+            mission = mission.replace(drag={"enabled": False})
+        elif math.isfinite(atm["scale_height_m"]):  # the linear model's constant density: the carrier's
+            rho_c = atm["rho_ref_kg_m3"] * math.exp(-(mission.carrier.altitude_m - atm["h_ref_m"]) / atm["scale_height_m"])
+            mission = mission.replace(drag={"density_kg_m3": min(rho_c, 1e-6)})
+        d = design_separation(mission) if design is None else design
+        lin = Model.from_mission(mission, d)
+        p = mission.montecarlo.p_m_s if p_m_s is None else float(p_m_s)
+        if not (math.isfinite(p) and 0.0 <= p <= 10.0):
+            raise InputError("--p", p, "m/s", "in [0, 10]")
+        c = mission.carrier
+        b_c = ballistic_drag_coefficient(c.drag_coefficient, c.area_m2, c.mass_kg)
+        period = 2.0 * math.pi / d.n_rad_s
+        if drag:  # before any propagation: refuse a carrier that re-enters before E24
+            horizon = (d.u2_rad - d.u1_rad) / d.n_rad_s + mission.montecarlo.e24_hours * 3600.0
+            b_max = max(b_c, b_c + lin.delta_b_nom_m2_kg * (1.0 + 3.0 * lin.delta_b_sigma))
+            check_horizon(d.a_m - R_EARTH_M, b_max, horizon, atm)
+        r0, v0 = carrier_initial_state(mission, zonal)
+        nm = cls(linear=lin, p_m_s=p, forces=forces, zonal_degree=zonal, drag=drag,
+                 rho_ref_kg_m3=atm["rho_ref_kg_m3"], h_ref_m=atm["h_ref_m"],
+                 scale_height_m=atm["scale_height_m"], rotating_atmosphere=atm["rotating_atmosphere"],
+                 b_carrier_m2_kg=b_c, r0_m=tuple(map(float, r0)), v0_m_s=tuple(map(float, v0)),
+                 t2_s=math.nan, te24_s=math.nan, period_s=period)
+        t2 = nm.burn2_time_s()
+        return replace(nm, t2_s=t2, te24_s=t2 + mission.montecarlo.e24_hours * 3600.0)
+
+    def burn2_time_s(self):
+        """Time [s] from the release when the carrier's mean u has advanced by k pi (SPEC: burn 2
+        at u2). The carrier flies alone until then: the same time for every sample. Point
+        mass: k pi / n exactly (u = argp + M advances at n)."""
+        du = self.linear.u2_rad - self.linear.u1_rad
+        if self.zonal_degree == 0:
+            return du / self.linear.n_rad_s
+        from .propagation import find_time_of_argument_of_latitude
+        t2, st = find_time_of_argument_of_latitude(np.asarray(self.r0_m), np.asarray(self.v0_m_s), du,
+                                                   self.force_model(self.b_carrier_m2_kg), kind="mean")
+        t2 = float(np.asarray(t2).reshape(-1)[0])
+        if not math.isfinite(t2):
+            raise InputError("carrier", "burn 2", "-", "an orbit on which the carrier's mean argument of latitude "
+                             "reaches u2 (the search failed)")
+        return t2
+
+    def force_model(self, b_deployed_m2_kg):
+        """The propagator's :class:`safesep.propagation.ForceModel` for these deployed B [m^2/kg]."""
+        from .propagation import ForceModel
+        return ForceModel(zonal_degree=self.zonal_degree, drag=self.drag, rho_ref_kg_m3=self.rho_ref_kg_m3,
+                          h_ref_m=self.h_ref_m, scale_height_m=self.scale_height_m,
+                          rotating_atmosphere=self.rotating_atmosphere, b_carrier_m2_kg=self.b_carrier_m2_kg,
+                          b_deployed_m2_kg=b_deployed_m2_kg)
+
+    def output_times_s(self):
+        """Output nodes [s from release]: a uniform grid (at most a revolution / NODES_PER_REV
+        apart) from 0 to E24 with burn 2 and E24 as nodes, and a node 1 ms before burn 2 (the
+        state just before it, so that no interpolation interval holds the burn)."""
+        t2, te = self.t2_s, self.te24_s
+        h = self.period_s / NODES_PER_REV
+        before = np.linspace(0.0, t2, max(2, int(math.ceil(t2 / h)) + 1))
+        after = np.linspace(t2, te, max(2, int(math.ceil((te - t2) / h)) + 1))
+        pre = t2 - 1e-3
+        return np.concatenate([before[:-1][before[:-1] < pre], [pre], after])
+
+
+def _atmosphere(mission):
+    """Density model of the mission's [dynamics] section: the paper's constant density of
+    [drag] (default) or the exponential model; atmosphere at rest or co-rotating."""
+    dyn = getattr(mission, "dynamics", None)
+    out = {"rho_ref_kg_m3": float(mission.drag.density_kg_m3), "h_ref_m": float(mission.carrier.altitude_m),
+           "scale_height_m": math.inf, "rotating_atmosphere": False}
+    if dyn is not None:
+        out["rotating_atmosphere"] = bool(dyn.rotating_atmosphere)
+        if dyn.density_model == "exponential":
+            out.update(rho_ref_kg_m3=float(dyn.rho_ref_kg_m3), h_ref_m=float(dyn.h_ref_m),
+                       scale_height_m=float(dyn.scale_height_m))
+    return out
+
+
+def carrier_initial_state(mission: Mission, zonal_degree=2):
+    """Osculating ECI position [m] and velocity [m/s], each ``(3,)``, of the carrier at the
+    release, whose mean elements are the mission's (a = R_E + altitude, e, i, RAAN, argument of
+    perigee 0, mean anomaly u1). Without zonal terms mean and osculating elements coincide.
+
+    >>> r, v = carrier_initial_state(default_mission(), zonal_degree=0)
+    >>> round(float(np.linalg.norm(r)) - 6893137.0, 6)
+    0.0
+    """
+    orb = carrier_orbit(mission)
+    mean = np.array([orb.a_m, orb.eccentricity, orb.inclination_rad, orb.raan_rad, 0.0,
+                     math.radians(mission.deployer.u1_deg)])
+    osc = mean if zonal_degree == 0 else _mean_to_osculating(mean)
+    return keplerian_to_cartesian(osc)
+
+
+def _mean_to_osculating(mean):
+    from .meanelements import mean_to_osculating
+    return np.asarray(mean_to_osculating(mean), dtype=float)
+
+
+def _osculating_to_mean(kep):
+    from .meanelements import osculating_to_mean
+    return np.asarray(osculating_to_mean(kep), dtype=float)
+
+
+def executed_impulses(model: Model, seed, start, stop, p_m_s):
+    """Executed impulses of samples start..stop-1 of the linear engine's releases.
+
+    Returns ``(dv1, dv2, f1, f2, delta_b)``: the deployer impulse on the deployed satellite and
+    the relative-equivalent second impulse, each ``(3, N)`` [m/s] in RTN (Eq. 23 applied to the
+    commanded impulses; the commanded dv_T2 reduced by |p|, Eq. 19), factors ``(N,)`` and dB
+    ``(N,)`` [m^2/kg]. The carrier's commanded burn is ``-dv2``.
+    """
+    d = draw_dispersions(model, seed, start, stop)
+    size = stop - start
+    full = lambda x: np.array(np.broadcast_to(x, (size,)), dtype=float)  # noqa: E731
+    dv1 = np.stack([full(x) for x in executed_impulse(d.f1, *d.eps1_rad, *model.dv1_rtn_m_s)])
+    dv2 = np.stack([full(x) for x in executed_impulse(d.f2, *d.eps2_rad, *model.commanded_dv2_m_s(abs(float(p_m_s))))])
+    return dv1, dv2, full(d.f1), full(d.f2), full(d.delta_b_m2_kg)
+
+
+def mean_aroe_m(r_d, v_d, r_c, v_c, zonal_degree=2, mu_m3_s2=MU_EARTH_M3_S2):
+    """Dimensional mean ROE [m] ``(6, ...)`` of the deployed satellite relative to the carrier
+    from their osculating ECI states ``(3, ...)``: ``a_c * roe_from_keplerian(mean_d, mean_c)``
+    (Eq. 1 on mean elements; a_c the carrier's mean semi-major axis)."""
+    kd = cartesian_to_keplerian(r_d, v_d, mu_m3_s2)
+    kc = cartesian_to_keplerian(r_c, v_c, mu_m3_s2)
+    if zonal_degree != 0:
+        kd, kc = _osculating_to_mean(kd), _osculating_to_mean(kc)
+    return kc[0] * roe_from_keplerian(kd, kc)
+
+
+def _hermite(p0, m0, p1, m1, h, s):
+    """Cubic Hermite interpolation at fractions ``s`` of an interval of length ``h``."""
+    s2, s3 = s * s, s * s * s
+    return ((2 * s3 - 3 * s2 + 1) * p0 + (s3 - 2 * s2 + s) * h * m0
+            + (-2 * s3 + 3 * s2) * p1 + (s3 - s2) * h * m1)
+
+
+def _gather(x, k):
+    """x[:, i, k[i]] for x ``(3, N, T)`` and k ``(N,)``."""
+    return np.take_along_axis(x, k[None, :, None], axis=2)[..., 0]
+
+
+def _safe_carrier(r_c, v_c, finite):
+    """Carrier states with samples that are not finite replaced by a harmless unit circle
+    state (their results are set to NaN afterwards)."""
+    one_x = np.array([1.0, 0.0, 0.0])[:, None, None]
+    one_y = np.array([0.0, 1.0, 0.0])[:, None, None]
+    ok = finite[None, :, None]
+    return np.where(ok, r_c, one_x), np.where(ok, v_c, one_y)
+
+
+def curvilinear_rtn(r_c, rho, e_n):
+    """Curvilinear RTN coordinates [m] ``(3, ...)`` of the deployed satellite at ``r_c + rho``
+    relative to the carrier at ``r_c`` (ECI ``(3, ...)``), ``e_n`` the carrier's orbit normal:
+    radial = difference of the radii, along-track = carrier radius times the in-plane angle,
+    cross-track = carrier radius times the out-of-plane angle. These are the coordinates of the
+    linear ROE map (SPEC); the rectilinear RTN components differ from them by the curvature,
+    r_T^2 / (2a) in r_R (61 m at 29 km along-track).
+
+    >>> a, th = 6.9e6, 29e3 / 6.9e6    # the same circular orbit, 29 km ahead
+    >>> rc = np.array([a, 0.0, 0.0]); rd = a * np.array([np.cos(th), np.sin(th), 0.0])
+    >>> [round(float(x), 6) for x in curvilinear_rtn(rc, rd - rc, np.array([0.0, 0.0, 1.0]))]
+    [0.0, 29000.0, 0.0]
+    """
+    rd = r_c + rho
+    rc_n = np.sqrt(np.sum(r_c * r_c, axis=0))
+    rd_n = np.sqrt(np.sum(rd * rd, axis=0))
+    e_r = r_c / rc_n
+    e_t = np.cross(e_n, e_r, axis=0)
+    x, y, z = (np.sum(rd * e, axis=0) for e in (e_r, e_t, e_n))
+    return np.stack([rd_n - rc_n, rc_n * np.arctan2(y, x), rc_n * np.arcsin(np.clip(z / rd_n, -1.0, 1.0))])
+
+
+def _interp_nodes(t, lo, s, fields):
+    """Hermite interpolation of ``fields`` [(position (3,N,T), rate (3,N,T)), ...] in the
+    interval starting at node ``lo`` (N,) at fractions ``s`` (M,): a list of (3, N, M)."""
+    h = (t[lo + 1] - t[lo])[:, None]
+    return [_hermite(_gather(p, lo)[..., None], _gather(m, lo)[..., None], _gather(p, lo + 1)[..., None],
+                     _gather(m, lo + 1)[..., None], h, s) for p, m in fields]
+
+
+def _refined(t, k, fields, metric):
+    """Minimum of ``metric`` near node k (per sample) by Hermite interpolation over the two
+    adjacent intervals: ``fields`` is a list of (position (3,N,T), rate (3,N,T)) pairs that
+    ``metric`` takes (as (3,N,M) arrays) and turns into a squared distance (N,M)."""
+    n_t = t.size
+    best = np.full(k.shape, np.inf)
+    s = np.linspace(0.0, 1.0, REFINE_POINTS)
+    for lo in (k - 1, k):
+        ok = (lo >= 0) & (lo + 1 < n_t)
+        lo = np.clip(lo, 0, n_t - 2)
+        d2 = metric(*_interp_nodes(t, lo, s, fields))
+        j = np.clip(np.argmin(d2, axis=1), 1, REFINE_POINTS - 2)
+        y0, y1, y2 = (np.take_along_axis(d2, (j + o)[:, None], axis=1)[:, 0] for o in (-1, 0, 1))
+        curv = y0 - 2.0 * y1 + y2
+        ymin = np.where(curv > 0.0, y1 - 0.125 * (y2 - y0) ** 2 / np.where(curv > 0.0, curv, 1.0), y1)
+        ymin = np.minimum(ymin, d2.min(axis=1))
+        best = np.where(ok, np.minimum(best, ymin), best)
+    return np.sqrt(np.maximum(best, 0.0))
+
+
+def _unit_normal(r, v):
+    h = np.cross(r, v, axis=0)
+    return h / np.sqrt(np.sum(h * h, axis=0))
+
+
+def _rn_squared(rho, r_car, normal):
+    """Squared curvilinear R-N distance [m^2] (normal renormalised after interpolation)."""
+    e_n = normal / np.sqrt(np.sum(normal * normal, axis=0))
+    c = curvilinear_rtn(r_car, rho, e_n)
+    return c[0] ** 2 + c[2] ** 2
+
+
+def trajectory_minima(t_s, r_c, v_c, r_d, v_d, t_from_s, t_to_s):
+    """True minimum 3-D distance and minimum R-N distance (curvilinear, as
+    :func:`curvilinear_rtn`) [m], each ``(N,)``, between the bodies for
+    ``t_from_s <= t <= t_to_s`` from states ``(3, N, T)`` at nodes ``t_s`` (T,) (method in the
+    module docstring). NaN where a sample's states are not finite.
+
+    >>> t = np.linspace(0.0, 100.0, 11)
+    >>> rc = np.zeros((3, 1, 11)); vc = np.zeros((3, 1, 11))     # straight lines, 5 m apart at t = 42 s
+    >>> rc[0], rc[1, 0], vc[1] = 7e6, 7e3 * t, 7e3
+    >>> rd, vd = rc.copy(), vc.copy()
+    >>> rd[1, 0] += 3.0 * (t - 42.0); vd[1] += 3.0; rd[2] = 5.0
+    >>> [round(float(x[0]), 6) for x in trajectory_minima(t, rc, vc, rd, vd, 0.0, 100.0)]
+    [5.0, 5.0]
+    """
+    t = np.asarray(t_s, dtype=float)
+    rho, rho_dot = r_d - r_c, v_d - v_c
+    win = (t >= t_from_s) & (t <= t_to_s)
+    finite = np.all(np.isfinite(rho) & np.isfinite(rho_dot) & np.isfinite(r_c) & np.isfinite(v_c), axis=(0, 2))
+    rho_s = np.where(finite[None, :, None], rho, 0.0)
+    rdot_s = np.where(finite[None, :, None], rho_dot, 0.0)
+    rc, vc = _safe_carrier(r_c, v_c, finite)
+    d2 = np.where(win, np.sum(rho_s * rho_s, axis=0), np.inf)
+    d3 = _refined(t, np.argmin(d2, axis=1), [(rho_s, rdot_s)], lambda p: np.sum(p * p, axis=0))
+    e_n = _unit_normal(rc, vc)
+    rn2 = np.where(win, _rn_squared(rho_s, rc, e_n), np.inf)
+    # The orbit normal moves by microradians between nodes: interpolated with zero rate and
+    # renormalised; positions by Hermite.
+    drn = _refined(t, np.argmin(rn2, axis=1), [(rho_s, rdot_s), (rc, vc), (e_n, np.zeros_like(e_n))],
+                   _rn_squared)
+    nan = ~finite
+    return np.where(nan, np.nan, d3), np.where(nan, np.nan, drn)
+
+
+def nearest_tn_crossing_trajectory(t_s, r_c, v_c, r_d, v_d, t_from_s, t_to_s):
+    """Along-track distance |r_T| [m] ``(N,)`` at the crossing of the T-N plane (r_R = 0, the
+    curvilinear coordinates of :func:`curvilinear_rtn`) nearest in the T-N plane for
+    ``t_from_s < t <= t_to_s`` (Figure 9), and a status ``(N,)``
+    (:data:`safesep.status.NO_CROSSING` where r_R keeps its sign). Each crossing is located by
+    Hermite interpolation within its interval (``REFINE_POINTS`` points, then linearly between
+    the two around the sign change)."""
+    t = np.asarray(t_s, dtype=float)
+    rho, rho_dot = r_d - r_c, v_d - v_c
+    finite = np.all(np.isfinite(rho) & np.isfinite(rho_dot) & np.isfinite(r_c) & np.isfinite(v_c), axis=(0, 2))
+    rho = np.where(finite[None, :, None], rho, 0.0)
+    rho_dot = np.where(finite[None, :, None], rho_dot, 0.0)
+    r_c, v_c = _safe_carrier(r_c, v_c, finite)
+    e_n = _unit_normal(r_c, v_c)
+    rr = curvilinear_rtn(r_c, rho, e_n)[0]
+    idx = np.flatnonzero((t > t_from_s) & (t <= t_to_s))
+    n_s = rho.shape[1]
+    best_d = np.full(n_s, np.inf)
+    best = np.full(n_s, np.nan)
+    s = np.linspace(0.0, 1.0, REFINE_POINTS)
+    zero = np.zeros_like(e_n)
+    for a, b in zip(idx[:-1], idx[1:]):
+        change = finite & (np.sign(rr[:, a]) != np.sign(rr[:, b])) & (rr[:, a] != 0.0)
+        if not np.any(change):
+            continue
+        cols = np.flatnonzero(change)
+        sub = lambda x: x[:, cols]  # noqa: E731
+        lo = np.full(cols.size, a)
+        p, rcar, nrm = _interp_nodes(t, lo, s, [(sub(rho), sub(rho_dot)), (sub(r_c), sub(v_c)), (sub(e_n), sub(zero))])
+        pr, pt, pn = curvilinear_rtn(rcar, p, nrm / np.sqrt(np.sum(nrm * nrm, axis=0)))
+        j = np.argmax(np.sign(pr[:, 1:]) != np.sign(pr[:, :1]), axis=1)
+        take = lambda x, o: np.take_along_axis(x, (j + o)[:, None], axis=1)[:, 0]  # noqa: E731
+        r0_, r1_ = take(pr, 0), take(pr, 1)
+        w = np.where(r1_ != r0_, r0_ / np.where(r1_ != r0_, r0_ - r1_, 1.0), 0.0)
+        rt = take(pt, 0) + w * (take(pt, 1) - take(pt, 0))
+        rn = take(pn, 0) + w * (take(pn, 1) - take(pn, 0))
+        dist = np.hypot(rt, rn)
+        better = dist < best_d[cols]
+        best_d[cols] = np.where(better, dist, best_d[cols])
+        best[cols] = np.where(better, np.abs(rt), best[cols])
+    st = np.where(np.isfinite(best), status.OK, np.where(finite, status.NO_CROSSING, status.NON_FINITE))
+    return best, st.astype(np.uint8)
+
+
+def simulate_nonlinear(nm: NonlinearModel, seed, start, stop, nominal=False, keep_trajectory=False):
+    """Propagate samples start..stop-1 (or, with ``nominal``, the undispersed release).
+
+    Returns a dict of ``(N,)`` arrays: the linear engine's per-sample outputs under
+    ``linear_<field>``, the nonlinear mean-ROE outcomes under the linear engine's field names
+    (:data:`safesep.montecarlo.SAMPLE_FIELDS`), the six mean ROE at E24 (``<name>_e24``), the
+    trajectory minima ``min_distance_3d`` and ``min_rn_trajectory``, and ``status``. With
+    ``keep_trajectory`` also ``t_s`` and the mean ROE at every node, ``aroe_t`` (6, N, T).
+    """
+    lin = nm.linear
+    if nominal:
+        lin = replace(lin, sigma_f1=0.0, sigma_f2=0.0, sigma_att_rad=0.0, delta_b_sigma=0.0)
+        start, stop = 0, 1
+    size = stop - start
+    dv1, dv2, f1, f2, db = executed_impulses(lin, seed, start, stop, nm.p_m_s)
+    lin_out, _ = simulate(lin, seed, start, stop, nm.p_m_s, engine="compiled")  # the linear engine's rows
+    x2_lin, x24_lin = linear_epochs(lin, dv1, dv2, db)
+    t = nm.output_times_s()
+    i2 = int(np.flatnonzero(t == nm.t2_s)[0])
+    r_c, v_c, r_d, v_d, prop_status = _propagate(nm, dv1, -dv2, db + nm.b_carrier_m2_kg, t)
+    finite = np.all(np.isfinite(r_c) & np.isfinite(v_c) & np.isfinite(r_d) & np.isfinite(v_d), axis=(0, 2))
+    if keep_trajectory:
+        aroe_t = mean_aroe_m(r_d, v_d, r_c, v_c, nm.zonal_degree, nm.mu_m3_s2)
+        a2, a24 = aroe_t[:, :, i2], aroe_t[:, :, -1]
+    else:
+        pick = [i2, t.size - 1]
+        aroe_t = mean_aroe_m(r_d[..., pick], v_d[..., pick], r_c[..., pick], v_c[..., pick], nm.zonal_degree,
+                             nm.mu_m3_s2)
+        a2, a24 = aroe_t[:, :, 0], aroe_t[:, :, 1]
+    a2 = np.where(finite, a2, np.nan)
+    a24 = np.where(finite, a24, np.nan)
+    d3, _ = trajectory_minima(t, r_c, v_c, r_d, v_d, 0.5 * nm.period_s, nm.te24_s)
+    _, drn = trajectory_minima(t, r_c, v_c, r_d, v_d, nm.t2_s, nm.te24_s)
+    tn, tn_status = nearest_tn_crossing_trajectory(t, r_c, v_c, r_d, v_d, 0.0, nm.t2_s)
+    out = {f"linear_{k}": np.array(np.broadcast_to(v, (size,)), dtype=float) for k, v in lin_out.items()}
+    for j, name in enumerate(ROE_NAMES):
+        out[f"linear_{name}_e2"] = x2_lin[j]
+        out[f"linear_{name}_e24"] = x24_lin[j]
+    out.update({"f1": f1, "f2": f2, "delta_b": db})
+    for j, name in enumerate(ROE_NAMES):
+        out[f"{name}_e2"] = a2[j]
+        out[f"{name}_e24"] = a24[j]
+    out["ade_e2"] = np.hypot(a2[2], a2[3])
+    out["adi_e2"] = np.hypot(a2[4], a2[5])
+    out["min_rn_e2"] = min_rn_distance(a2)  # Eq. (26) on the mean ROE at E2
+    out["tn_crossing"] = tn
+    out["min_distance_3d"] = d3
+    out["min_rn_trajectory"] = drn
+    out["status"] = np.where(prop_status != status.OK, prop_status,
+                             np.where(finite, tn_status, status.NON_FINITE)).astype(np.uint8)
+    out["dv1_rtn_m_s"] = dv1
+    out["dv2_relative_rtn_m_s"] = dv2
+    if keep_trajectory:
+        out["t_s"] = t
+        out["aroe_t"] = aroe_t
+    return out
+
+
+#: Lanes per Taylor-integrator batch in :func:`_propagate` (each lane steps on its own: a
+#: sample's numbers do not depend on the samples beside it, whatever the chunking; a test
+#: checks it bit for bit).
+LANES = 4
+
+
+def _propagate(nm: NonlinearModel, dv1, dv2_carrier, b_deployed, t, lanes=None):
+    """Both bodies of each sample at times ``t``: states ``(3, N, T)`` and a status ``(N,)``;
+    each sample with its own deployed B [m^2/kg] (``(N,)``)."""
+    from .propagation import propagate_release
+    size = dv1.shape[1]
+    r0 = np.broadcast_to(np.asarray(nm.r0_m)[:, None], (3, size))
+    v0 = np.broadcast_to(np.asarray(nm.v0_m_s)[:, None], (3, size))
+    b = np.asarray(b_deployed, dtype=float) if nm.drag else np.full(size, nm.b_carrier_m2_kg)
+    res = propagate_release(r0, v0, dv1, np.full(size, nm.t2_s), dv2_carrier, t, nm.force_model(nm.b_carrier_m2_kg),
+                            b_deployed_m2_kg=b, batch_size=LANES if lanes is None else lanes)
+    st = np.asarray(getattr(res, "status", np.zeros(size, dtype=np.uint8)), dtype=np.uint8)
+    return (*(np.asarray(x, dtype=float) for x in res), st)
+
+
+def linear_epochs(model: Model, dv1, dv2, delta_b):
+    """The linear model's six dimensional ROE [m] ``(6, N)`` at E2 and at E24 of executed
+    impulses ``(3, N)`` [m/s] and dB ``(N,)``: :func:`safesep.transitions.apply_propagation`'s
+    affine map (the model's propagation, by default Eqs. 2-3 and 24-25) written as element-wise
+    sums, so that a sample's numbers do not depend on how many samples share the call (a
+    matrix product's rounding does).
+
+    >>> m = Model.from_mission()
+    >>> v = np.array([[-1.3], [-0.16], [0.44]])
+    >>> x2, x24 = linear_epochs(m, v, -v, np.array([0.0151]))
+    >>> y2, y24 = apply_propagation(m.transitions(), v, -v, np.array([0.0151]))
+    >>> bool(np.allclose(x2, y2, rtol=0, atol=1e-9) and np.allclose(x24, y24, rtol=0, atol=1e-9))
+    True
+    """
+    prop = model.transitions()
+
+    def affine(mat, vec):
+        return [sum(mat[i, j] * vec[j] for j in range(mat.shape[1])) for i in range(mat.shape[0])]
+
+    x2k = [a + b for a, b in zip(affine(prop.release_to_e2, dv1), affine(prop.impulse_e2, dv2))]
+    db = np.asarray(delta_b, dtype=float)
+    x2 = np.stack([x + prop.drag_e2[i] * db for i, x in enumerate(x2k)])
+    x24 = np.stack([x + prop.drag_e24[i] * db for i, x in enumerate(affine(prop.e2_to_e24, x2k))])
+    return x2, x24
+
+
+def event_flags(out, model: Model):
+    """Per-sample events ``{event: bool (N,)}`` of per-sample outputs ``out`` (the linear
+    engine's field names) with ``model``'s thresholds: :func:`safesep.outcomes.event_flags`."""
+    return dict(zip(EVENTS, _event_flags(out, model.thresholds())))
+
+
+def _chunk(args):
+    nm, seed, start, stop = args
+    return simulate_nonlinear(nm, seed, start, stop)
+
+
+def check_horizon(altitude_m, b_m2_kg, horizon_s, atmosphere, mu_m3_s2=MU_EARTH_M3_S2):
+    """Refuse (InputError) a carrier too low for the horizon: a body of ballistic coefficient
+    ``b_m2_kg`` starting at ``altitude_m`` would fall below :data:`REENTRY_ALTITUDE_M` before
+    ``horizon_s`` (with a margin of 1.5) under ``atmosphere`` (circular decay
+    da/dt = -rho(h) B sqrt(mu a), integrated over the altitude).
+
+    >>> atm = {"rho_ref_kg_m3": 1e-7, "h_ref_m": 200e3, "scale_height_m": math.inf}
+    >>> check_horizon(200e3, 0.03, 95000.0, atm)
+    Traceback (most recent call last):
+    ...
+    safesep.errors.InputError: carrier.altitude_m = 200000 m: must be high enough to stay in orbit until E24 (26.4 h after the release): with B = 0.03 m^2/kg and the mission's atmosphere the orbit decays to 100 km in about 0.2 h
+    """
+    from scipy.integrate import quad
+    rho_ref, h_ref, hs = atmosphere["rho_ref_kg_m3"], atmosphere["h_ref_m"], atmosphere["scale_height_m"]
+    if rho_ref <= 0.0 or b_m2_kg <= 0.0:
+        return
+    if altitude_m <= REENTRY_ALTITUDE_M:
+        fall_s = 0.0
+    else:
+        def rate(h):  # dt/dh [s/m] of the circular decay
+            rho = rho_ref * (1.0 if math.isinf(hs) else math.exp(-(h - h_ref) / hs))
+            return 1.0 / (rho * b_m2_kg * math.sqrt(mu_m3_s2 * (R_EARTH_M + h)))
+        fall_s, _ = quad(rate, REENTRY_ALTITUDE_M, altitude_m, limit=200)
+    if fall_s < 1.5 * horizon_s:
+        raise InputError("carrier.altitude_m", altitude_m, "m",
+                         f"high enough to stay in orbit until E24 ({horizon_s / 3600:.1f} h after the release): "
+                         f"with B = {b_m2_kg:.4g} m^2/kg and the mission's atmosphere the orbit decays to "
+                         f"{REENTRY_ALTITUDE_M / 1e3:.0f} km in about {fall_s / 3600:.1f} h")
+
+
+@dataclass
+class NonlinearResult:
+    """Per-sample outputs of a nonlinear run and their event counts (mean ROE, metres)."""
+
+    mission_name: str
+    samples: int
+    seed: int
+    p_m_s: float
+    forces: str
+    chunk_size: int
+    model: NonlinearModel
+    per_sample: dict
+    probabilities: dict = field(default_factory=dict)
+    summaries: dict = field(default_factory=dict)
+
+    def to_dict(self):
+        return {"mission": self.mission_name, "samples": self.samples, "seed": self.seed, "p_m_s": self.p_m_s,
+                "forces": self.forces, "chunk_size": self.chunk_size,
+                "burn2_s": self.model.t2_s, "e24_s": self.model.te24_s,
+                "probabilities": {k: v.to_dict() for k, v in self.probabilities.items()},
+                "event_definitions": dict(EVENTS), "summaries_m": self.summaries}
+
+
+def run_nonlinear(mission: Mission | None = None, *, samples=None, seed=None, forces="j2+drag", p_m_s=None,
+                  chunk_size=None, workers=1, scheduler=None, model: NonlinearModel | None = None):
+    """Nonlinear Monte Carlo of ``samples`` releases (the linear engine's, same seed).
+
+    ``workers`` local processes or a Dask ``scheduler`` (address or Client); results are
+    bit-identical whatever they and ``chunk_size`` (default: at most :data:`DEFAULT_CHUNK`,
+    at least two chunks per worker) are.
+    """
+    mission = default_mission() if mission is None else mission
+    samples = mission.montecarlo.samples if samples is None else int(samples)
+    seed = mission.montecarlo.seed if seed is None else int(seed)
+    if not 1 <= samples <= 10 ** 7:
+        raise InputError("--samples", samples, "-", "in [1, 10000000]")
+    if not 0 <= seed < 2 ** 63:
+        raise InputError("--seed", seed, "-", "in [0, 2**63)")
+    if chunk_size is None:
+        chunk_size = max(1, min(DEFAULT_CHUNK, -(-samples // (2 * int(workers)))))
+    if not 1 <= int(chunk_size) <= 65536:
+        raise InputError("--chunk-size", chunk_size, "-", "in [1, 65536]")
+    if not 1 <= int(workers) <= 256:
+        raise InputError("--workers", workers, "-", "in [1, 256]")
+    nm = NonlinearModel.from_mission(mission, forces, p_m_s) if model is None else model
+    ranges = [(s, min(samples, s + int(chunk_size))) for s in range(0, samples, int(chunk_size))]
+    tasks = {i: (nm, seed, a, b) for i, (a, b) in enumerate(ranges)}
+    parts = {}
+    run_tasks(_chunk, tasks, parts.__setitem__, workers=int(workers), scheduler=scheduler)
+    parts = [parts[i] for i in range(len(ranges))]
+    per = {k: np.concatenate([p[k] for p in parts], axis=-1) for k in parts[0]}
+    flags = event_flags(per, nm.linear)
+    probs = {e: Probability.from_counts(int(np.count_nonzero(flags[e])), samples) for e in EVENTS}
+    summ = {}
+    for q, (x, inc) in quantity_values(per, nm.linear.ada_band_m).items():
+        x = x if inc is None else x[inc]
+        summ[q] = Summary.of(x).to_dict(x)
+    for q in ("min_distance_3d", "min_rn_trajectory"):
+        summ[q] = Summary.of(per[q]).to_dict(per[q])
+    return NonlinearResult(mission.name, samples, seed, nm.p_m_s, forces, int(chunk_size), nm, per, probs, summ)
