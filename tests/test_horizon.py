@@ -148,3 +148,20 @@ def test_design_under_j2_never_worse_than_the_papers_phase(mission):
     assert r.phase_offset_deg > 0.0  # J2 turns the e vector by -3.5 deg/day: start ahead of it
     assert r.to_dict()["gain_p01_days"] > 0.5
     assert "Design under J2" in r.text()
+
+
+def test_design_cli_shows_the_dynamics_and_the_horizon(capsys):
+    import json
+
+    from safesep.cli import main
+
+    assert main(["design", "--dynamics", "j2", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["dynamics"] == "j2"
+    h = out["safety_horizon"]
+    assert h["nominal_safety_days"] > 10.0 and set(h["safety_days"]) == {"min", "p01", "p50"}
+    assert main(["design"]) == 0
+    text = capsys.readouterr().out
+    assert "relative dynamics of the fast models: keplerian" in text and "Safety horizon under J2" in text
+    assert main(["design", "--dynamics", "j3"]) == 2
+    assert "invalid choice: 'j3'" in capsys.readouterr().err

@@ -264,7 +264,7 @@ def cmd_sweep(args):
 
 
 def _add_validate_parser(sub, runner_options):
-    v = sub.add_parser("validate", parents=[_mission_parent(), _json_parent()],
+    v = sub.add_parser("validate", parents=[_mission_parent(), _json_parent(), _dynamics_parent()],
                        help="fidelity budget: the linear model against the nonlinear propagation (J2, drag)",
                        epilog="examples:\n  safesep validate --samples 200\n"
                               "  safesep validate --forces j2 --samples 1000 --workers 2 --json",
@@ -281,7 +281,7 @@ def _add_validate_parser(sub, runner_options):
 def cmd_validate(args):
     from .validate import budget_text, run_validation
 
-    v = run_validation(load_mission(args.mission), samples=args.samples, seed=args.seed, forces=args.forces,
+    v = run_validation(_with_dynamics(load_mission(args.mission), args), samples=args.samples, seed=args.seed, forces=args.forces,
                        workers=1 if args.workers is None else args.workers, scheduler=args.scheduler)
     print(dumps(v.to_dict(), indent=2) if args.json else budget_text(v))
     return 0
