@@ -163,5 +163,7 @@ def test_design_cli_shows_the_dynamics_and_the_horizon(capsys):
     assert main(["design"]) == 0
     text = capsys.readouterr().out
     assert "relative dynamics of the fast models: keplerian" in text and "Safety horizon under J2" in text
-    assert main(["design", "--dynamics", "j3"]) == 2
+    with pytest.raises(SystemExit) as exc:
+        main(["design", "--dynamics", "j3"])
+    assert exc.value.code == 2
     assert "invalid choice: 'j3'" in capsys.readouterr().err
