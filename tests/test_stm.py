@@ -267,3 +267,14 @@ def test_propagate_after_e2_is_the_e24_matrix(mission):
         assert out.shape == (6, 2, 2)
         np.testing.assert_allclose(out[..., 0], e2, rtol=0, atol=1e-9)
         np.testing.assert_allclose(out[..., 1], e24, rtol=0, atol=1e-6)
+
+
+def test_secular_rates_agree_with_the_mean_element_module():
+    """One equation, two forms: Koenig's kappa form here and the Schaub & Junkins form of
+    safesep.meanelements (used by the propagator's burn-2 finder) agree."""
+    from safesep.meanelements import j2_secular_rates as sj_rates
+
+    for e in (0.0, 0.004):
+        raan_dot, argp_dot, m_dot = sj_rates(np.array([A_515_M, e, I_SSO_RAD, 0.0, 0.0, 0.0]))
+        ours = j2_secular_rates(A_515_M, e, I_SSO_RAD)
+        np.testing.assert_allclose(ours, [argp_dot, raan_dot, m_dot], rtol=relative_1e9)

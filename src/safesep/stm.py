@@ -9,6 +9,12 @@ mean a (the same matrices act on dimensional ROE ``a * roe``). An STM is ``(6, 6
 The chief (carrier) enters by its MEAN a [m], e [-], i [rad] and argument of perigee [rad].
 Time ``tau_s`` is seconds from the initial epoch of the matrix.
 
+The release arc (:func:`release_arc`, :func:`mission_arc`) composes impulses and STMs into
+the matrices that the Monte Carlo engine takes (:class:`safesep.transitions.Propagation`).
+Under the J2 model the ROE are MEAN ROE: burn 2 comes when the carrier's mean u reaches u2,
+and the impulses map into mean elements by :func:`mean_impulse_matrix` (Eq. 3 through the
+Jacobian of the first-order osculating -> mean map); the Keplerian model is the paper's.
+
 The J2 STM at 515 km, 97.4 deg rotates a relative e vector by about -3.5 deg per day:
 
 >>> import numpy as np
