@@ -76,6 +76,9 @@ CASES = {
     # A list is shared by all samples (take() slices arrays only): one STM applied to a batch.
     "apply_stm": (lambda g, s: ((api.j2_stm(86400.0, 6893137.0, 0.0, 1.7).tolist(), aroe(g, s)), {}),
                   lambda s: (6,) + s),
+    "reduced_tangential_m_s": (lambda g, s: ((g.uniform(-0.2, 0.2, s), g.uniform(0, 0.1, s)), {}), lambda s: s),
+    "executed_impulse": (lambda g, s: ((g.uniform(0.7, 1.3, s), *g.normal(0, 1e-4, (3,) + s), *vec3(g, s)), {}),
+                         lambda s: (s, s, s)),
 }
 
 #: Public names of safesep.api that are not array functions (scalars, mission, design, types).
@@ -95,7 +98,7 @@ NOT_ARRAY_FUNCTIONS = {
     "NonlinearModel", "NonlinearResult", "run_nonlinear", "Validation", "run_validation", "fidelity_summary",
     # The engine's hooks (exported by the engine branch; classified here so that the merged
     # suite runs: their batch behaviour is tested in test_engine.py).
-    "reduced_tangential_m_s", "executed_impulse", "Propagation", "keplerian_propagation", "draw_dispersions",
+    "Propagation", "keplerian_propagation", "draw_dispersions",
     "Model",
 }
 
