@@ -71,7 +71,6 @@ CASES = {
                             lambda s: {"rt_m": s, "rn_m": s, "u_rad": s, "status": s}),
     "within_camera_fov": (lambda g, s: ((aroe(g, s), np.radians(6.8), np.radians(9.15)), {}), lambda s: s),
     "radar_separable": (lambda g, s: ((aroe(g, s), 5000.0), {}), lambda s: s),
-    "j2_secular_rates": (lambda g, s: ((g.uniform(6.8e6, 7.2e6, s), 0.001, 1.7), {}), lambda s: (s, s, s)),
     "drag_rates_from_paper": (lambda g, s: ((g.uniform(0.01, 0.02, s), 1e-12, 7604.32), {}), lambda s: (3,) + s),
     # A list is shared by all samples (take() slices arrays only): one STM applied to a batch.
     "apply_stm": (lambda g, s: ((api.j2_stm(86400.0, 6893137.0, 0.0, 1.7).tolist(), aroe(g, s)), {}),
@@ -79,6 +78,10 @@ CASES = {
     "reduced_tangential_m_s": (lambda g, s: ((g.uniform(-0.2, 0.2, s), g.uniform(0, 0.1, s)), {}), lambda s: s),
     "executed_impulse": (lambda g, s: ((g.uniform(0.7, 1.3, s), *g.normal(0, 1e-4, (3,) + s), *vec3(g, s)), {}),
                          lambda s: (s, s, s)),
+    "mean_to_osculating": (lambda g, s: ((kep(g, s),), {}), lambda s: (6,) + s),
+    "osculating_to_mean": (lambda g, s: ((kep(g, s),), {}), lambda s: (6,) + s),
+    "cartesian_from_mean_elements": (lambda g, s: ((kep(g, s),), {}), lambda s: ((3,) + s, (3,) + s)),
+    "j2_secular_rates": (lambda g, s: ((kep(g, s),), {}), lambda s: (3,) + s),
 }
 
 #: Public names of safesep.api that are not array functions (scalars, mission, design, types).
@@ -89,7 +92,11 @@ NOT_ARRAY_FUNCTIONS = {
     "Design", "Check", "design_separation", "carrier_orbit", "delta_b_m2_kg", "status",
     # Numerical propagation: single, 1-D and 2-D batches are tested in test_propagation.py
     # (a million 33 h releases would take minutes).
-    "ForceModel", "ReleaseStates", "propagate_release",
+    "ForceModel", "ReleaseStates", "propagate_release", "find_time_of_argument_of_latitude",
+    "force_model", "carrier_mean_elements", "carrier_initial_state",
+    # Compositions of cartesian_to_keplerian and osculating_to_mean (both above): their batch
+    # shapes are tested in test_meanelements.py, without 10^6 samples each.
+    "mean_elements_from_cartesian", "mean_roe_from_cartesian", "argument_of_latitude",
     # STMs (6, 6, ...) / (9, 9, ...) over a batch of times: shapes in test_stm.py (a million
     # 9x9 matrices would take 650 MB); the arc and the horizon are per mission.
     "keplerian_stm", "j2_stm", "j2_drag_stm", "mean_impulse_matrix", "ReleaseArc", "release_arc", "mission_arc",

@@ -17,8 +17,11 @@ from .drag import ballistic_drag_coefficient, drag_scale_m, drag_roe_m
 from .mission import Mission, default_mission, load_mission, mission_from_dict
 from .design import Design, Check, design_separation, carrier_orbit, delta_b_m2_kg
 from .safety import min_rn_distance, nearest_tn_crossing, within_camera_fov, radar_separable
-from .propagation import ForceModel, ReleaseStates, propagate_release
-from .stm import (j2_secular_rates, keplerian_stm, j2_stm, j2_drag_stm, drag_rates_from_paper, apply_stm,
+from .propagation import (ForceModel, ReleaseStates, propagate_release, find_time_of_argument_of_latitude,
+                          argument_of_latitude, force_model, carrier_mean_elements, carrier_initial_state)
+from .meanelements import (mean_to_osculating, osculating_to_mean, mean_elements_from_cartesian,
+                           cartesian_from_mean_elements, mean_roe_from_cartesian, j2_secular_rates)
+from .stm import (keplerian_stm, j2_stm, j2_drag_stm, drag_rates_from_paper, apply_stm,
                   mean_impulse_matrix, ReleaseArc, release_arc, mission_arc)
 from .horizon import HorizonResult, safety_horizon, figure_rn_distance_history
 from .nonlinear import NonlinearModel, NonlinearResult, run_nonlinear
@@ -42,8 +45,11 @@ __all__ = [
     "Mission", "default_mission", "load_mission", "mission_from_dict",
     "Design", "Check", "design_separation", "carrier_orbit", "delta_b_m2_kg",
     "min_rn_distance", "nearest_tn_crossing", "within_camera_fov", "radar_separable",
-    "ForceModel", "ReleaseStates", "propagate_release",
-    "j2_secular_rates", "keplerian_stm", "j2_stm", "j2_drag_stm", "drag_rates_from_paper", "apply_stm",
+    "ForceModel", "ReleaseStates", "propagate_release", "find_time_of_argument_of_latitude",
+    "argument_of_latitude", "force_model", "carrier_mean_elements", "carrier_initial_state",
+    "mean_to_osculating", "osculating_to_mean", "mean_elements_from_cartesian", "cartesian_from_mean_elements",
+    "mean_roe_from_cartesian", "j2_secular_rates",
+    "keplerian_stm", "j2_stm", "j2_drag_stm", "drag_rates_from_paper", "apply_stm",
     "mean_impulse_matrix", "ReleaseArc", "release_arc", "mission_arc",
     "HorizonResult", "safety_horizon", "figure_rn_distance_history",
     "NonlinearModel", "NonlinearResult", "run_nonlinear", "Validation", "run_validation", "fidelity_summary",
