@@ -10,7 +10,9 @@ relative-equivalent second impulse.
 
 Both bodies are propagated in the inertial frame by :func:`safesep.propagation.propagate_release`
 from the osculating carrier state whose mean elements are the mission's (carrier altitude,
-inclination, eccentricity, RAAN and u1 are mean elements). Burn 2 is when the carrier's mean
+inclination, eccentricity, RAAN and u1 are mean elements;
+:func:`safesep.propagation.carrier_initial_state`), with the mission's forces
+(:func:`safesep.propagation.force_model`: [dynamics] and [drag]). Burn 2 is when the carrier's mean
 argument of latitude reaches u2 = u1 + k pi; E2 is just after it and E24 is ``e24_hours`` later
 in time. Each body has its own ballistic coefficient: B_deployed = dB + B_carrier per sample.
 The outcomes (approach, evaporation, radar lost, overtaken, visibility, Eq. (26)) are the
@@ -40,10 +42,9 @@ import numpy as np
 
 from . import status
 from .constants import MU_EARTH_M3_S2, R_EARTH_M
-from .design import Design, design_separation, carrier_orbit
-from .drag import ballistic_drag_coefficient
+from .design import Design, design_separation
 from .errors import InputError
-from .kepler import keplerian_to_cartesian, cartesian_to_keplerian
+from .kepler import cartesian_to_keplerian
 from .mission import Mission, default_mission
 from .execution import executed_impulse
 from .model import Model
@@ -58,7 +59,7 @@ from .stats import Probability, Summary
 
 __all__ = [
     "FORCES", "NODES_PER_REV", "REFINE_POINTS", "ROE_NAMES", "NonlinearModel", "executed_impulses",
-    "carrier_initial_state", "mean_aroe_m", "curvilinear_rtn", "trajectory_minima", "nearest_tn_crossing_trajectory",
+    "mean_aroe_m", "curvilinear_rtn", "trajectory_minima", "nearest_tn_crossing_trajectory",
     "simulate_nonlinear", "run_nonlinear", "NonlinearResult", "event_flags", "check_horizon", "linear_epochs",
 ]
 
@@ -109,7 +110,9 @@ class NonlinearModel:
         if forces not in FORCES:
             raise InputError("--forces", forces, "-", f"one of {', '.join(FORCES)}")
         zonal, drag = FORCES[forces]
-        atm = _atmosphere(mission)
+        from .propagation import carrier_initial_state, force_model
+        fm = force_model(mission, zonal_degree=zonal)
+        atm = {k: getattr(fm, k) for k in ("rho_ref_kg_m3", "h_ref_m", "scale_height_m", "rotating_atmosphere")}
         drag = drag and mission.drag.enabled and atm["rho_ref_kg_m3"] > 0.0
         if not drag:  # the linear model without drag too: the budget compares like with like
             mission = mission.replace(drag={"enabled": False})
@@ -121,14 +124,13 @@ class NonlinearModel:
         p = mission.montecarlo.p_m_s if p_m_s is None else float(p_m_s)
         if not (math.isfinite(p) and 0.0 <= p <= 10.0):
             raise InputError("--p", p, "m/s", "in [0, 10]")
-        c = mission.carrier
-        b_c = ballistic_drag_coefficient(c.drag_coefficient, c.area_m2, c.mass_kg)
+        b_c = fm.b_carrier_m2_kg
         period = 2.0 * math.pi / d.n_rad_s
         if drag:  # before any propagation: refuse a carrier that re-enters before E24
             horizon = (d.u2_rad - d.u1_rad) / d.n_rad_s + mission.montecarlo.e24_hours * 3600.0
             b_max = max(b_c, b_c + lin.delta_b_nom_m2_kg * (1.0 + 3.0 * lin.delta_b_sigma))
             check_horizon(d.a_m - R_EARTH_M, b_max, horizon, atm)
-        r0, v0 = carrier_initial_state(mission, zonal)
+        r0, v0 = carrier_initial_state(mission, fm)
         nm = cls(linear=lin, p_m_s=p, forces=forces, zonal_degree=zonal, drag=drag,
                  rho_ref_kg_m3=atm["rho_ref_kg_m3"], h_ref_m=atm["h_ref_m"],
                  scale_height_m=atm["scale_height_m"], rotating_atmosphere=atm["rotating_atmosphere"],
@@ -173,46 +175,6 @@ class NonlinearModel:
         return np.concatenate([before[:-1][before[:-1] < pre], [pre], after])
 
 
-def _atmosphere(mission):
-    """Density model of the mission's [dynamics] section: the paper's constant density of
-    [drag] (default) or the exponential model; atmosphere at rest or co-rotating."""
-    dyn = getattr(mission, "dynamics", None)
-    out = {"rho_ref_kg_m3": float(mission.drag.density_kg_m3), "h_ref_m": float(mission.carrier.altitude_m),
-           "scale_height_m": math.inf, "rotating_atmosphere": False}
-    if dyn is not None:
-        out["rotating_atmosphere"] = bool(dyn.rotating_atmosphere)
-        if dyn.density_model == "exponential":
-            out.update(rho_ref_kg_m3=float(dyn.rho_ref_kg_m3), h_ref_m=float(dyn.h_ref_m),
-                       scale_height_m=float(dyn.scale_height_m))
-    return out
-
-
-def carrier_initial_state(mission: Mission, zonal_degree=2):
-    """Osculating ECI position [m] and velocity [m/s], each ``(3,)``, of the carrier at the
-    release, whose mean elements are the mission's (a = R_E + altitude, e, i, RAAN, argument of
-    perigee 0, mean anomaly u1). Without zonal terms mean and osculating elements coincide.
-
-    >>> r, v = carrier_initial_state(default_mission(), zonal_degree=0)
-    >>> round(float(np.linalg.norm(r)) - 6893137.0, 6)
-    0.0
-    """
-    orb = carrier_orbit(mission)
-    mean = np.array([orb.a_m, orb.eccentricity, orb.inclination_rad, orb.raan_rad, 0.0,
-                     math.radians(mission.deployer.u1_deg)])
-    osc = mean if zonal_degree == 0 else _mean_to_osculating(mean)
-    return keplerian_to_cartesian(osc)
-
-
-def _mean_to_osculating(mean):
-    from .meanelements import mean_to_osculating
-    return np.asarray(mean_to_osculating(mean), dtype=float)
-
-
-def _osculating_to_mean(kep):
-    from .meanelements import osculating_to_mean
-    return np.asarray(osculating_to_mean(kep), dtype=float)
-
-
 def executed_impulses(model: Model, seed, start, stop, p_m_s):
     """Executed impulses of samples start..stop-1 of the linear engine's releases.
 
@@ -232,11 +194,14 @@ def executed_impulses(model: Model, seed, start, stop, p_m_s):
 def mean_aroe_m(r_d, v_d, r_c, v_c, zonal_degree=2, mu_m3_s2=MU_EARTH_M3_S2):
     """Dimensional mean ROE [m] ``(6, ...)`` of the deployed satellite relative to the carrier
     from their osculating ECI states ``(3, ...)``: ``a_c * roe_from_keplerian(mean_d, mean_c)``
-    (Eq. 1 on mean elements; a_c the carrier's mean semi-major axis)."""
-    kd = cartesian_to_keplerian(r_d, v_d, mu_m3_s2)
-    kc = cartesian_to_keplerian(r_c, v_c, mu_m3_s2)
-    if zonal_degree != 0:
-        kd, kc = _osculating_to_mean(kd), _osculating_to_mean(kc)
+    (Eq. 1 on mean elements, first-order J2 theory of :mod:`safesep.meanelements`; a_c the
+    carrier's mean semi-major axis). Without zonal terms the elements are osculating Keplerian."""
+    if zonal_degree == 0:
+        kd = cartesian_to_keplerian(r_d, v_d, mu_m3_s2)
+        kc = cartesian_to_keplerian(r_c, v_c, mu_m3_s2)
+    else:
+        from .meanelements import mean_elements_from_cartesian
+        kd, kc = mean_elements_from_cartesian(r_d, v_d), mean_elements_from_cartesian(r_c, v_c)
     return kc[0] * roe_from_keplerian(kd, kc)
 
 

@@ -7,9 +7,9 @@ N = r x v/|r x v|, T = N x R). Time is in seconds from the release (t = 0, the d
 
 Integrator: heyoka's Taylor method in batch (SIMD) mode, chosen by measurement (see
 ``benchmarks/bench_nonlinear.py``). The carrier and the deployed satellite are the two halves of
-ONE 12-dimensional ODE system, so they take the same steps: the truncation error of the two
-bodies is the same smooth function of nearby states and cancels in their difference, and the
-metre-level relative motion is kept to far better than a millimetre.
+ONE 12-dimensional ODE system, so they take the same steps and their errors are those of nearby
+states on the same step sequence: over 33 h the relative position is within 11 um of a 1e-15
+tolerance run (21 um for each body), and round-off stays below micrometres (tests).
 
 Shape rule: vectors ``(3, ...)`` (components first, then any sample shape), outputs
 ``(3, ..., T)`` for ``T`` output times.
@@ -22,7 +22,7 @@ Shape rule: vectors ``(3, ...)`` (components first, then any sample shape), outp
 ...                                    ForceModel(zonal_degree=0))
 >>> rc.shape
 (3, 1, 2)
->>> float(np.linalg.norm(vd[:, 0, 0] - vc[:, 0, 0])).__round__(12)
+>>> round(float(np.linalg.norm(vd[:, 0, 0] - vc[:, 0, 0])), 12)   # the deployer impulse [m/s]
 0.01
 """
 
@@ -56,6 +56,8 @@ __all__ = [
     "specific_energy",
     "argument_of_latitude",
     "find_time_of_argument_of_latitude",
+    "orbital_lifetime_s",
+    "REENTRY_ALTITUDE_M",
     "force_model",
     "carrier_mean_elements",
     "carrier_initial_state",
@@ -180,6 +182,36 @@ def drag_acceleration(r_m, v_m_s, b_m2_kg, rho_kg_m3, omega_rad_s=0.0, sqrt=np.s
     wz = v_m_s[2]
     k = -0.5 * rho_kg_m3 * b_m2_kg * sqrt(wx * wx + wy * wy + wz * wz)
     return k * wx, k * wy, k * wz
+
+
+#: Altitude [m] below which a body counts as re-entered (von Karman line).
+REENTRY_ALTITUDE_M = 100e3
+
+
+def orbital_lifetime_s(radius_m, b_m2_kg, forces, h_end_m=REENTRY_ALTITUDE_M):
+    """Estimated time [s] for drag to bring a circular orbit of radius ``radius_m`` down to
+    ``h_end_m``: t = integral da / (rho(h) B sqrt(mu a)) of the circular decay rate
+    da/dt = -rho B sqrt(mu a) (King-Hele, Satellite Orbits in an Atmosphere, 1987, Eq. 3.6 for e = 0),
+    with the force model's density. inf without drag or with B = 0; broadcasts.
+
+    >>> f = ForceModel(drag=True, scale_height_m=60e3, h_ref_m=515e3, rho_ref_kg_m3=1e-12)
+    >>> round(float(orbital_lifetime_s(R_EARTH_M + 200e3, 0.023, f)) / 86400, 1)   # days
+    2.5
+    """
+    r = np.asarray(radius_m, dtype=float)
+    b = np.asarray(b_m2_kg, dtype=float)
+    shape = np.broadcast_shapes(r.shape, b.shape)
+    if not forces.drag:
+        return np.full(shape, np.inf)
+    a_end = R_EARTH_M + h_end_m
+    frac = np.linspace(0.0, 1.0, 257)
+    a = a_end + np.multiply.outer(np.maximum(r - a_end, 0.0), frac)  # (..., 257) from a_end up to r
+    inv_h = 1.0 / forces.scale_height_m if forces.exponential else 0.0
+    rho = density_kg_m3(a - R_EARTH_M, forces.rho_ref_kg_m3, forces.h_ref_m, inv_h) * np.ones_like(a)
+    integrand = 1.0 / (rho * np.sqrt(MU_EARTH_M3_S2 * a))
+    t_per_b = np.trapezoid(integrand, a, axis=-1)
+    with np.errstate(divide="ignore"):
+        return np.broadcast_to(np.where(b > 0.0, t_per_b / np.where(b > 0.0, b, 1.0), np.inf), shape).copy()
 
 
 def specific_energy(r_m, v_m_s, degree=2):
@@ -347,9 +379,21 @@ def _default_threads():
     return max(1, min(2, os.cpu_count() or 1))
 
 
+_POOLS = {}
+
+
+def _pool(n_threads):
+    """A lasting thread pool per size: its threads keep their integrator copies between calls
+    (heyoka releases the GIL while it integrates)."""
+    with _CACHE_LOCK:
+        if n_threads not in _POOLS:
+            _POOLS[n_threads] = ThreadPoolExecutor(max_workers=n_threads, thread_name_prefix="safesep-propagation")
+        return _POOLS[n_threads]
+
+
 def propagate_release(r0_carrier_m, v0_carrier_m_s, dv1_rtn_m_s, t2_s, dv2_carrier_rtn_m_s,
                       t_out_s, forces=ForceModel(), *, du2_rad=None, u2_kind="mean",
-                      b_carrier_m2_kg=None, b_deployed_m2_kg=None, tol=DEFAULT_TOL, threads=None, batch_size=4):
+                      b_carrier_m2_kg=None, b_deployed_m2_kg=None, tol=DEFAULT_TOL, threads=None, batch_size=8):
     """Both bodies from the release. At t = 0 the deployed satellite starts at the carrier's state
     plus ``dv1_rtn_m_s`` applied in the carrier's RTN frame at t = 0; the carrier is unchanged at
     t = 0. At t = ``t2_s`` (per sample) the CARRIER receives ``dv2_carrier_rtn_m_s`` [m/s] in its
@@ -432,7 +476,14 @@ def propagate_release(r0_carrier_m, v0_carrier_m_s, dv1_rtn_m_s, t2_s, dv2_carri
     st[~finite] = status.NON_FINITE
     st[finite & (t2 < 0.0)] = status.BAD_BURN_TIME
     rn = np.sqrt(np.sum(np.where(finite, r0, 0.0) ** 2, axis=0))
-    st[(st == status.OK) & (rn <= R_EARTH_M)] = status.REENTERED
+    st[(st == status.OK) & (rn <= R_EARTH_M + REENTRY_ALTITUDE_M)] = status.REENTERED
+    # A body that drag brings below the re-entry altitude within the horizon is flagged before
+    # integrating (the density grows without bound below it: the steps would shrink forever).
+    if forces.drag:
+        horizon = np.where(finite, t_rows[:, -1], 0.0)
+        for b, given, b_model in zip(b_arr, b_given, (forces.b_carrier_m2_kg, forces.b_deployed_m2_kg)):
+            life = orbital_lifetime_s(rn, np.where(finite, b, 0.0) if given else b_model, forces)
+            st[(st == status.OK) & (life <= horizon)] = status.REENTERED
 
     good = np.flatnonzero(st == status.OK)
     y0 = np.zeros((12, good.size))
@@ -453,24 +504,16 @@ def propagate_release(r0_carrier_m, v0_carrier_m_s, dv1_rtn_m_s, t2_s, dv2_carri
         return start, states, ok
 
     n_threads = _default_threads() if threads is None else max(1, int(threads))
-    if n_threads == 1 or len(starts) <= 1:
-        results = map(work, starts)
-    else:
-        pool = ThreadPoolExecutor(max_workers=n_threads)
-        results = pool.map(work, starts)
-    try:
-        for start, states, ok in results:
-            m = min(bs, good.size - start)
-            lanes = good[start:start + m]
-            out[:, :, lanes] = states[:, :, :m]
-            bad = lanes[~ok[:m]]
-            st[bad] = status.INTEGRATION_FAILED
-    finally:
-        if n_threads > 1 and len(starts) > 1:
-            pool.shutdown()
+    results = map(work, starts) if n_threads == 1 or len(starts) <= 1 else _pool(n_threads).map(work, starts)
+    for start, states, ok in results:
+        m = min(bs, good.size - start)
+        lanes = good[start:start + m]
+        out[:, :, lanes] = states[:, :, :m]
+        bad = lanes[~ok[:m]]
+        st[bad] = status.INTEGRATION_FAILED
 
     rad = np.sqrt(np.minimum(np.sum(out[:, 0:3] ** 2, axis=1), np.sum(out[:, 6:9] ** 2, axis=1)))
-    fell = (st == status.OK) & np.any(~(rad > R_EARTH_M), axis=0)
+    fell = (st == status.OK) & np.any(~(rad > R_EARTH_M + REENTRY_ALTITUDE_M), axis=0)
     st[fell] = status.REENTERED
     out[:, :, st != status.OK] = np.nan
 
@@ -532,7 +575,7 @@ def _carrier_until(forces, tol, t0, y0, t1, b_carrier=None):
 
 def find_time_of_argument_of_latitude(r0_carrier_m, v0_carrier_m_s, delta_u_rad, forces=ForceModel(), *,
                                       kind="mean", b_carrier_m2_kg=None, tol=DEFAULT_TOL, threads=None,
-                                      batch_size=4, time_tol_s=1e-6, block=256):
+                                      batch_size=8, time_tol_s=1e-6, block=256):
     """Time [s] at which the carrier, free from t = 0 (state ``(3, ...)``), has advanced its
     argument of latitude by ``delta_u_rad`` (``(...)``, > 0, e.g. k pi for burn 2): the root of
     u(t) - u(0) - delta_u found by Newton iteration on the integrator's dense output (Taylor
@@ -611,8 +654,7 @@ def find_time_of_argument_of_latitude(r0_carrier_m, v0_carrier_m_s, delta_u_rad,
         if n_threads == 1 or len(blocks) <= 1:
             results = list(map(work, blocks))
         else:
-            with ThreadPoolExecutor(max_workers=n_threads) as pool:
-                results = list(pool.map(work, blocks))
+            results = list(_pool(n_threads).map(work, blocks))
         for lo, hi, t in results:
             t_found[good[lo:hi]] = t
         st[good[~np.isfinite(t_found[good])]] = status.BAD_BURN_TIME
