@@ -150,3 +150,13 @@ def test_paper_atmosphere_by_default(mission):
     from safesep.nonlinear import NonlinearModel
     nm = NonlinearModel.from_mission(mission, "point-mass")
     assert (nm.rho_ref_kg_m3, nm.scale_height_m, nm.rotating_atmosphere) == (1e-12, float("inf"), False)
+
+
+def test_probabilities_have_the_montecarlo_json_shape(point_mass_validation):
+    """`probabilities_nonlinear` has the shape of `safesep montecarlo --json`'s `probabilities`."""
+    from safesep.montecarlo import run_montecarlo
+    lin = json.loads(dumps(run_montecarlo(samples=1000, seed=4).to_dict()))["probabilities"]
+    non = json.loads(dumps(point_mass_validation.to_dict()))["probabilities_nonlinear"]
+    assert list(non) == list(lin)
+    for e in lin:
+        assert set(non[e]) == set(lin[e]) and non[e]["samples"] == 8
