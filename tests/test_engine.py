@@ -8,6 +8,7 @@ import json
 
 import numpy as np
 import pytest
+from hypothesis import given, settings, strategies as st
 
 from safesep import cli, kernel, reference
 from safesep.crossing import crossing, crossing_numpy, crossing_scan
@@ -28,6 +29,21 @@ def test_the_kernel_writes_the_layout_of_outcomes():
     assert ENGINE_FIELDS[:len(SAMPLE_FIELDS)] == SAMPLE_FIELDS
     with pytest.raises(LayoutError, match=r"kernel: fields \('a', 'b'\) do not match \('b', 'a'\)"):
         check_layout(("a", "b"), ("b", "a"), "kernel")
+
+
+def test_the_kernel_cache_is_dropped_when_a_compiled_module_changes(tmp_path):
+    dep = tmp_path / "dep.py"
+    dep.write_text("x = 1\n")
+    cached = [tmp_path / "kernel.mc_kernel-45.py311.nbi", tmp_path / "kernel.mc_kernel-45.py311.1.nbc"]
+    other = tmp_path / "crossing.crossing-1.py311.nbi"
+    for f in cached + [other]:
+        f.write_bytes(b"machine code")
+    assert kernel.refresh_cache(tmp_path, [dep])  # no stamp yet: dropped
+    assert not any(f.exists() for f in cached) and other.exists()
+    cached[0].write_bytes(b"machine code")
+    assert not kernel.refresh_cache(tmp_path, [dep]) and cached[0].exists()  # unchanged: kept
+    dep.write_text("x = 2\n")
+    assert kernel.refresh_cache(tmp_path, [dep]) and not cached[0].exists()  # changed: dropped
 
 
 def test_each_event_is_the_one_its_name_says():
@@ -151,6 +167,19 @@ def test_a_plugged_propagation_is_used_by_both_engines_and_the_sweep_stays_exact
             assert swept.counts[ev][j] == single.probabilities[ev].count, (ev, p)
 
 
+def _short_rows(model, disp, p_m_s):
+    return reference.simulate_rows(model, disp, p_m_s)[:-1]
+
+
+def test_a_plugged_engine_is_run_and_its_layout_checked():
+    from safesep.montecarlo import run_montecarlo
+
+    same = run_montecarlo(samples=5000, seed=2, engine=reference.simulate_rows)
+    assert same.to_dict() == run_montecarlo(samples=5000, seed=2, engine="numpy").to_dict()
+    with pytest.raises(LayoutError, match=r"rows of shape \(16, 5000\), not \(17, 5000\)"):
+        run_montecarlo(samples=5000, seed=2, engine=_short_rows)
+
+
 def _json(capsys, *args):
     assert cli.main(["montecarlo", "--samples", "150001", "--seed", "7", "--json", *args]) == 0
     return json.loads(capsys.readouterr().out)
@@ -168,3 +197,32 @@ def test_json_statistics_bit_identical_across_chunks_workers_threads_and_dask(ca
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   dashboard_address=":0") as cluster:
         assert _json(capsys, "--chunk-size", "77777", "--scheduler", cluster.scheduler_address) == ref
+
+
+def test_block_moments_equal_numpy_over_the_per_sample_file(tmp_path):
+    # Independent cross-check of the merged moments: numpy's mean and (population) std over
+    # every sample of the per-sample file; the near-zero-a-da quantity over its band only.
+    from safesep.montecarlo import run_montecarlo
+
+    path = tmp_path / "s.npy"
+    r = run_montecarlo(samples=50_001, seed=12, chunk_size=7777, samples_path=path)
+    rows = np.load(path)
+    twelve_digits = 1e-12
+    for q, fld in (("ada_e2", "ada_e2"), ("adlambda_e24", "adlambda_e24"), ("tn_crossing", "tn_crossing")):
+        x = rows[fld][np.isfinite(rows[fld])]
+        s = r.summaries[q]
+        assert s["count"] == x.size and s["min"] == x.min() and s["max"] == x.max()
+        assert s["mean"] == pytest.approx(np.mean(x), rel=twelve_digits)
+        assert s["std"] == pytest.approx(np.std(x), rel=twelve_digits)
+    near = rows["min_rn_e2"][np.abs(rows["ada_e2"]) <= 10.0]
+    assert r.summaries["min_rn_e2_near_zero_ada"]["count"] == near.size
+
+
+@settings(max_examples=15, deadline=None)
+@given(samples=st.integers(1, 9000), chunk=st.integers(1024, 9000))
+def test_any_chunking_gives_the_same_bits(samples, chunk):
+    from safesep.montecarlo import run_montecarlo
+
+    one = run_montecarlo(samples=samples, seed=5, chunk_size=16384, p_grid=[0.0, 0.05, 0.1])
+    other = run_montecarlo(samples=samples, seed=5, chunk_size=chunk, p_grid=[0.0, 0.05, 0.1])
+    assert json.dumps(other.to_dict()) == json.dumps(one.to_dict())
