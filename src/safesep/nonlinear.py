@@ -241,11 +241,23 @@ def curvilinear_rtn(r_c, rho, e_n):
     """
     rd = r_c + rho
     rc_n = np.sqrt(np.sum(r_c * r_c, axis=0))
-    rd_n = np.sqrt(np.sum(rd * rd, axis=0))
     e_r = r_c / rc_n
-    e_t = np.cross(e_n, e_r, axis=0)
-    x, y, z = (np.sum(rd * e, axis=0) for e in (e_r, e_t, e_n))
-    return np.stack([rd_n - rc_n, rc_n * np.arctan2(y, x), rc_n * np.arcsin(np.clip(z / rd_n, -1.0, 1.0))])
+    x, y = np.sum(rd * e_r, axis=0), np.sum(rd * _cross(e_n, e_r), axis=0)
+    radial, normal = _radial_normal(r_c, rho, e_n)
+    return np.stack([radial, rc_n * np.arctan2(y, x), normal])
+
+
+def _cross(a, b):
+    """a x b of (3, ...) arrays (np.cross, without its axis shuffling)."""
+    return np.stack([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
+def _radial_normal(r_c, rho, e_n):
+    """The radial and cross-track coordinates of :func:`curvilinear_rtn` (no along-track)."""
+    rd = r_c + rho
+    rc_n = np.sqrt(np.sum(r_c * r_c, axis=0))
+    rd_n = np.sqrt(np.sum(rd * rd, axis=0))
+    return rd_n - rc_n, rc_n * np.arcsin(np.clip(np.sum(rd * e_n, axis=0) / rd_n, -1.0, 1.0))
 
 
 def _interp_nodes(t, lo, s, fields):
@@ -277,22 +289,22 @@ def _refined(t, k, fields, metric):
 
 
 def _unit_normal(r, v):
-    h = np.cross(r, v, axis=0)
+    h = _cross(r, v)
     return h / np.sqrt(np.sum(h * h, axis=0))
 
 
 def _rn_squared(rho, r_car, normal):
     """Squared curvilinear R-N distance [m^2] (normal renormalised after interpolation)."""
     e_n = normal / np.sqrt(np.sum(normal * normal, axis=0))
-    c = curvilinear_rtn(r_car, rho, e_n)
-    return c[0] ** 2 + c[2] ** 2
+    radial, cross = _radial_normal(r_car, rho, e_n)
+    return radial * radial + cross * cross
 
 
-def trajectory_minima(t_s, r_c, v_c, r_d, v_d, t_from_s, t_to_s):
-    """True minimum 3-D distance and minimum R-N distance (curvilinear, as
-    :func:`curvilinear_rtn`) [m], each ``(N,)``, between the bodies for
-    ``t_from_s <= t <= t_to_s`` from states ``(3, N, T)`` at nodes ``t_s`` (T,) (method in the
-    module docstring). NaN where a sample's states are not finite.
+def trajectory_minima(t_s, r_c, v_c, r_d, v_d, t_from_s, t_to_s, rn_from_s=None):
+    """True minimum 3-D distance for ``t_from_s <= t <= t_to_s`` and minimum R-N distance
+    (curvilinear, as :func:`curvilinear_rtn`) for ``rn_from_s <= t <= t_to_s`` (default
+    ``t_from_s``) [m], each ``(N,)``, between the bodies from states ``(3, N, T)`` at nodes
+    ``t_s`` (T,) (method in the module docstring). NaN where a sample's states are not finite.
 
     >>> t = np.linspace(0.0, 100.0, 11)
     >>> rc = np.zeros((3, 1, 11)); vc = np.zeros((3, 1, 11))     # straight lines, 5 m apart at t = 42 s
@@ -305,6 +317,7 @@ def trajectory_minima(t_s, r_c, v_c, r_d, v_d, t_from_s, t_to_s):
     t = np.asarray(t_s, dtype=float)
     rho, rho_dot = r_d - r_c, v_d - v_c
     win = (t >= t_from_s) & (t <= t_to_s)
+    win_rn = (t >= (t_from_s if rn_from_s is None else rn_from_s)) & (t <= t_to_s)
     finite = np.all(np.isfinite(rho) & np.isfinite(rho_dot) & np.isfinite(r_c) & np.isfinite(v_c), axis=(0, 2))
     rho_s = np.where(finite[None, :, None], rho, 0.0)
     rdot_s = np.where(finite[None, :, None], rho_dot, 0.0)
@@ -312,7 +325,7 @@ def trajectory_minima(t_s, r_c, v_c, r_d, v_d, t_from_s, t_to_s):
     d2 = np.where(win, np.sum(rho_s * rho_s, axis=0), np.inf)
     d3 = _refined(t, np.argmin(d2, axis=1), [(rho_s, rdot_s)], lambda p: np.sum(p * p, axis=0))
     e_n = _unit_normal(rc, vc)
-    rn2 = np.where(win, _rn_squared(rho_s, rc, e_n), np.inf)
+    rn2 = np.where(win_rn, _rn_squared(rho_s, rc, e_n), np.inf)
     # The orbit normal moves by microradians between nodes: interpolated with zero rate and
     # renormalised; positions by Hermite.
     drn = _refined(t, np.argmin(rn2, axis=1), [(rho_s, rdot_s), (rc, vc), (e_n, np.zeros_like(e_n))],
@@ -335,7 +348,7 @@ def nearest_tn_crossing_trajectory(t_s, r_c, v_c, r_d, v_d, t_from_s, t_to_s):
     rho_dot = np.where(finite[None, :, None], rho_dot, 0.0)
     r_c, v_c = _safe_carrier(r_c, v_c, finite)
     e_n = _unit_normal(r_c, v_c)
-    rr = curvilinear_rtn(r_c, rho, e_n)[0]
+    rr = _radial_normal(r_c, rho, e_n)[0]
     idx = np.flatnonzero((t > t_from_s) & (t <= t_to_s))
     n_s = rho.shape[1]
     best_d = np.full(n_s, np.inf)
@@ -347,9 +360,10 @@ def nearest_tn_crossing_trajectory(t_s, r_c, v_c, r_d, v_d, t_from_s, t_to_s):
         if not np.any(change):
             continue
         cols = np.flatnonzero(change)
-        sub = lambda x: x[:, cols]  # noqa: E731
-        lo = np.full(cols.size, a)
-        p, rcar, nrm = _interp_nodes(t, lo, s, [(sub(rho), sub(rho_dot)), (sub(r_c), sub(v_c)), (sub(e_n), sub(zero))])
+        sub = lambda x: x[:, cols, a:b + 1]  # noqa: E731  (the interval's two nodes)
+        lo = np.zeros(cols.size, dtype=np.intp)
+        p, rcar, nrm = _interp_nodes(t[a:b + 1], lo, s, [(sub(rho), sub(rho_dot)), (sub(r_c), sub(v_c)),
+                                                        (sub(e_n), sub(zero))])
         pr, pt, pn = curvilinear_rtn(rcar, p, nrm / np.sqrt(np.sum(nrm * nrm, axis=0)))
         j = np.argmax(np.sign(pr[:, 1:]) != np.sign(pr[:, :1]), axis=1)
         take = lambda x, o: np.take_along_axis(x, (j + o)[:, None], axis=1)[:, 0]  # noqa: E731
@@ -396,8 +410,7 @@ def simulate_nonlinear(nm: NonlinearModel, seed, start, stop, nominal=False, kee
         a2, a24 = aroe_t[:, :, 0], aroe_t[:, :, 1]
     a2 = np.where(finite, a2, np.nan)
     a24 = np.where(finite, a24, np.nan)
-    d3, _ = trajectory_minima(t, r_c, v_c, r_d, v_d, 0.5 * nm.period_s, nm.te24_s)
-    _, drn = trajectory_minima(t, r_c, v_c, r_d, v_d, nm.t2_s, nm.te24_s)
+    d3, drn = trajectory_minima(t, r_c, v_c, r_d, v_d, 0.5 * nm.period_s, nm.te24_s, rn_from_s=nm.t2_s)
     tn, tn_status = nearest_tn_crossing_trajectory(t, r_c, v_c, r_d, v_d, 0.0, nm.t2_s)
     out = {f"linear_{k}": np.array(np.broadcast_to(v, (size,)), dtype=float) for k, v in lin_out.items()}
     for j, name in enumerate(ROE_NAMES):
