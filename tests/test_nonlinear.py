@@ -194,3 +194,27 @@ def test_nominal_tn_crossing_is_figure_9s(point_mass, design):
     assert out["status"][0] == status.OK
     assert abs(out["tn_crossing"][0] - design.nearest_tn_crossing_m) < 5.0
     assert abs(out["tn_crossing"][0] - out["linear_tn_crossing"][0]) < 5.0
+
+
+def test_a_failed_propagation_gives_nan_and_its_status_not_an_exception(point_mass, monkeypatch):
+    """A sample the propagator cannot integrate (NaN states and a status) leaves the others
+    untouched and gets NaN outcomes and that status; its events do not count."""
+    import safesep.nonlinear as nl
+
+    good = simulate_nonlinear(point_mass, SEED, 0, 3)
+    real = nl._propagate
+
+    def failing(nm, dv1, dv2, b, t, lanes=None):
+        *states, st = real(nm, dv1, dv2, b, t, lanes)
+        for x in states:
+            x[:, 1] = np.nan
+        st[1] = status.INTEGRATION_FAILED
+        return (*states, st)
+
+    monkeypatch.setattr(nl, "_propagate", failing)
+    out = simulate_nonlinear(point_mass, SEED, 0, 3)
+    assert out["status"].tolist() == [status.OK, status.INTEGRATION_FAILED, status.OK]
+    for k in ("ada_e2", "adlambda_e24", "min_rn_e2", "tn_crossing", "min_distance_3d", "min_rn_trajectory"):
+        assert np.isnan(out[k][1]) and np.array_equal(out[k][[0, 2]], good[k][[0, 2]]), k
+    flags = event_flags(out, point_mass.linear)
+    assert not any(f[1] for f in flags.values())

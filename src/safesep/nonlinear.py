@@ -400,16 +400,17 @@ def simulate_nonlinear(nm: NonlinearModel, seed, start, stop, nominal=False, kee
     i2 = int(np.flatnonzero(t == nm.t2_s)[0])
     r_c, v_c, r_d, v_d, prop_status = _propagate(nm, dv1, -dv2, db + nm.b_carrier_m2_kg, t)
     finite = np.all(np.isfinite(r_c) & np.isfinite(v_c) & np.isfinite(r_d) & np.isfinite(v_d), axis=(0, 2))
-    if keep_trajectory:
-        aroe_t = mean_aroe_m(r_d, v_d, r_c, v_c, nm.zonal_degree, nm.mu_m3_s2)
-        a2, a24 = aroe_t[:, :, i2], aroe_t[:, :, -1]
-    else:
-        pick = [i2, t.size - 1]
-        aroe_t = mean_aroe_m(r_d[..., pick], v_d[..., pick], r_c[..., pick], v_c[..., pick], nm.zonal_degree,
-                             nm.mu_m3_s2)
-        a2, a24 = aroe_t[:, :, 0], aroe_t[:, :, 1]
-    a2 = np.where(finite, a2, np.nan)
-    a24 = np.where(finite, a24, np.nan)
+    # Failed samples (NaN states and a status) get a harmless stand-in state for the element
+    # conversions, and NaN results.
+    ok = finite[None, :, None]
+    stand_r, stand_v = np.array([7e6, 0.0, 0.0])[:, None, None], np.array([0.0, 7.5e3, 10.0])[:, None, None]
+    sr_c, sv_c = np.where(ok, r_c, stand_r), np.where(ok, v_c, stand_v)
+    sr_d, sv_d = np.where(ok, r_d, stand_r + 100.0), np.where(ok, v_d, stand_v)
+    pick = slice(None) if keep_trajectory else [i2, t.size - 1]
+    aroe_t = mean_aroe_m(sr_d[..., pick], sv_d[..., pick], sr_c[..., pick], sv_c[..., pick], nm.zonal_degree,
+                         nm.mu_m3_s2)
+    aroe_t = np.where(ok, aroe_t, np.nan)
+    a2, a24 = (aroe_t[:, :, i2], aroe_t[:, :, -1]) if keep_trajectory else (aroe_t[:, :, 0], aroe_t[:, :, 1])
     d3, drn = trajectory_minima(t, r_c, v_c, r_d, v_d, 0.5 * nm.period_s, nm.te24_s, rn_from_s=nm.t2_s)
     tn, tn_status = nearest_tn_crossing_trajectory(t, r_c, v_c, r_d, v_d, 0.0, nm.t2_s)
     out = {f"linear_{k}": np.array(np.broadcast_to(v, (size,)), dtype=float) for k, v in lin_out.items()}
