@@ -75,6 +75,9 @@ CASES = {
     "osculating_to_mean": (lambda g, s: ((kep(g, s),), {}), lambda s: (6,) + s),
     "cartesian_from_mean_elements": (lambda g, s: ((kep(g, s),), {}), lambda s: ((3,) + s, (3,) + s)),
     "j2_secular_rates": (lambda g, s: ((kep(g, s),), {}), lambda s: (3,) + s),
+    "reduced_tangential_m_s": (lambda g, s: ((g.uniform(-0.2, 0.2, s), g.uniform(0, 0.1, s)), {}), lambda s: s),
+    "executed_impulse": (lambda g, s: ((g.uniform(0.7, 1.3, s), *g.normal(0, 1e-4, (3,) + s), *vec3(g, s)), {}),
+                         lambda s: (s, s, s)),
 }
 
 #: Public names of safesep.api that are not array functions (scalars, mission, design, types).
@@ -92,10 +95,7 @@ NOT_ARRAY_FUNCTIONS = {
     "mean_elements_from_cartesian", "mean_roe_from_cartesian", "argument_of_latitude",
     # Monte Carlo runners (per-sample shapes are tested in test_nonlinear.py).
     "NonlinearModel", "NonlinearResult", "run_nonlinear", "Validation", "run_validation", "fidelity_summary",
-    # The engine's hooks (exported by the engine branch; classified here so that the merged
-    # suite runs: their batch behaviour is tested in test_engine.py).
-    "reduced_tangential_m_s", "executed_impulse", "Propagation", "keplerian_propagation", "draw_dispersions",
-    "Model",
+    "Propagation", "keplerian_propagation", "draw_dispersions", "Model",
 }
 
 
