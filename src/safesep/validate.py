@@ -40,6 +40,11 @@ MAX_VALIDATE_SAMPLES = 1_000_000
 EPOCHS = ("e2", "e24")
 
 
+def _aroe_m(rows, which, epoch):
+    pre = "linear_" if which == "linear" else ""
+    return np.stack([np.asarray(rows[f"{pre}{name}_{epoch}"], dtype=float) for name in ROE_NAMES])
+
+
 @dataclass
 class Validation:
     """Both models on the nominal release and on the dispersed ones."""
@@ -53,12 +58,10 @@ class Validation:
     per_sample: dict
     probabilities: dict
 
-    def aroe_m(self, which, epoch, rows=None):
+    def aroe_m(self, which, epoch):
         """``(6, N)`` dimensional mean ROE [m] of ``which`` ("linear" or "nonlinear") at
-        ``epoch``."""
-        rows = self.per_sample if rows is None else rows
-        pre = "linear_" if which == "linear" else ""
-        return np.stack([np.asarray(rows[f"{pre}{name}_{epoch}"], dtype=float) for name in ROE_NAMES])
+        ``epoch`` ("e2" or "e24")."""
+        return _aroe_m(self.per_sample, which, epoch)
 
     def difference_m(self):
         """{epoch: {component: {mean, std, max_abs}}} of nonlinear minus linear [m]."""
@@ -114,13 +117,13 @@ class Validation:
             "min_distance_3d_m": self.distance_stats("min_distance_3d"),
             "min_rn_distance_trajectory_m": self.distance_stats("min_rn_trajectory"),
             "minima_definition": ("true minimum distance along the propagated trajectories: 3-D from half a "
-                                  "revolution after the release to E24, R-N (carrier RTN) from E2 to E24; nodes "
+                                  "revolution after the release to E24, R-N (curvilinear carrier RTN) from E2 to E24; nodes "
                                   "every 1/64 revolution refined by cubic Hermite interpolation"),
             "failed_samples": int(np.count_nonzero((status != 0) & (status != 2))),
         }
 
 
-def _checked(mission, samples, forces, allowed):
+def _checked(samples, forces, allowed):
     if forces not in allowed:
         raise InputError("--forces", forces, "-", "one of " + ", ".join(allowed))
     if not isinstance(samples, (int, np.integer)) or not 1 <= samples <= MAX_VALIDATE_SAMPLES:
@@ -138,14 +141,11 @@ def run_validation(mission: Mission | None = None, *, samples=100, seed=None, fo
     """
     mission = default_mission() if mission is None else mission
     seed = mission.montecarlo.seed if seed is None else int(seed)
-    _checked(mission, samples, forces, allowed_forces)
+    _checked(samples, forces, allowed_forces)
     nm = NonlinearModel.from_mission(mission, forces, p_m_s)
     nom = simulate_nonlinear(nm, seed, 0, 1, nominal=True, keep_trajectory=True)
-    nominal = {}
-    for ep in EPOCHS:
-        v = Validation(mission.name, 1, seed, forces, nm, {}, nom, {})
-        nominal[ep] = {"linear_m": v.aroe_m("linear", ep)[:, 0].tolist(),
-                       "nonlinear_m": v.aroe_m("nonlinear", ep)[:, 0].tolist()}
+    nominal = {ep: {f"{which}_m": _aroe_m(nom, which, ep)[:, 0].tolist() for which in ("linear", "nonlinear")}
+               for ep in EPOCHS}
     nominal["t_s"] = nom["t_s"]
     nominal["nonlinear_series_m"] = nom["aroe_t"][:, 0, :]
     res = run_nonlinear(mission, samples=samples, seed=seed, forces=forces, p_m_s=p_m_s, chunk_size=chunk_size,
