@@ -103,10 +103,7 @@ NOT_ARRAY_FUNCTIONS = {
     "HorizonResult", "safety_horizon", "figure_rn_distance_history",
     # Monte Carlo runners (per-sample shapes are tested in test_nonlinear.py).
     "NonlinearModel", "NonlinearResult", "run_nonlinear", "Validation", "run_validation", "fidelity_summary",
-    # The engine's hooks (exported by the engine branch; classified here so that the merged
-    # suite runs: their batch behaviour is tested in test_engine.py).
-    "Propagation", "keplerian_propagation", "draw_dispersions",
-    "Model",
+    "Propagation", "keplerian_propagation", "draw_dispersions", "Model",
 }
 
 
