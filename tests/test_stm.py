@@ -13,7 +13,6 @@ from safesep.constants import DEG_RAD, J2_EARTH, MU_EARTH_M3_S2, R_EARTH_M, SECO
 from safesep.design import design_separation
 from safesep.drag import drag_roe_m
 from safesep.errors import InputError
-from safesep.impulses import impulse_roe_change
 from safesep.roe import propagate_keplerian, roe_from_keplerian
 from safesep.stm import (apply_stm, drag_rates_from_paper, impulse_matrix, j2_drag_stm, j2_factors,
                          j2_secular_rates, j2_stm, keplerian_stm, mean_argument_of_latitude_rate,
