@@ -277,3 +277,20 @@ def test_secular_rates_agree_with_the_mean_element_module():
         raan_dot, argp_dot, m_dot = sj_rates(np.array([A_515_M, e, I_SSO_RAD, 0.0, 0.0, 0.0]))
         ours = j2_secular_rates(A_515_M, e, I_SSO_RAD)
         np.testing.assert_allclose(ours, [argp_dot, raan_dot, m_dot], rtol=relative_1e9)
+
+
+def test_drag_e_vector_is_eq3_integrated():
+    """The short-period e-vector change of a constant tangential acceleration equals the sum
+    of many small Eq. (3) impulses along the arc, and vanishes over whole revolutions."""
+    from safesep.impulses import impulse_roe_change
+    from safesep.stm import drag_e_vector_m
+
+    n, a_t = 1.103173e-3, -4.4e-7  # [rad/s], [m/s^2]
+    u0, u1 = 1.5, 1.5 + 3 * math.pi
+    u = np.linspace(u0, u1, 200001)
+    du = np.diff(u)
+    mid = 0.5 * (u[1:] + u[:-1])
+    dv = np.stack([0 * mid, a_t * du / n, 0 * mid])  # impulse per step: a_T dt, dt = du / n
+    summed = impulse_roe_change(dv, mid, n).sum(axis=1)
+    np.testing.assert_allclose(drag_e_vector_m(a_t, u0, u1, n, n), summed[2:4], rtol=1e-8)
+    np.testing.assert_allclose(drag_e_vector_m(a_t, u0, u0 + 4 * math.pi, n, n), 0.0, atol=1e-12)

@@ -109,6 +109,9 @@ def test_j2_drag_stm_against_the_propagator_with_drag(key):
     e24 = 1
     assert j2[1][e24] <= 0.1 * kep[1][e24] and j2[2][e24] <= 0.1 * kep[2][e24]
     assert j2[0][e24] <= 0.3 * kep[0][e24]
+    # The drag's short-period e-vector change over the 1.5 revolutions to burn 2 (about 1.4 m
+    # for BIROS/AVANTI, stm.drag_e_vector_m) is modelled: centimetres remain at E2.
+    assert j2[1][0] < 0.1
     assert all(j2[c][2] < kep[c][2] for c in range(3))
 
 

@@ -40,7 +40,7 @@ from .roe import roe_from_keplerian
 
 __all__ = [
     "DYNAMICS", "j2_factors", "j2_secular_rates", "mean_argument_of_latitude_rate",
-    "keplerian_stm", "j2_stm", "j2_drag_stm", "drag_rates_from_paper", "apply_stm",
+    "keplerian_stm", "j2_stm", "j2_drag_stm", "drag_rates_from_paper", "drag_e_vector_m", "apply_stm",
     "impulse_matrix", "mean_impulse_matrix", "ReleaseArc", "release_arc", "mission_arc",
 ]
 
@@ -259,6 +259,27 @@ def drag_rates_from_paper(delta_b_m2_kg, rho_kg_m3, v_m_s, e=0.0):
     return np.stack([da_dot, zero, zero])
 
 
+def drag_e_vector_m(drag_accel_t_m_s2, u_from_rad, u_to_rad, n_rad_s, u_rate_rad_s):
+    """Eq. (3) integrated over an arc for a constant tangential differential acceleration
+    ``drag_accel_t_m_s2`` [m/s^2] (drag: -dB rho v^2 / 2): the short-period change of the
+    dimensional relative e vector [m] between the mean arguments of latitude ``u_from_rad``
+    and ``u_to_rad`` (u advancing at ``u_rate_rad_s``), ``(2, ...)``:
+
+        a dex = 2 a_T / (n u') (sin u - sin u0),  a dey = -2 a_T / (n u') (cos u - cos u0).
+
+    Zero over whole revolutions, hence absent from the secular rates of Eqs. 24-25 and of
+    Koenig's constant dex', dey'; over the 1.5 revolutions between the paper's maneuvers it
+    is 4 |a_T| / n^2, about 1.4 m for BIROS/AVANTI.
+
+    >>> round(float(np.hypot(*drag_e_vector_m(-0.5 * 0.0151e-12 * 7604.32**2, 0.0, 3 * np.pi,
+    ...                                         1.103173e-3, 1.103173e-3))), 2)
+    1.43
+    """
+    k = 2.0 * np.asarray(drag_accel_t_m_s2, dtype=float) / (n_rad_s * u_rate_rad_s)
+    u0, u = np.asarray(u_from_rad, dtype=float), np.asarray(u_to_rad, dtype=float)
+    return np.stack(np.broadcast_arrays(k * (np.sin(u) - np.sin(u0)), -k * (np.cos(u) - np.cos(u0))))
+
+
 def apply_stm(phi, roe):
     """``phi (m, k, ...) @ roe (k, ...)`` over the trailing shape: ``(m, ...)``.
 
@@ -365,6 +386,7 @@ class ReleaseArc:
     argp2_rad: float = 0.0
     constants: dict = None
     drag_rates_per_db: np.ndarray = None
+    drag_accel_t_per_db: float = 0.0  # [m/s^2 per m^2/kg] of drag_e_vector_m (0: not modelled)
 
     def propagate_after_e2(self, aroe_e2_m, tau_s, delta_b_m2_kg=0.0):
         """Dimensional ROE [m] ``(6, ..., T)`` at ``tau_s`` (shape ``(T,)``, seconds after
@@ -376,8 +398,16 @@ class ReleaseArc:
         db = np.broadcast_to(np.asarray(delta_b_m2_kg, dtype=float), x.shape[1:])
         x9 = np.concatenate([x, self.drag_rates_per_db.reshape((3,) + (1,) * db.ndim) * db[None]])
         if tau.ndim == 1:  # one time axis for all samples: contract without broadcasting phi
-            return np.einsum("ijt,j...->i...t", big[:6], x9)
-        return apply_stm(big, x9[..., None])[:6]
+            out = np.einsum("ijt,j...->i...t", big[:6], x9)
+        else:
+            out = apply_stm(big, x9[..., None])[:6]
+        if self.drag_accel_t_per_db:
+            de = drag_e_vector_m(self.drag_accel_t_per_db, self.u2_rad, self.u2_rad + self.u_rate_rad_s * tau,
+                                 self.n_rad_s, self.u_rate_rad_s)
+            if tau.ndim == 1:
+                de = de.reshape((2,) + (1,) * db.ndim + tau.shape)
+            out[2:4] += de * db[..., None]
+        return out
 
     def propagation(self):
         """This arc as the Monte Carlo engine's :class:`safesep.transitions.Propagation`."""
@@ -400,7 +430,7 @@ class ReleaseArc:
 
 
 def release_arc(a_m, e, i_rad, u1_rad, u2_rad, e24_s, rho_kg_m3=0.0, dynamics="keplerian",
-                argp_rad=0.0, impulse_map="eq3", raan_rad=0.0, **constants):
+                argp_rad=0.0, impulse_map="eq3", raan_rad=0.0, drag_e_vector=False, **constants):
     """Compose the release arc into single matrices (:class:`ReleaseArc`).
 
     The carrier's mean u advances at :func:`mean_argument_of_latitude_rate` (n for the
@@ -412,7 +442,8 @@ def release_arc(a_m, e, i_rad, u1_rad, u2_rad, e24_s, rho_kg_m3=0.0, dynamics="k
     The carrier must be near-circular (e < 0.01): Eq. (3) and Eqs. (24)-(25) are.
     ``impulse_map="mean"`` replaces Eq. (3) by :func:`mean_impulse_matrix` at the carrier's
     mean elements at u1 and u2 (RAAN ``raan_rad`` at the release, advancing at the J2 rate),
-    so that the arc's ROE are mean ROE also across the impulses.
+    so that the arc's ROE are mean ROE also across the impulses. ``drag_e_vector`` adds the
+    short-period e-vector change of the drag acceleration (:func:`drag_e_vector_m`).
 
     >>> from safesep.constants import R_EARTH_M, DEG_RAD
     >>> import numpy as np
@@ -455,6 +486,10 @@ def release_arc(a_m, e, i_rad, u1_rad, u2_rad, e24_s, rho_kg_m3=0.0, dynamics="k
         b2 = mean_impulse_matrix([a_m, e, i_rad, raan_rad + float(raan_dot) * t2, argp2, u2_rad - argp2], j2)
     else:
         raise InputError("impulse_map", impulse_map, "-", "'eq3' or 'mean'")
+    accel_t = -0.5 * rho_kg_m3 * (n * a_m) ** 2 if drag_e_vector else 0.0  # per unit dB [m/s^2]
+    if accel_t:
+        drag_12[2:4] += drag_e_vector_m(accel_t, u1_rad, u2_rad, n, rate)
+        drag_2e[2:4] += drag_e_vector_m(accel_t, u2_rad, u2_rad + rate * e24_s, n, rate)
     m_e2 = np.concatenate([phi_12 @ b1, b2, drag_12[:, None]], axis=1)
     m_e24 = phi_2e @ m_e2
     m_e24[:, 6] += drag_2e
@@ -462,7 +497,8 @@ def release_arc(a_m, e, i_rad, u1_rad, u2_rad, e24_s, rho_kg_m3=0.0, dynamics="k
                       u2_rad=float(u2_rad), ue_rad=float(u2_rad + rate * e24_s), t2_s=t2, te_s=te,
                       phi_12=phi_12, phi_2e=phi_2e, drag_12_m=drag_12, drag_2e_m=drag_2e,
                       m_e2=m_e2, m_e24=m_e24, a_m=float(a_m), e=float(e), i_rad=float(i_rad),
-                      argp2_rad=argp2, constants=dict(constants), drag_rates_per_db=rates)
+                      argp2_rad=argp2, constants=dict(constants), drag_rates_per_db=rates,
+                      drag_accel_t_per_db=accel_t)
 
 
 def mission_arc(mission, design=None, dynamics=None) -> ReleaseArc:
@@ -470,7 +506,8 @@ def mission_arc(mission, design=None, dynamics=None) -> ReleaseArc:
     ``dynamics`` (default: the mission's ``[fast_model] dynamics``), with the mission's drag
     density if drag is enabled and E24 ``montecarlo.e24_hours`` after burn 2. The Keplerian
     model is the paper's (Eq. 3 impulses); the J2 model uses the mean-element impulse map
-    (:func:`mean_impulse_matrix`), since its ROE are mean ROE."""
+    (:func:`mean_impulse_matrix`), since its ROE are mean ROE, and the drag's short-period
+    e-vector change (:func:`drag_e_vector_m`)."""
     from .design import design_separation
 
     d = design_separation(mission) if design is None else design
@@ -478,5 +515,5 @@ def mission_arc(mission, design=None, dynamics=None) -> ReleaseArc:
     dyn = mission.fast_model.dynamics if dynamics is None else dynamics
     return release_arc(d.a_m, mission.carrier.eccentricity, mission.carrier.inclination_deg * DEG_RAD,
                        d.u1_rad, d.u2_rad, mission.montecarlo.e24_hours * 3600.0, rho, dynamics=dyn,
-                       impulse_map="eq3" if dyn == "keplerian" else "mean",
+                       impulse_map="eq3" if dyn == "keplerian" else "mean", drag_e_vector=dyn != "keplerian",
                        raan_rad=mission.carrier.raan_deg * DEG_RAD)
