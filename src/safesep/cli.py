@@ -180,7 +180,7 @@ def cmd_design(args):
     j2d = None
     if getattr(args, "j2_design", False):
         from .horizon import design_under_j2
-        j2d = design_under_j2(mission, samples=DESIGN_SAMPLES)
+        j2d = design_under_j2(mission)
     if args.json:
         extra = {"design_under_j2": j2d.to_dict()} if j2d is not None else {}
         print(dumps({**d.to_dict(), "dynamics": mission.fast_model.dynamics, "safety_horizon": h.to_dict(), **extra},

@@ -370,12 +370,14 @@ class J2Design:
         ])
 
 
-def design_under_j2(mission: Mission | None = None, *, u1_step_deg=45.0, offsets_deg=None, samples=2000,
-                    search_samples=300, seed=None, p_m_s=None) -> J2Design:
+def design_under_j2(mission: Mission | None = None, *, u1_step_deg=90.0, offsets_deg=None, samples=1000,
+                    search_samples=1000, seed=None, p_m_s=None) -> J2Design:
     """Choose u1 (a grid of ``u1_step_deg``, and the mission's) and the aimed e/i phase offset
     (``offsets_deg``, default -40..40 deg by 4 deg) for the longest safety horizon under J2 at
     the 1 % level: the p01 of the horizon over ``search_samples`` Monte Carlo samples, the
-    nominal horizon breaking ties. Only designs whose Table 1 checks pass
+    nominal horizon breaking ties (with ``search_samples`` = ``samples``, the default, the
+    result is judged on the samples it was chosen on: p01 is an order statistic, and a
+    smaller search set can pick a phase whose 1 % tail already starts below the limit). Only designs whose Table 1 checks pass
     (:func:`design_separation` at that u1) and whose nominal E2 keeps the minimum R-N distance
     and the along-track window are kept. The best and the paper's (mission u1, offset 0) are
     then evaluated over ``samples`` samples."""
