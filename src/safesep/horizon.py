@@ -288,7 +288,7 @@ def figure_rn_distance_history(h: HorizonResult):
 # --- The design under J2 (issue 10, item 4): the e/i phase and u1 for the longest horizon -------
 
 
-def phased_design(design: Design, offset_rad) -> Design:
+def phased_design(design: Design, offset_rad, mission: Mission | None = None) -> Design:
     """``design`` with the aimed relative e vector turned by ``offset_rad`` from the paper's
     phase u1 + eta (Eq. 10), the same a de_F, a di_F, da_F = 0 and deployer magnitude.
 
@@ -296,6 +296,8 @@ def phased_design(design: Design, offset_rad) -> Design:
     ((dv_R1 - dv_R2) / n) along u1 - 90 deg (Eqs. 7-8 with chi = 0), so
     dv_T1 = -dv_T2 = (n a de_F / 4) cos(eta + offset), dv_R2 = dv_R1 + n a de_F sin(eta + offset),
     dv_N1 = n a di_F and dv_R1 from the deployer magnitude (Eq. 13). Offset 0 is the paper's.
+    With ``mission`` the nearest T-N crossings (Figure 9, nominal and at the mission's sigma
+    level of deployer under-performance) are those of the new release.
 
     >>> from safesep.mission import default_mission
     >>> d = design_separation(default_mission())
@@ -317,8 +319,17 @@ def phased_design(design: Design, offset_rad) -> Design:
     dv_r1 = math.copysign(math.sqrt(rest), design.dv1_rtn_m_s[0])
     dv_r2 = dv_r1 + n * ade * math.sin(phase)
     dv2 = (dv_r2, -dv_t1, 0.0)
-    return replace(design, dv1_rtn_m_s=(dv_r1, dv_t1, dv_n1), dv2_relative_rtn_m_s=dv2,
-                   dv2_carrier_burn_rtn_m_s=tuple(-x for x in dv2))
+    dv1 = (dv_r1, dv_t1, dv_n1)
+    crossings = {}
+    if mission is not None:
+        from .design import release_tn_crossing_m
+
+        low = 1.0 - mission.errors.p_sigma_level * mission.errors.sigma_f1
+        span = design.u2_rad - design.u1_rad
+        crossings = {"nearest_tn_crossing_m": release_tn_crossing_m(dv1, n, span),
+                     "nearest_tn_crossing_3sigma_m": release_tn_crossing_m(tuple(low * x for x in dv1), n, span)}
+    return replace(design, dv1_rtn_m_s=dv1, dv2_relative_rtn_m_s=dv2,
+                   dv2_carrier_burn_rtn_m_s=tuple(-x for x in dv2), **crossings)
 
 
 def _nominal(mission, design, arc, p_m_s, grid):
@@ -375,12 +386,13 @@ def design_under_j2(mission: Mission | None = None, *, u1_step_deg=90.0, offsets
     """Choose u1 (a grid of ``u1_step_deg``, and the mission's) and the aimed e/i phase offset
     (``offsets_deg``, default -40..40 deg by 4 deg) for the longest safety horizon under J2 at
     the 1 % level: the p01 of the horizon over ``search_samples`` Monte Carlo samples, the
-    nominal horizon breaking ties (with ``search_samples`` = ``samples``, the default, the
-    result is judged on the samples it was chosen on: p01 is an order statistic, and a
-    smaller search set can pick a phase whose 1 % tail already starts below the limit). Only designs whose Table 1 checks pass
-    (:func:`design_separation` at that u1) and whose nominal E2 keeps the minimum R-N distance
-    and the along-track window are kept. The best and the paper's (mission u1, offset 0) are
-    then evaluated over ``samples`` samples."""
+    nominal horizon breaking ties. Kept are only designs whose Table 1 checks pass
+    (:func:`design_separation` at that u1), whose nominal E2 keeps the minimum R-N distance and
+    the along-track window, and whose release keeps the T-N crossing (Table 1, safety 4). The
+    best and the paper's (mission u1, offset 0) are then evaluated over ``samples`` samples;
+    with ``search_samples`` = ``samples`` (the default) the result is judged on the samples it
+    was chosen on (p01 is an order statistic: a smaller search set can pick a phase whose 1 %
+    tail already starts below the limit)."""
     from .errors import InfeasibleDesignError
 
     mission = default_mission() if mission is None else mission
@@ -403,12 +415,14 @@ def design_under_j2(mission: Mission | None = None, *, u1_step_deg=90.0, offsets
         arc = j2_arc(m, d)
         for off in offsets:
             try:
-                dd = phased_design(d, math.radians(off))
+                dd = phased_design(d, math.radians(off), m)
             except InputError:
                 continue
             e2, t = _nominal(m, dd, arc, p, grid)
+            tn = dd.nearest_tn_crossing_3sigma_m
             if not (float(min_rn_distance(e2)) >= con.min_rn_distance_m
-                    and con.adlambda_min_m <= want * e2[1] <= con.adlambda_max_m):
+                    and con.adlambda_min_m <= want * e2[1] <= con.adlambda_max_m
+                    and (tn is None or tn >= con.min_rn_distance_m)):  # Table 1, safety 4
                 continue
             searched += 1
             h = safety_horizon(m, samples=search_samples, seed=seed, p_m_s=p, design=dd)
@@ -417,7 +431,7 @@ def design_under_j2(mission: Mission | None = None, *, u1_step_deg=90.0, offsets
                 best = (score, float(u1), float(off))
     _, u1_best, off_best = best
     m_best = mission.replace(deployer={"u1_deg": u1_best})
-    d_best = phased_design(design_separation(m_best), math.radians(off_best))
+    d_best = phased_design(design_separation(m_best), math.radians(off_best), m_best)
     return J2Design(u1_deg=u1_best, phase_offset_deg=off_best, searched=searched,
                     paper=safety_horizon(mission, samples=samples, seed=seed, p_m_s=p),
                     best=safety_horizon(m_best, samples=samples, seed=seed, p_m_s=p, design=d_best))
