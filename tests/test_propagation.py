@@ -86,15 +86,22 @@ def test_carrier_burn_at_t2_in_its_rtn_frame_and_output_at_t2_is_after_the_burn(
     assert np.max(np.abs(res.r_deployed_m[..., 3] - res.r_carrier_m[..., 3])) > 1.0
 
 
-def test_energy_conserved_with_j2_only():
-    """Inertial, time-invariant, axisymmetric field: v^2/2 - U is constant (any zonal degree)."""
+@pytest.mark.parametrize("degree", [2, 6])
+def test_energy_conserved_with_zonal_gravity(degree):
+    """Inertial, time-invariant, axisymmetric field: v^2/2 - U is constant (J2 only, and J2..J6:
+    the integrated acceleration is the gradient of zonal_potential)."""
     r0, v0 = carrier_state()
     t_out = np.linspace(0.0, 33 * 3600.0, 200)
-    res = propagate_release(r0, v0, np.array([-1.3, -0.16, 0.44]), 1e9, np.zeros(3), t_out, ForceModel())
+    res = propagate_release(r0, v0, np.array([-1.3, -0.16, 0.44]), 1e9, np.zeros(3), t_out,
+                            ForceModel(zonal_degree=degree))
     for r, v in ((res.r_carrier_m, res.v_carrier_m_s), (res.r_deployed_m, res.v_deployed_m_s)):
-        energy = specific_energy(r, v, 2)
+        energy = specific_energy(r, v, degree)
         # 1e-11 relative: about 0.1 mm in semi-major axis over 33 h (J2 changes a by km).
         assert np.max(np.abs(energy / energy[0] - 1.0)) < 1e-11
+    # The wrong field (J2 only) for a J2..J6 run is not conserved at that level.
+    if degree == 6:
+        wrong = specific_energy(res.r_carrier_m, res.v_carrier_m_s, 2)
+        assert np.max(np.abs(wrong / wrong[0] - 1.0)) > 1e-9
 
 
 def test_zonal_potential_matches_closed_form_j2():
@@ -104,6 +111,10 @@ def test_zonal_potential_matches_closed_form_j2():
     s = r[2] / rn
     closed = MU_EARTH_M3_S2 / rn * (1 - J2_EARTH * (R_EARTH_M / rn) ** 2 * (1.5 * s * s - 0.5))
     assert np.allclose(zonal_potential(r, 2), closed, rtol=1e-15, atol=0)
+    # J3 term with P3 = (5 s^3 - 3 s) / 2 (Vallado Eq. 8-21).
+    from safesep.constants import J3_EARTH
+    closed3 = closed - MU_EARTH_M3_S2 / rn * J3_EARTH * (R_EARTH_M / rn) ** 3 * 0.5 * (5 * s ** 3 - 3 * s)
+    assert np.allclose(zonal_potential(r, 3), closed3, rtol=1e-15, atol=0)
 
 
 def test_failed_samples_flagged_not_raised():
@@ -193,3 +204,48 @@ def test_a_body_that_reenters_within_the_horizon_is_flagged_not_integrated():
     assert res.status == status.OK
     h_end = np.linalg.norm(res.r_deployed_m[:, -1]) - R_EARTH_M
     assert 100e3 < h_end < 115e3
+
+
+def test_trajectory_minima_from_a_coarse_grid_match_a_fine_one():
+    """The paper's first impulse, J2 + drag, over one orbit after the first half orbit: the refined
+    minima from 30 s samples equal those of 1 s samples to 1 mm (3-D distance, 2.8 km) and 0.1 m
+    (R-N distance, 3 m, where R and N pass zero almost together)."""
+    from safesep.propagation import trajectory_minima
+    r0, v0 = carrier_state()
+    period = 2 * math.pi / N_RAD_S
+    f = ForceModel(drag=True, b_carrier_m2_kg=0.0079, b_deployed_m2_kg=0.023)
+    dv1 = np.array([-1.329250, -0.162718, 0.441269])
+    coarse = np.arange(0.5 * period, 1.5 * period, 30.0)
+    fine = np.arange(0.5 * period, 1.5 * period, 1.0)
+    minima = []
+    for t in (coarse, fine):
+        res = propagate_release(r0, v0, dv1, 1e9, np.zeros(3), t, f)
+        minima.append(trajectory_minima(res.r_carrier_m, res.v_carrier_m_s, res.r_deployed_m, t))
+    (d3c, t3c, rnc, trnc), (d3f, t3f, rnf, trnf) = minima
+    assert 100.0 < d3f < 10000.0 and 0.0 <= rnf < d3f
+    assert abs(d3c - d3f) < 1e-3 and abs(rnc - rnf) < 0.1
+    assert abs(t3c - t3f) < 2.0 and abs(trnc - trnf) < 2.0
+    # Batches of any shape: (3, 2, 1, T) states give (2, 1) minima, the samples' own results.
+    from safesep.propagation import trajectory_minima as tm
+    rc, vc, rd = (np.stack([x, x], axis=1)[:, :, None] for x in (res.r_carrier_m, res.v_carrier_m_s,
+                                                                   res.r_deployed_m))
+    batch = tm(rc, vc, rd, fine)
+    assert all(np.shape(x) == (2, 1) for x in batch)
+    assert np.allclose(batch[0], d3f, rtol=0, atol=1e-9)
+
+
+def _propagate_in_child(_):
+    r0, v0 = carrier_state()
+    res = propagate_release(r0[:, None], v0[:, None], np.zeros((3, 20)), 100.0, np.zeros(3), np.array([0.0, 60.0]),
+                            ForceModel(zonal_degree=0), threads=2)
+    return float(res.r_carrier_m[0, 0, -1])
+
+
+def test_a_forked_worker_propagates_after_the_parent_did():
+    """The parent's thread pool does not exist in a forked child: the child builds its own
+    (no deadlock), and gets the parent's numbers."""
+    import multiprocessing as mp
+    parent = _propagate_in_child(None)
+    with mp.get_context("fork").Pool(1) as pool:
+        child = pool.map_async(_propagate_in_child, [0]).get(timeout=120)[0]  # a deadlock fails here
+    assert child == parent
