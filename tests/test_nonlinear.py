@@ -218,3 +218,19 @@ def test_a_failed_propagation_gives_nan_and_its_status_not_an_exception(point_ma
         assert np.isnan(out[k][1]) and np.array_equal(out[k][[0, 2]], good[k][[0, 2]]), k
     flags = event_flags(out, point_mass.linear)
     assert not any(f[1] for f in flags.values())
+
+
+def test_negative_deployed_ballistic_coefficient_is_flagged_not_raised():
+    """examples/smallsat_following.toml: dB_nom = -0.0231 m^2/kg against B_carrier = 0.0293;
+    dispersed by 20 %, B_deployed = B_carrier + dB < 0 for about 9 % of the samples. Those get
+    NaN and status NEGATIVE_B; the others are propagated as usual."""
+    from pathlib import Path
+    from safesep.mission import load_mission
+    mission = load_mission(Path(__file__).parent.parent / "examples" / "smallsat_following.toml")
+    res = run_nonlinear(mission, samples=30, seed=SEED, forces="j2+drag")
+    per = res.per_sample
+    negative = per["delta_b"] + res.model.b_carrier_m2_kg < 0.0
+    assert 0 < np.count_nonzero(negative) < 30
+    assert np.all(per["status"][negative] == status.NEGATIVE_B)
+    assert np.all(np.isnan(per["ada_e2"][negative])) and np.all(np.isfinite(per["ada_e2"][~negative]))
+    assert np.all(per["status"][~negative] == status.OK)

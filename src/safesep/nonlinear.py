@@ -445,16 +445,25 @@ LANES = 4
 
 def _propagate(nm: NonlinearModel, dv1, dv2_carrier, b_deployed, t, lanes=None):
     """Both bodies of each sample at times ``t``: states ``(3, N, T)`` and a status ``(N,)``;
-    each sample with its own deployed B [m^2/kg] (``(N,)``)."""
+    each sample with its own deployed B [m^2/kg] (``(N,)``). A negative B (the SPEC's
+    dispersion of dB can give one when dB_nom is close to -B_carrier) is not propagated:
+    NaN and :data:`safesep.status.NEGATIVE_B`."""
     from .propagation import propagate_release
     size = dv1.shape[1]
     r0 = np.broadcast_to(np.asarray(nm.r0_m)[:, None], (3, size))
     v0 = np.broadcast_to(np.asarray(nm.v0_m_s)[:, None], (3, size))
     b = np.asarray(b_deployed, dtype=float) if nm.drag else np.full(size, nm.b_carrier_m2_kg)
-    res = propagate_release(r0, v0, dv1, np.full(size, nm.t2_s), dv2_carrier, t, nm.force_model(nm.b_carrier_m2_kg),
-                            b_deployed_m2_kg=b, batch_size=LANES if lanes is None else lanes)
-    st = np.asarray(getattr(res, "status", np.zeros(size, dtype=np.uint8)), dtype=np.uint8)
-    return (*(np.asarray(x, dtype=float) for x in res), st)
+    st = np.where(b >= 0.0, status.OK, status.NEGATIVE_B).astype(np.uint8)
+    states = [np.full((3, size, t.size), np.nan) for _ in range(4)]
+    good = np.flatnonzero(st == status.OK)  # lanes step on their own: leaving samples out changes no other
+    if good.size:
+        res = propagate_release(r0[:, good], v0[:, good], dv1[:, good], np.full(good.size, nm.t2_s),
+                                dv2_carrier[:, good], t, nm.force_model(nm.b_carrier_m2_kg),
+                                b_deployed_m2_kg=b[good], batch_size=LANES if lanes is None else lanes)
+        for k in range(4):
+            states[k][:, good] = np.asarray(res[k], dtype=float)
+        st[good] = np.asarray(getattr(res, "status", np.zeros(good.size, dtype=np.uint8)), dtype=np.uint8)
+    return (*states, st)
 
 
 def linear_epochs(model: Model, dv1, dv2, delta_b):

@@ -10,7 +10,7 @@ results and one of these codes in its ``status`` array.
 import numpy as np
 
 __all__ = ["OK", "DEGENERATE", "NO_CROSSING", "NON_FINITE", "INTEGRATION_FAILED", "REENTERED",
-           "BAD_BURN_TIME", "describe"]
+           "BAD_BURN_TIME", "NEGATIVE_B", "describe"]
 
 #: Result is valid.
 OK = np.uint8(0)
@@ -26,6 +26,8 @@ INTEGRATION_FAILED = np.uint8(4)
 REENTERED = np.uint8(5)
 #: The burn time of this sample is before the release (t2 < 0) or was not found.
 BAD_BURN_TIME = np.uint8(6)
+#: The dispersed dB of this sample makes the deployed satellite's B = B_carrier + dB negative.
+NEGATIVE_B = np.uint8(7)
 
 _TEXT = {
     0: "ok",
@@ -35,6 +37,7 @@ _TEXT = {
     4: "numerical integration failed",
     5: "re-entered (below 100 km altitude within the horizon)",
     6: "burn time before the release or not found",
+    7: "negative ballistic coefficient of the deployed satellite (B_carrier + dispersed dB < 0)",
 }
 
 

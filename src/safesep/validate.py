@@ -26,6 +26,7 @@ from .nonlinear import (ROE_NAMES, NonlinearModel, event_flags, run_nonlinear,
                         simulate_nonlinear)
 from .roe import propagate_keplerian
 from .stats import Probability
+from .status import describe
 
 __all__ = ["VALIDATE_FORCES", "Validation", "run_validation", "budget_text", "fidelity_summary",
            "linear_nominal_series", "figure_fidelity_nominal", "figure_fidelity_scatter", "fidelity_figures",
@@ -120,6 +121,8 @@ class Validation:
                                   "revolution after the release to E24, R-N (curvilinear carrier RTN) from E2 to E24; nodes "
                                   "every 1/64 revolution refined by cubic Hermite interpolation"),
             "failed_samples": int(np.count_nonzero((status != 0) & (status != 2))),
+            "failed_by_status": {describe(c): int(np.count_nonzero(status == c)) for c in np.unique(status)
+                                 if c not in (0, 2)},
         }
 
 
@@ -207,7 +210,8 @@ def budget_text(v: Validation) -> str:
               f"minimum R-N distance E2..E24 along the trajectories [m]: min {mrn['min']:.1f}, 1 % {mrn['p01']:.1f}, "
               f"median {mrn['p50']:.1f}"]
     if d["failed_samples"]:
-        lines.append(f"samples that failed to propagate (NaN, left out): {d['failed_samples']}")
+        lines.append(f"samples left out (NaN; they count in no event): {d['failed_samples']}, "
+                     + ", ".join(f"{n} {why}" for why, n in d["failed_by_status"].items()))
     return "\n".join(lines)
 
 
