@@ -104,6 +104,8 @@ def test_fidelity_summary_and_figures(point_mass_validation):
 @pytest.mark.parametrize("argv, message", [
     (["--forces", "kepler"], "--forces = 'kepler': must be one of j2, j2+drag"),
     (["--samples", "0"], "--samples = 0: must be a whole number in [1, 1000000]"),
+    (["--seed", "-1"], "--seed = -1: must be a whole number in [0, 2**63 - 1]"),
+    (["--workers", "0"], "--workers = 0: must be a whole number in [1, 256]"),
 ])
 def test_cli_bad_input_one_line_exit_2(capsys, argv, message):
     code, out, err = run_cli(capsys, "validate", *argv)

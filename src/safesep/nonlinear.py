@@ -54,13 +54,14 @@ from .rng import draw_dispersions
 from .transitions import apply_propagation
 from .roe import roe_from_keplerian
 from .safety import min_rn_distance
-from .executors import run_tasks
+from .executors import check_scheduler, run_tasks
 from .stats import Probability, Summary
 
 __all__ = [
     "FORCES", "NODES_PER_REV", "REFINE_POINTS", "ROE_NAMES", "NonlinearModel", "executed_impulses",
     "mean_aroe_m", "curvilinear_rtn", "trajectory_minima", "nearest_tn_crossing_trajectory",
     "simulate_nonlinear", "run_nonlinear", "NonlinearResult", "event_flags", "check_horizon", "linear_epochs",
+    "check_run_options",
 ]
 
 #: ``--forces`` choices: name -> (zonal degree, drag). "j2" is J2 alone whatever the mission's
@@ -556,6 +557,24 @@ class NonlinearResult:
                 "event_definitions": dict(EVENTS), "summaries_m": self.summaries}
 
 
+def check_run_options(samples, seed, workers=1, chunk_size=None, scheduler=None):
+    """Check a run's options up front (one-line InputError naming the option).
+
+    >>> check_run_options(10, 1, workers=0)
+    Traceback (most recent call last):
+    ...
+    safesep.errors.InputError: --workers = 0: must be a whole number in [1, 256]
+    """
+    for name, value, lo, hi in (("--samples", samples, 1, 10 ** 7), ("--seed", seed, 0, 2 ** 63 - 1),
+                                ("--workers", workers, 1, 256), ("--chunk-size", chunk_size, 1, 65536)):
+        if name == "--chunk-size" and value is None:
+            continue
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not lo <= value <= hi:
+            raise InputError(name, value, "-", f"a whole number in [{lo}, {hi if hi < 2 ** 62 else '2**63 - 1'}]")
+    if scheduler is not None:
+        check_scheduler(scheduler)
+
+
 def run_nonlinear(mission: Mission | None = None, *, samples=None, seed=None, forces="j2+drag", p_m_s=None,
                   chunk_size=None, workers=1, scheduler=None, model: NonlinearModel | None = None):
     """Nonlinear Monte Carlo of ``samples`` releases (the linear engine's, same seed).
@@ -567,16 +586,9 @@ def run_nonlinear(mission: Mission | None = None, *, samples=None, seed=None, fo
     mission = default_mission() if mission is None else mission
     samples = mission.montecarlo.samples if samples is None else int(samples)
     seed = mission.montecarlo.seed if seed is None else int(seed)
-    if not 1 <= samples <= 10 ** 7:
-        raise InputError("--samples", samples, "-", "in [1, 10000000]")
-    if not 0 <= seed < 2 ** 63:
-        raise InputError("--seed", seed, "-", "in [0, 2**63)")
+    check_run_options(samples, seed, workers, chunk_size, scheduler)
     if chunk_size is None:
         chunk_size = max(1, min(DEFAULT_CHUNK, -(-samples // (2 * int(workers)))))
-    if not 1 <= int(chunk_size) <= 65536:
-        raise InputError("--chunk-size", chunk_size, "-", "in [1, 65536]")
-    if not 1 <= int(workers) <= 256:
-        raise InputError("--workers", workers, "-", "in [1, 256]")
     nm = NonlinearModel.from_mission(mission, forces, p_m_s) if model is None else model
     ranges = [(s, min(samples, s + int(chunk_size))) for s in range(0, samples, int(chunk_size))]
     tasks = {i: (nm, seed, a, b) for i, (a, b) in enumerate(ranges)}

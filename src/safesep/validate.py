@@ -22,7 +22,7 @@ from .impulses import impulse_roe_change
 from .drag import drag_roe_m
 from .mission import Mission, default_mission
 from .montecarlo import EVENTS
-from .nonlinear import (ROE_NAMES, NonlinearModel, event_flags, run_nonlinear,
+from .nonlinear import (ROE_NAMES, check_run_options, NonlinearModel, event_flags, run_nonlinear,
                         simulate_nonlinear)
 from .roe import propagate_keplerian
 from .stats import Probability
@@ -143,8 +143,9 @@ def run_validation(mission: Mission | None = None, *, samples=100, seed=None, fo
     safesep.errors.InputError: --samples = 0: must be a whole number in [1, 1000000]
     """
     mission = default_mission() if mission is None else mission
-    seed = mission.montecarlo.seed if seed is None else int(seed)
+    seed = mission.montecarlo.seed if seed is None else seed
     _checked(samples, forces, allowed_forces)
+    check_run_options(samples, seed, workers, chunk_size, scheduler)
     nm = NonlinearModel.from_mission(mission, forces, p_m_s)
     nom = simulate_nonlinear(nm, seed, 0, 1, nominal=True, keep_trajectory=True)
     nominal = {ep: {f"{which}_m": _aroe_m(nom, which, ep)[:, 0].tolist() for which in ("linear", "nonlinear")}
