@@ -24,7 +24,8 @@ the linear model), the minimum 3-D distance is found from half a revolution afte
 release (before it the bodies are still leaving each other; at t = 0 they coincide) to E24,
 and the minimum R-N distance from E2 to E24 (before burn 2 the R-N
 distance returns to about zero one revolution after the release, 2.8 km along-track: that is
-Figure 9's T-N crossing, reported separately). The states are sampled every
+Figure 9's T-N crossing, reported separately; the R-N minimum from half a revolution after the
+release is kept too, ``min_rn_trajectory_from_release``). The states are sampled every
 1/:data:`NODES_PER_REV` of a revolution, and around the smallest sampled value the relative
 position is interpolated by cubic Hermite polynomials (positions and velocities of both
 nodes) over the two adjacent intervals, evaluated on :data:`REFINE_POINTS` points each and
@@ -413,6 +414,7 @@ def simulate_nonlinear(nm: NonlinearModel, seed, start, stop, nominal=False, kee
     aroe_t = np.where(ok, aroe_t, np.nan)
     a2, a24 = (aroe_t[:, :, i2], aroe_t[:, :, -1]) if keep_trajectory else (aroe_t[:, :, 0], aroe_t[:, :, 1])
     d3, drn = trajectory_minima(t, r_c, v_c, r_d, v_d, 0.5 * nm.period_s, nm.te24_s, rn_from_s=nm.t2_s)
+    _, drn_all = trajectory_minima(t, r_c, v_c, r_d, v_d, 0.5 * nm.period_s, nm.te24_s)
     tn, tn_status = nearest_tn_crossing_trajectory(t, r_c, v_c, r_d, v_d, 0.0, nm.t2_s)
     out = {f"linear_{k}": np.array(np.broadcast_to(v, (size,)), dtype=float) for k, v in lin_out.items()}
     for j, name in enumerate(ROE_NAMES):
@@ -428,6 +430,7 @@ def simulate_nonlinear(nm: NonlinearModel, seed, start, stop, nominal=False, kee
     out["tn_crossing"] = tn
     out["min_distance_3d"] = d3
     out["min_rn_trajectory"] = drn
+    out["min_rn_trajectory_from_release"] = drn_all
     out["status"] = np.where(prop_status != status.OK, prop_status,
                              np.where(finite, tn_status, status.NON_FINITE)).astype(np.uint8)
     out["dv1_rtn_m_s"] = dv1
@@ -602,6 +605,6 @@ def run_nonlinear(mission: Mission | None = None, *, samples=None, seed=None, fo
     for q, (x, inc) in quantity_values(per, nm.linear.ada_band_m).items():
         x = x if inc is None else x[inc]
         summ[q] = Summary.of(x).to_dict(x)
-    for q in ("min_distance_3d", "min_rn_trajectory"):
+    for q in ("min_distance_3d", "min_rn_trajectory", "min_rn_trajectory_from_release"):
         summ[q] = Summary.of(per[q]).to_dict(per[q])
     return NonlinearResult(mission.name, samples, seed, nm.p_m_s, forces, int(chunk_size), nm, per, probs, summ)

@@ -117,8 +117,12 @@ class Validation:
             "event_definitions": dict(EVENTS),
             "min_distance_3d_m": self.distance_stats("min_distance_3d"),
             "min_rn_distance_trajectory_m": self.distance_stats("min_rn_trajectory"),
+            "min_rn_distance_from_release_m": self.distance_stats("min_rn_trajectory_from_release"),
             "minima_definition": ("true minimum distance along the propagated trajectories: 3-D from half a "
-                                  "revolution after the release to E24, R-N (curvilinear carrier RTN) from E2 to E24; nodes "
+                                  "revolution after the release to E24, R-N (curvilinear carrier RTN) from E2 to E24 "
+                                  "(min_rn_distance_trajectory_m) and from half a revolution after the release "
+                                  "(min_rn_distance_from_release_m: it includes the return to the T axis one "
+                                  "revolution after the release, at the T-N crossing's along-track distance); nodes "
                                   "every 1/64 revolution refined by cubic Hermite interpolation"),
             "failed_samples": int(np.count_nonzero((status != 0) & (status != 2))),
             "failed_by_status": {describe(c): int(np.count_nonzero(status == c)) for c in np.unique(status)
