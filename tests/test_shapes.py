@@ -96,6 +96,8 @@ NOT_ARRAY_FUNCTIONS = {
     # Monte Carlo runners (per-sample shapes are tested in test_nonlinear.py).
     "NonlinearModel", "NonlinearResult", "run_nonlinear", "Validation", "run_validation", "fidelity_summary",
     "Propagation", "keplerian_propagation", "draw_dispersions", "Model",
+    # Minima along sampled trajectories (3, ..., T): batch shapes tested in test_propagation.py.
+    "trajectory_minima",
 }
 
 
