@@ -24,7 +24,8 @@ the linear model), the minimum 3-D distance is found from half a revolution afte
 release (before it the bodies are still leaving each other; at t = 0 they coincide) to E24,
 and the minimum R-N distance from E2 to E24 (before burn 2 the R-N
 distance returns to about zero one revolution after the release, 2.8 km along-track: that is
-Figure 9's T-N crossing, reported separately). The states are sampled every
+Figure 9's T-N crossing, reported separately; the R-N minimum from half a revolution after the
+release is kept too, ``min_rn_trajectory_from_release``). The states are sampled every
 1/:data:`NODES_PER_REV` of a revolution, and around the smallest sampled value the relative
 position is interpolated by cubic Hermite polynomials (positions and velocities of both
 nodes) over the two adjacent intervals, evaluated on :data:`REFINE_POINTS` points each and
@@ -54,13 +55,14 @@ from .rng import draw_dispersions
 from .transitions import apply_propagation
 from .roe import roe_from_keplerian
 from .safety import min_rn_distance
-from .executors import run_tasks
+from .executors import check_scheduler, run_tasks
 from .stats import Probability, Summary
 
 __all__ = [
     "FORCES", "NODES_PER_REV", "REFINE_POINTS", "ROE_NAMES", "NonlinearModel", "executed_impulses",
     "mean_aroe_m", "curvilinear_rtn", "trajectory_minima", "nearest_tn_crossing_trajectory",
     "simulate_nonlinear", "run_nonlinear", "NonlinearResult", "event_flags", "check_horizon", "linear_epochs",
+    "check_run_options",
 ]
 
 #: ``--forces`` choices: name -> (zonal degree, drag). "j2" is J2 alone whatever the mission's
@@ -412,6 +414,7 @@ def simulate_nonlinear(nm: NonlinearModel, seed, start, stop, nominal=False, kee
     aroe_t = np.where(ok, aroe_t, np.nan)
     a2, a24 = (aroe_t[:, :, i2], aroe_t[:, :, -1]) if keep_trajectory else (aroe_t[:, :, 0], aroe_t[:, :, 1])
     d3, drn = trajectory_minima(t, r_c, v_c, r_d, v_d, 0.5 * nm.period_s, nm.te24_s, rn_from_s=nm.t2_s)
+    _, drn_all = trajectory_minima(t, r_c, v_c, r_d, v_d, 0.5 * nm.period_s, nm.te24_s)
     tn, tn_status = nearest_tn_crossing_trajectory(t, r_c, v_c, r_d, v_d, 0.0, nm.t2_s)
     out = {f"linear_{k}": np.array(np.broadcast_to(v, (size,)), dtype=float) for k, v in lin_out.items()}
     for j, name in enumerate(ROE_NAMES):
@@ -427,6 +430,7 @@ def simulate_nonlinear(nm: NonlinearModel, seed, start, stop, nominal=False, kee
     out["tn_crossing"] = tn
     out["min_distance_3d"] = d3
     out["min_rn_trajectory"] = drn
+    out["min_rn_trajectory_from_release"] = drn_all
     out["status"] = np.where(prop_status != status.OK, prop_status,
                              np.where(finite, tn_status, status.NON_FINITE)).astype(np.uint8)
     out["dv1_rtn_m_s"] = dv1
@@ -445,16 +449,25 @@ LANES = 4
 
 def _propagate(nm: NonlinearModel, dv1, dv2_carrier, b_deployed, t, lanes=None):
     """Both bodies of each sample at times ``t``: states ``(3, N, T)`` and a status ``(N,)``;
-    each sample with its own deployed B [m^2/kg] (``(N,)``)."""
+    each sample with its own deployed B [m^2/kg] (``(N,)``). A negative B (the SPEC's
+    dispersion of dB can give one when dB_nom is close to -B_carrier) is not propagated:
+    NaN and :data:`safesep.status.NEGATIVE_B`."""
     from .propagation import propagate_release
     size = dv1.shape[1]
     r0 = np.broadcast_to(np.asarray(nm.r0_m)[:, None], (3, size))
     v0 = np.broadcast_to(np.asarray(nm.v0_m_s)[:, None], (3, size))
     b = np.asarray(b_deployed, dtype=float) if nm.drag else np.full(size, nm.b_carrier_m2_kg)
-    res = propagate_release(r0, v0, dv1, np.full(size, nm.t2_s), dv2_carrier, t, nm.force_model(nm.b_carrier_m2_kg),
-                            b_deployed_m2_kg=b, batch_size=LANES if lanes is None else lanes)
-    st = np.asarray(getattr(res, "status", np.zeros(size, dtype=np.uint8)), dtype=np.uint8)
-    return (*(np.asarray(x, dtype=float) for x in res), st)
+    st = np.where(b >= 0.0, status.OK, status.NEGATIVE_B).astype(np.uint8)
+    states = [np.full((3, size, t.size), np.nan) for _ in range(4)]
+    good = np.flatnonzero(st == status.OK)  # lanes step on their own: leaving samples out changes no other
+    if good.size:
+        res = propagate_release(r0[:, good], v0[:, good], dv1[:, good], np.full(good.size, nm.t2_s),
+                                dv2_carrier[:, good], t, nm.force_model(nm.b_carrier_m2_kg),
+                                b_deployed_m2_kg=b[good], batch_size=LANES if lanes is None else lanes)
+        for k in range(4):
+            states[k][:, good] = np.asarray(res[k], dtype=float)
+        st[good] = np.asarray(getattr(res, "status", np.zeros(good.size, dtype=np.uint8)), dtype=np.uint8)
+    return (*states, st)
 
 
 def linear_epochs(model: Model, dv1, dv2, delta_b):
@@ -547,6 +560,24 @@ class NonlinearResult:
                 "event_definitions": dict(EVENTS), "summaries_m": self.summaries}
 
 
+def check_run_options(samples, seed, workers=1, chunk_size=None, scheduler=None):
+    """Check a run's options up front (one-line InputError naming the option).
+
+    >>> check_run_options(10, 1, workers=0)
+    Traceback (most recent call last):
+    ...
+    safesep.errors.InputError: --workers = 0: must be a whole number in [1, 256]
+    """
+    for name, value, lo, hi in (("--samples", samples, 1, 10 ** 7), ("--seed", seed, 0, 2 ** 63 - 1),
+                                ("--workers", workers, 1, 256), ("--chunk-size", chunk_size, 1, 65536)):
+        if name == "--chunk-size" and value is None:
+            continue
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not lo <= value <= hi:
+            raise InputError(name, value, "-", f"a whole number in [{lo}, {hi if hi < 2 ** 62 else '2**63 - 1'}]")
+    if scheduler is not None:
+        check_scheduler(scheduler)
+
+
 def run_nonlinear(mission: Mission | None = None, *, samples=None, seed=None, forces="j2+drag", p_m_s=None,
                   chunk_size=None, workers=1, scheduler=None, model: NonlinearModel | None = None):
     """Nonlinear Monte Carlo of ``samples`` releases (the linear engine's, same seed).
@@ -558,16 +589,9 @@ def run_nonlinear(mission: Mission | None = None, *, samples=None, seed=None, fo
     mission = default_mission() if mission is None else mission
     samples = mission.montecarlo.samples if samples is None else int(samples)
     seed = mission.montecarlo.seed if seed is None else int(seed)
-    if not 1 <= samples <= 10 ** 7:
-        raise InputError("--samples", samples, "-", "in [1, 10000000]")
-    if not 0 <= seed < 2 ** 63:
-        raise InputError("--seed", seed, "-", "in [0, 2**63)")
+    check_run_options(samples, seed, workers, chunk_size, scheduler)
     if chunk_size is None:
         chunk_size = max(1, min(DEFAULT_CHUNK, -(-samples // (2 * int(workers)))))
-    if not 1 <= int(chunk_size) <= 65536:
-        raise InputError("--chunk-size", chunk_size, "-", "in [1, 65536]")
-    if not 1 <= int(workers) <= 256:
-        raise InputError("--workers", workers, "-", "in [1, 256]")
     nm = NonlinearModel.from_mission(mission, forces, p_m_s) if model is None else model
     ranges = [(s, min(samples, s + int(chunk_size))) for s in range(0, samples, int(chunk_size))]
     tasks = {i: (nm, seed, a, b) for i, (a, b) in enumerate(ranges)}
@@ -581,6 +605,6 @@ def run_nonlinear(mission: Mission | None = None, *, samples=None, seed=None, fo
     for q, (x, inc) in quantity_values(per, nm.linear.ada_band_m).items():
         x = x if inc is None else x[inc]
         summ[q] = Summary.of(x).to_dict(x)
-    for q in ("min_distance_3d", "min_rn_trajectory"):
+    for q in ("min_distance_3d", "min_rn_trajectory", "min_rn_trajectory_from_release"):
         summ[q] = Summary.of(per[q]).to_dict(per[q])
     return NonlinearResult(mission.name, samples, seed, nm.p_m_s, forces, int(chunk_size), nm, per, probs, summ)

@@ -22,10 +22,11 @@ from .impulses import impulse_roe_change
 from .drag import drag_roe_m
 from .mission import Mission, default_mission
 from .montecarlo import EVENTS
-from .nonlinear import (ROE_NAMES, NonlinearModel, event_flags, run_nonlinear,
+from .nonlinear import (ROE_NAMES, check_run_options, NonlinearModel, event_flags, run_nonlinear,
                         simulate_nonlinear)
 from .roe import propagate_keplerian
 from .stats import Probability
+from .status import describe
 
 __all__ = ["VALIDATE_FORCES", "Validation", "run_validation", "budget_text", "fidelity_summary",
            "linear_nominal_series", "figure_fidelity_nominal", "figure_fidelity_scatter", "fidelity_figures",
@@ -116,10 +117,16 @@ class Validation:
             "event_definitions": dict(EVENTS),
             "min_distance_3d_m": self.distance_stats("min_distance_3d"),
             "min_rn_distance_trajectory_m": self.distance_stats("min_rn_trajectory"),
+            "min_rn_distance_from_release_m": self.distance_stats("min_rn_trajectory_from_release"),
             "minima_definition": ("true minimum distance along the propagated trajectories: 3-D from half a "
-                                  "revolution after the release to E24, R-N (curvilinear carrier RTN) from E2 to E24; nodes "
+                                  "revolution after the release to E24, R-N (curvilinear carrier RTN) from E2 to E24 "
+                                  "(min_rn_distance_trajectory_m) and from half a revolution after the release "
+                                  "(min_rn_distance_from_release_m: it includes the return to the T axis one "
+                                  "revolution after the release, at the T-N crossing's along-track distance); nodes "
                                   "every 1/64 revolution refined by cubic Hermite interpolation"),
             "failed_samples": int(np.count_nonzero((status != 0) & (status != 2))),
+            "failed_by_status": {describe(c): int(np.count_nonzero(status == c)) for c in np.unique(status)
+                                 if c not in (0, 2)},
         }
 
 
@@ -140,8 +147,9 @@ def run_validation(mission: Mission | None = None, *, samples=100, seed=None, fo
     safesep.errors.InputError: --samples = 0: must be a whole number in [1, 1000000]
     """
     mission = default_mission() if mission is None else mission
-    seed = mission.montecarlo.seed if seed is None else int(seed)
+    seed = mission.montecarlo.seed if seed is None else seed
     _checked(samples, forces, allowed_forces)
+    check_run_options(samples, seed, workers, chunk_size, scheduler)
     nm = NonlinearModel.from_mission(mission, forces, p_m_s)
     nom = simulate_nonlinear(nm, seed, 0, 1, nominal=True, keep_trajectory=True)
     nominal = {ep: {f"{which}_m": _aroe_m(nom, which, ep)[:, 0].tolist() for which in ("linear", "nonlinear")}
@@ -207,7 +215,8 @@ def budget_text(v: Validation) -> str:
               f"minimum R-N distance E2..E24 along the trajectories [m]: min {mrn['min']:.1f}, 1 % {mrn['p01']:.1f}, "
               f"median {mrn['p50']:.1f}"]
     if d["failed_samples"]:
-        lines.append(f"samples that failed to propagate (NaN, left out): {d['failed_samples']}")
+        lines.append(f"samples left out (NaN; they count in no event): {d['failed_samples']}, "
+                     + ", ".join(f"{n} {why}" for why, n in d["failed_by_status"].items()))
     return "\n".join(lines)
 
 
