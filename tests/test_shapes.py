@@ -71,6 +71,10 @@ CASES = {
                             lambda s: {"rt_m": s, "rn_m": s, "u_rad": s, "status": s}),
     "within_camera_fov": (lambda g, s: ((aroe(g, s), np.radians(6.8), np.radians(9.15)), {}), lambda s: s),
     "radar_separable": (lambda g, s: ((aroe(g, s), 5000.0), {}), lambda s: s),
+    "drag_rates_from_paper": (lambda g, s: ((g.uniform(0.01, 0.02, s), 1e-12, 7604.32), {}), lambda s: (3,) + s),
+    # A list is shared by all samples (take() slices arrays only): one STM applied to a batch.
+    "apply_stm": (lambda g, s: ((api.j2_stm(86400.0, 6893137.0, 0.0, 1.7).tolist(), aroe(g, s)), {}),
+                  lambda s: (6,) + s),
     "reduced_tangential_m_s": (lambda g, s: ((g.uniform(-0.2, 0.2, s), g.uniform(0, 0.1, s)), {}), lambda s: s),
     "executed_impulse": (lambda g, s: ((g.uniform(0.7, 1.3, s), *g.normal(0, 1e-4, (3,) + s), *vec3(g, s)), {}),
                          lambda s: (s, s, s)),
@@ -86,7 +90,6 @@ NOT_ARRAY_FUNCTIONS = {
     "SafesepError", "InputError", "InfeasibleDesignError", "CarrierOrbit",
     "Mission", "default_mission", "load_mission", "mission_from_dict",
     "Design", "Check", "design_separation", "carrier_orbit", "delta_b_m2_kg", "status",
-    "Propagation", "keplerian_propagation", "draw_dispersions", "Model",
     # Numerical propagation: single, 1-D and 2-D batches are tested in test_propagation.py
     # (a million 33 h releases would take minutes).
     "ForceModel", "ReleaseStates", "propagate_release", "find_time_of_argument_of_latitude",
@@ -94,6 +97,13 @@ NOT_ARRAY_FUNCTIONS = {
     # Compositions of cartesian_to_keplerian and osculating_to_mean (both above): their batch
     # shapes are tested in test_meanelements.py, without 10^6 samples each.
     "mean_elements_from_cartesian", "mean_roe_from_cartesian", "argument_of_latitude",
+    # STMs (6, 6, ...) / (9, 9, ...) over a batch of times: shapes in test_stm.py (a million
+    # 9x9 matrices would take 650 MB); the arc and the horizon are per mission.
+    "keplerian_stm", "j2_stm", "j2_drag_stm", "mean_impulse_matrix", "ReleaseArc", "release_arc", "mission_arc",
+    "HorizonResult", "safety_horizon", "figure_rn_distance_history",
+    # Monte Carlo runners (per-sample shapes are tested in test_nonlinear.py).
+    "NonlinearModel", "NonlinearResult", "run_nonlinear", "Validation", "run_validation", "fidelity_summary",
+    "Propagation", "keplerian_propagation", "draw_dispersions", "Model",
     # Minima along sampled trajectories (3, ..., T): batch shapes tested in test_propagation.py.
     "trajectory_minima",
 }

@@ -40,6 +40,20 @@ def _mission_parent():
     return p
 
 
+def _dynamics_parent():
+    p = argparse.ArgumentParser(add_help=False)
+    p.add_argument("--dynamics", choices=("keplerian", "j2"), default=None,
+                   help="relative dynamics: the paper's keplerian Eq. (2) or the j2 STM of Koenig et al. 2017 "
+                        "(default: the mission's, keplerian unless it says otherwise)")
+    return p
+
+
+def _with_dynamics(mission, args):
+    """The mission with the --dynamics choice applied (if given)."""
+    choice = getattr(args, "dynamics", None)
+    return mission if choice is None else mission.replace(fast_model={"dynamics": choice})
+
+
 def _json_parent():
     p = argparse.ArgumentParser(add_help=False)
     p.add_argument("--json", action="store_true", help="write one JSON object to stdout")
@@ -62,9 +76,11 @@ def build_parser():
     from . import __version__
     parser.add_argument("--version", action="version", version=f"safesep {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    d = sub.add_parser("design", parents=[_mission_parent(), _json_parent()],
+    d = sub.add_parser("design", parents=[_mission_parent(), _json_parent(), _dynamics_parent()],
                        help="the separation design: bounds, impulses, k, p range, checks",
                        epilog=EXAMPLES["design"], formatter_class=argparse.RawDescriptionHelpFormatter)
+    d.add_argument("--j2-design", action="store_true",
+                   help="also search u1 and the e/i phase for the longest safety horizon under J2 (slow)")
     d.set_defaults(func=cmd_design)
 
     def runner_options(p, samples_default_text):
@@ -76,7 +92,7 @@ def build_parser():
         p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                        help="Dask scheduler address (needs the 'distributed' extra)")
 
-    m = sub.add_parser("montecarlo", parents=[_mission_parent(), _json_parent()],
+    m = sub.add_parser("montecarlo", parents=[_mission_parent(), _json_parent(), _dynamics_parent()],
                        help="Monte Carlo dispersion run at one p: probabilities with 95 %% intervals",
                        epilog=EXAMPLES["montecarlo"], formatter_class=argparse.RawDescriptionHelpFormatter)
     runner_options(m, "the mission's")
@@ -88,7 +104,7 @@ def build_parser():
                    help="write every sample's outcomes to FILE.npy (structured array)")
     m.set_defaults(func=cmd_montecarlo)
 
-    s = sub.add_parser("sweep", parents=[_mission_parent(), _json_parent()],
+    s = sub.add_parser("sweep", parents=[_mission_parent(), _json_parent(), _dynamics_parent()],
                        help="exact risk curves over a grid of p (Table 3) and the p minimising the risk",
                        epilog=EXAMPLES["sweep"], formatter_class=argparse.RawDescriptionHelpFormatter)
     runner_options(s, "the mission's")
@@ -96,7 +112,7 @@ def build_parser():
     s.add_argument("--no-drag", action="store_true", help="switch differential drag off")
     s.set_defaults(func=cmd_sweep)
 
-    r = sub.add_parser("run", parents=[_mission_parent()],
+    r = sub.add_parser("run", parents=[_mission_parent(), _dynamics_parent()],
                        help="design, Monte Carlo, p sweep and the report (HTML + summary.json) in one go",
                        epilog=EXAMPLES["run"], formatter_class=argparse.RawDescriptionHelpFormatter)
     runner_options(r, "the mission's")
@@ -106,6 +122,8 @@ def build_parser():
     r.add_argument("--parquet", action="store_true", help="also write every sample's outcomes as samples.parquet")
     r.set_defaults(func=cmd_run)
 
+    _add_validate_parser(sub, runner_options)
+
     sc = sub.add_parser("schema", help="print the JSON Schema of mission files", epilog=EXAMPLES["schema"],
                         formatter_class=argparse.RawDescriptionHelpFormatter)
     sc.set_defaults(func=cmd_schema)
@@ -113,15 +131,24 @@ def build_parser():
 
 
 def cmd_design(args):
-    mission = load_mission(args.mission)
+    mission = _with_dynamics(load_mission(args.mission), args)
     d = design_separation(mission)
+    from .horizon import DESIGN_SAMPLES, safety_horizon  # the J2 safety horizon (issue 10)
+    h = safety_horizon(mission, samples=DESIGN_SAMPLES, design=d)
+    j2d = None
+    if getattr(args, "j2_design", False):
+        from .horizon import design_under_j2
+        j2d = design_under_j2(mission)
     if args.json:
         from .verdict import design_checks
 
         # Every bound of Table 1 and Eq. (22) with its status (PASS, FAIL, WAIVED) and waiver.
-        print(dumps({**d.to_dict(), "checks": design_checks(d, mission)}, indent=2))
+        extra = {"design_under_j2": j2d.to_dict()} if j2d is not None else {}
+        print(dumps({**d.to_dict(), "checks": design_checks(d, mission), "dynamics": mission.fast_model.dynamics,
+                     "safety_horizon": h.to_dict(), **extra}, indent=2))
     else:
-        print(design_text(d, mission))
+        print(design_text(d, mission) + f"\n\nrelative dynamics of the fast models: {mission.fast_model.dynamics}\n"
+              + h.text() + ("\n" + j2d.text() if j2d is not None else ""))
     return 0
 
 
@@ -152,7 +179,7 @@ def _check_overrides(args, mission):
 
 
 def _mission_for_run(args):
-    mission = load_mission(args.mission)
+    mission = _with_dynamics(load_mission(args.mission), args)
     _check_overrides(args, mission)
     if getattr(args, "no_drag", False):
         mission = mission.replace(drag={"enabled": False})
@@ -201,6 +228,30 @@ def cmd_sweep(args):
     return 0
 
 
+def _add_validate_parser(sub, runner_options):
+    v = sub.add_parser("validate", parents=[_mission_parent(), _json_parent(), _dynamics_parent()],
+                       help="fidelity budget: the linear model against the nonlinear propagation (J2, drag)",
+                       epilog="examples:\n  safesep validate --samples 200\n"
+                              "  safesep validate --forces j2 --samples 1000 --workers 2 --json",
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
+    runner_options(v, "100")
+    for action in v._actions:
+        if action.dest == "workers":
+            action.help = "local worker processes (default: 1)"
+    v.add_argument("--forces", default="j2+drag", metavar="MODEL",
+                   help="forces of the nonlinear run: j2 or j2+drag (default)")
+    v.set_defaults(func=cmd_validate, samples=100)
+
+
+def cmd_validate(args):
+    from .validate import budget_text, run_validation
+
+    v = run_validation(_with_dynamics(load_mission(args.mission), args), samples=args.samples, seed=args.seed, forces=args.forces,
+                       workers=1 if args.workers is None else args.workers, scheduler=args.scheduler)
+    print(dumps(v.to_dict(), indent=2) if args.json else budget_text(v))
+    return 0
+
+
 def cmd_schema(args):
     from .mission import Mission
 
@@ -218,7 +269,7 @@ def cmd_run(args):
     from . import report
     from .outdir import ReportFolder
 
-    mission = load_mission(args.mission)
+    mission = _with_dynamics(load_mission(args.mission), args)
     _check_overrides(args, mission)
     if args.parquet:
         report.require_parquet()

@@ -190,6 +190,14 @@ class Acceptance(_Section):
         "without a reason that check fails", json_schema_extra={"unit": "-"})
 
 
+class FastModel(_Section):
+    """Relative dynamics of the fast (linear) models, :mod:`safesep.stm`: the paper's Keplerian
+    Eq. (2), or the J2 STM of Koenig, Guffanti, D'Amico 2017 (with the differential drag of [drag])."""
+
+    dynamics: Literal["keplerian", "j2"] = Field(
+        "keplerian", description="'keplerian' (the paper's Eq. 2) or 'j2' (Koenig et al. 2017 STM)")
+
+
 class Mission(_Section):
     """A whole mission description (all sections optional: defaults are BIROS/AVANTI)."""
 
@@ -205,6 +213,7 @@ class Mission(_Section):
     montecarlo: MonteCarlo = MonteCarlo()
     dynamics: Dynamics = Dynamics()
     acceptance: Acceptance = Acceptance()
+    fast_model: FastModel = FastModel()
 
     def replace(self, **sections):
         """Copy with some values changed: ``m.replace(montecarlo={"p_m_s": 0.0})``."""

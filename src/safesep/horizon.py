@@ -1,0 +1,437 @@
+"""The safety horizon: how long the released formation stays passively safe, and visible, after
+the second maneuver without a correction.
+
+Under J2 the relative e vector rotates (about -3.5 deg/day at 515 km, 97.4 deg) while the i
+vector barely moves, so the (anti-)parallel e/i alignment that Eq. (26) rewards is lost with
+time. From the ROE at E2 (just after burn 2) the ROE are propagated by the J2 STM with
+differential drag (:mod:`safesep.stm`) and
+
+- the **safety horizon** is the first time after burn 2 at which the minimum R-N distance of
+  Eq. (26) falls below ``constraints.min_rn_distance_m``;
+- the **camera horizon** is the first time at which the formation leaves the camera window of
+  Table 1: a dlambda (with the configuration's sign) outside [adlambda_min, adlambda_max], or
+  a de, a di outside the half fields of view at the current |a dlambda| (Eq. 12). It is set
+  by the along-track drift rate.
+
+Both are found on a time grid and refined by bisection; a horizon beyond ``t_max_s`` is
+``inf`` (never within the window searched), a non-finite sample NaN with a status code.
+
+>>> from safesep.mission import default_mission
+>>> h = safety_horizon(default_mission(), samples=400, seed=1)
+>>> h.nominal_safety_s / 86400 > 1.0     # the nominal release stays safe for days
+True
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+import math
+
+import numpy as np
+
+from . import status
+from .constants import DEG_RAD, SECONDS_PER_DAY
+from .design import Design, design_separation
+from .errors import InputError
+from .mission import Mission, default_mission
+from .safety import min_rn_distance
+from .stm import ReleaseArc, mission_arc
+
+__all__ = ["HORIZON_DAYS", "GRID_STEP_S", "DESIGN_SAMPLES", "HorizonResult", "j2_arc", "first_time_below",
+           "rn_distance_history", "camera_margin_m", "safety_horizon", "figure_rn_distance_history",
+           "phased_design", "J2Design", "design_under_j2"]
+
+#: Window searched and plotted after burn 2 [days].
+HORIZON_DAYS = 30.0
+#: Time step of the search grid [s] (also the plotted one); each first crossing is refined by
+#: bisection. Both functions searched change slowly on it: the e vector turns by 0.4 deg in
+#: 3 h, and a dlambda is quadratic in time.
+GRID_STEP_S = 3 * 3600.0
+#: Monte Carlo samples of the horizon in ``safesep design`` (p01 from the 40th smallest).
+DESIGN_SAMPLES = 4000
+#: Bisection steps of a crossing time (GRID_STEP_S / 2**30: well below a millisecond).
+BISECTION_STEPS = 30
+
+
+def j2_arc(mission: Mission, design: Design | None = None) -> ReleaseArc:
+    """The release arc of ``mission`` under the J2 STM (with its drag density if enabled),
+    E24 at ``montecarlo.e24_hours``."""
+    return mission_arc(mission, design, dynamics="j2")
+
+
+def rn_distance_history(arc: ReleaseArc, aroe_e2_m, tau_s, delta_b_m2_kg=0.0):
+    """Minimum R-N distance of Eq. (26) [m], shape ``(..., T)``, at ``tau_s`` (``(T,)``, s after
+    burn 2) from the dimensional ROE at E2 ``(6, ...)`` propagated by ``arc``'s dynamics."""
+    return min_rn_distance(arc.propagate_after_e2(aroe_e2_m, tau_s, delta_b_m2_kg))
+
+
+def camera_margin_m(aroe_m, mission: Mission):
+    """Smallest margin [m] of the camera window of Table 1 (negative: outside), ``(...)``:
+    want * a dlambda - adlambda_min, adlambda_max - want * a dlambda, and Eq. (12) at the
+    current along-track distance, tan(FOV_R) |a dl| - a de and tan(FOV_N) |a dl| - a di."""
+    con = mission.constraints
+    want = 1.0 if con.configuration == "leading" else -1.0
+    _, dl, dex, dey, dix, diy = np.asarray(aroe_m, dtype=float)
+    sep = want * dl
+    fov_r = math.tan(con.camera_half_fov_r_deg * DEG_RAD) * np.abs(dl) - np.hypot(dex, dey)
+    fov_n = math.tan(con.camera_half_fov_n_deg * DEG_RAD) * np.abs(dl) - np.hypot(dix, diy)
+    return np.minimum(np.minimum(sep - con.adlambda_min_m, con.adlambda_max_m - sep), np.minimum(fov_r, fov_n))
+
+
+def first_time_below(fun, t_grid_s, threshold):
+    """First time [s] in ``t_grid_s`` (ascending, starting at 0) at which ``fun(t)`` falls
+    below ``threshold``, refined by bisection between grid points: ``0`` if already below at
+    the start, ``inf`` if never on the grid, NaN (status NON_FINITE) where ``fun`` is not finite
+    at the start. ``fun`` maps times of shape ``(T,)`` to values ``(..., T)``, and per-sample
+    times of shape ``(..., 1)`` to ``(..., 1)``. Returns ``(time_s, status)``.
+
+    >>> import numpy as np
+    >>> t, st = first_time_below(lambda t: np.array([[10.0], [30.0]]) - t, np.linspace(0, 20, 5), 2.5)
+    >>> t.round(6).tolist(), st.tolist()
+    ([7.5, inf], [0, 0])
+    """
+    t = np.asarray(t_grid_s, dtype=float)
+    vals = np.asarray(fun(t), dtype=float)
+    finite0 = np.isfinite(vals[..., 0])
+    below = np.where(np.isfinite(vals), vals < threshold, False)
+    any_below = below.any(axis=-1)
+    j = np.argmax(below, axis=-1)
+    out = np.where(any_below, t[j], np.inf)
+    refine = any_below & (j > 0)
+    if np.any(refine):
+        lo = t[np.maximum(j - 1, 0)]
+        hi = t[j]
+        for _ in range(BISECTION_STEPS):
+            mid = 0.5 * (lo + hi)
+            v = np.asarray(fun(mid[..., None]), dtype=float)[..., 0]
+            if v.shape != mid.shape:
+                raise ValueError(f"fun of per-sample times {mid.shape + (1,)} gave {v.shape + (1,)}")
+            is_below = np.isfinite(v) & (v < threshold)
+            hi = np.where(is_below, mid, hi)
+            lo = np.where(is_below, lo, mid)
+        out = np.where(refine, hi, out)
+    st = np.where(finite0, status.OK, status.NON_FINITE).astype(np.uint8)
+    out = np.where(finite0, out, np.nan)
+    return out[()], st[()]
+
+
+@dataclass(frozen=True)
+class HorizonResult:
+    """Safety and camera horizons [s after burn 2] of the nominal release and over samples.
+
+    ``*_quantiles_s`` hold ``min``, ``p01`` and ``p50`` over the samples (``inf``: beyond
+    ``t_max_s``); ``times_s`` / ``nominal_rn_m`` / ``band_rn_m`` (p01, p50, p99 rows) are the
+    minimum R-N distance against time for :func:`figure_rn_distance_history`.
+    """
+
+    samples: int
+    seed: int
+    p_m_s: float
+    min_rn_distance_m: float
+    t_max_s: float
+    nominal_safety_s: float
+    nominal_camera_s: float
+    safety_quantiles_s: dict
+    camera_quantiles_s: dict
+    e_vector_rotation_deg_day: float
+    adlambda_drift_m_day: float
+    times_s: np.ndarray
+    nominal_rn_m: np.ndarray
+    band_rn_m: np.ndarray
+
+    def to_dict(self):
+        """Plain-JSON dict (days, ``None`` for beyond the window)."""
+        def days(x):
+            return None if not math.isfinite(x) else x / SECONDS_PER_DAY
+        return {
+            "samples": self.samples, "seed": self.seed, "p_m_s": self.p_m_s,
+            "min_rn_distance_m": self.min_rn_distance_m, "window_days": self.t_max_s / SECONDS_PER_DAY,
+            "nominal_safety_days": days(self.nominal_safety_s), "nominal_camera_days": days(self.nominal_camera_s),
+            "safety_days": {k: days(v) for k, v in self.safety_quantiles_s.items()},
+            "camera_days": {k: days(v) for k, v in self.camera_quantiles_s.items()},
+            "e_vector_rotation_deg_day": self.e_vector_rotation_deg_day,
+            "adlambda_drift_m_day": self.adlambda_drift_m_day,
+        }
+
+    def text(self):
+        """Lines for ``safesep design``."""
+        def days(x):
+            return f"> {self.t_max_s / SECONDS_PER_DAY:.0f} d" if not math.isfinite(x) else f"{x / SECONDS_PER_DAY:.2f} d"
+        q, c = self.safety_quantiles_s, self.camera_quantiles_s
+        return "\n".join([
+            f"Safety horizon under J2 (Koenig STM, drag as the mission; |p| = {self.p_m_s:g} m/s, "
+            f"{self.samples} samples, seed {self.seed}):",
+            f"  min R-N distance (Eq. 26) first below {self.min_rn_distance_m:g} m after burn 2: "
+            f"nominal {days(self.nominal_safety_s)}; samples min {days(q['min'])}, p01 {days(q['p01'])}, "
+            f"p50 {days(q['p50'])}",
+            f"  formation leaves the camera window: nominal {days(self.nominal_camera_s)}; samples min "
+            f"{days(c['min'])}, p01 {days(c['p01'])}, p50 {days(c['p50'])} "
+            f"(nominal a dlambda drift {self.adlambda_drift_m_day:+.1f} m/day)",
+            f"  relative e vector rotation: {self.e_vector_rotation_deg_day:+.3f} deg/day",
+        ])
+
+
+def _quantiles(x):
+    x = np.asarray(x, dtype=float)
+    x = x[~np.isnan(x)]
+    if x.size == 0:
+        return {"min": math.nan, "p01": math.nan, "p50": math.nan}
+    # Order statistics (no interpolation: horizons beyond the window are inf).
+    return {"min": float(np.min(x)), "p01": float(np.quantile(x, 0.01, method="inverted_cdf")),
+            "p50": float(np.quantile(x, 0.5, method="inverted_cdf"))}
+
+
+def _sample_e2(mission: Mission, design: Design, arc: ReleaseArc, samples, seed, p_m_s):
+    """Executed impulses of samples 0..samples-1 (the Monte Carlo's draws and Eq. 23) and
+    their ROE at E2 under ``arc``: ``(aroe_e2 (6, N), delta_b (N,))``."""
+    from .execution import executed_impulse
+    from .model import Model
+    from .rng import draw_dispersions
+
+    model = Model.from_mission(mission, design)
+    disp = draw_dispersions(model, seed, 0, samples)
+    v1 = np.stack(executed_impulse(disp.f1, *disp.eps1_rad, *model.dv1_rtn_m_s))
+    v2 = np.stack(executed_impulse(disp.f2, *disp.eps2_rad, *model.commanded_dv2_m_s(abs(p_m_s))))
+    db = disp.delta_b_m2_kg if model.drag_m_per_delta_b else np.zeros_like(disp.f1)
+    return arc.roe_m(v1, v2, db)[0], db
+
+
+def safety_horizon(mission: Mission | None = None, *, samples=10_000, seed=None, p_m_s=None,
+                   t_max_s=HORIZON_DAYS * SECONDS_PER_DAY, step_s=GRID_STEP_S,
+                   design: Design | None = None) -> HorizonResult:
+    """Safety and camera horizons of ``mission`` under J2 (:class:`HorizonResult`): for the
+    nominal release (nominal impulses, dB_nom) and over ``samples`` Monte Carlo samples (the
+    same draws as :func:`safesep.montecarlo.run_montecarlo` with ``seed``), at drift reduction
+    ``p_m_s`` (default the mission's), searched over ``t_max_s`` after burn 2."""
+    mission = default_mission() if mission is None else mission
+    d = design_separation(mission) if design is None else design
+    seed = mission.montecarlo.seed if seed is None else int(seed)
+    p = mission.montecarlo.p_m_s if p_m_s is None else float(p_m_s)
+    if not 1 <= int(samples) <= 10 ** 7:
+        raise InputError("horizon.samples", samples, "-", "in [1, 1e7]")
+    if not (math.isfinite(t_max_s) and 0.0 < t_max_s <= 3650.0 * SECONDS_PER_DAY):
+        raise InputError("horizon.t_max_s", t_max_s, "s", "in (0, 3650 days]")
+    if not (math.isfinite(step_s) and 0.0 < step_s <= t_max_s):
+        raise InputError("horizon.step_s", step_s, "s", f"in (0, {t_max_s:g}]")
+    arc = j2_arc(mission, d)
+    limit = mission.constraints.min_rn_distance_m
+    drag_on = mission.drag.enabled and mission.drag.density_kg_m3 > 0.0
+    db_nom = d.delta_b_m2_kg if drag_on else 0.0
+    dv2_nom = np.array(d.dv2_relative_rtn_m_s) - np.array([0.0, math.copysign(abs(p), d.dv2_relative_rtn_m_s[1]), 0.0])
+    e2_nom = arc.roe_m(np.array(d.dv1_rtn_m_s), dv2_nom, db_nom)[0]
+    grid = np.arange(0.0, t_max_s + 0.5 * step_s, step_s)
+    grid = grid[grid <= t_max_s]
+
+    def rn_of(x, db):
+        return lambda t: rn_distance_history(arc, x, t, db)
+
+    def cam_of(x, db):
+        return lambda t: camera_margin_m(arc.propagate_after_e2(x, t, db), mission)
+
+    nom_safe, _ = first_time_below(rn_of(e2_nom, db_nom), grid, limit)
+    nom_cam, _ = first_time_below(cam_of(e2_nom, db_nom), grid, 0.0)
+    e2s, dbs = _sample_e2(mission, d, arc, int(samples), seed, p)
+    safe = np.empty(e2s.shape[1])
+    cam = np.empty(e2s.shape[1])
+    plot_t = grid
+    band = np.empty((e2s.shape[1], plot_t.size))
+    block = 2048
+    for s in range(0, e2s.shape[1], block):
+        x, db = e2s[:, s:s + block], dbs[s:s + block]
+        safe[s:s + block] = first_time_below(rn_of(x, db), grid, limit)[0]
+        cam[s:s + block] = first_time_below(cam_of(x, db), grid, 0.0)[0]
+        band[s:s + block] = rn_distance_history(arc, x, plot_t, db)
+    w = arc.propagate_after_e2(np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0]), SECONDS_PER_DAY)[:, 0]
+    drift = arc.propagate_after_e2(e2_nom, np.array([0.0, SECONDS_PER_DAY]), db_nom)[1]
+    with np.errstate(invalid="ignore"):
+        pct = np.nanpercentile(band, [1.0, 50.0, 99.0], axis=0)
+    return HorizonResult(
+        samples=int(samples), seed=seed, p_m_s=p, min_rn_distance_m=limit, t_max_s=float(t_max_s),
+        nominal_safety_s=float(nom_safe), nominal_camera_s=float(nom_cam),
+        safety_quantiles_s=_quantiles(safe), camera_quantiles_s=_quantiles(cam),
+        e_vector_rotation_deg_day=float(np.degrees(np.arctan2(w[3], w[2]))),
+        adlambda_drift_m_day=float(drift[1] - drift[0]),
+        times_s=plot_t, nominal_rn_m=rn_distance_history(arc, e2_nom, plot_t, db_nom), band_rn_m=pct)
+
+
+def figure_rn_distance_history(h: HorizonResult):
+    """Minimum R-N distance (Eq. 26) against time after burn 2 under J2 over the horizon
+    window: the nominal release, the 1-99 % band and the median over the samples, and the
+    minimum R-N distance of the mission. Returns a :class:`matplotlib.figure.Figure`.
+
+    >>> from safesep.mission import default_mission
+    >>> fig = figure_rn_distance_history(safety_horizon(default_mission(), samples=200, seed=1))
+    >>> fig.axes[0].get_xlabel()
+    'time after the second maneuver [days]'
+    """
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(6.4, 3.6), layout="constrained")
+    ax = fig.add_subplot()
+    days = h.times_s / SECONDS_PER_DAY
+    ax.fill_between(days, h.band_rn_m[0], h.band_rn_m[2], color="tab:blue", alpha=0.25,
+                    label=f"samples, 1-99 % ({h.samples})")
+    ax.plot(days, h.band_rn_m[1], color="tab:blue", lw=1.0, ls="--", label="samples, median")
+    ax.plot(days, h.nominal_rn_m, color="k", lw=1.5, label="nominal release")
+    ax.axhline(h.min_rn_distance_m, color="tab:red", lw=1.0, label=f"minimum {h.min_rn_distance_m:g} m")
+    if math.isfinite(h.nominal_safety_s):
+        ax.axvline(h.nominal_safety_s / SECONDS_PER_DAY, color="k", lw=0.8, ls=":")
+    ax.set_xlim(0.0, days[-1])
+    ax.set_ylim(bottom=0.0)
+    ax.set_xlabel("time after the second maneuver [days]")
+    ax.set_ylabel("minimum R-N distance, Eq. (26) [m]")
+    ax.set_title(f"Safety horizon under J2 (|p| = {h.p_m_s:g} m/s)")
+    ax.legend(loc="upper right")
+    return fig
+
+
+# --- The design under J2 (issue 10, item 4): the e/i phase and u1 for the longest horizon -------
+
+
+def phased_design(design: Design, offset_rad, mission: Mission | None = None) -> Design:
+    """``design`` with the aimed relative e vector turned by ``offset_rad`` from the paper's
+    phase u1 + eta (Eq. 10), the same a de_F, a di_F, da_F = 0 and deployer magnitude.
+
+    With du = k pi (k odd) Eq. (3) gives the final e vector (4 dv_T1 / n) along u1 plus
+    ((dv_R1 - dv_R2) / n) along u1 - 90 deg (Eqs. 7-8 with chi = 0), so
+    dv_T1 = -dv_T2 = (n a de_F / 4) cos(eta + offset), dv_R2 = dv_R1 + n a de_F sin(eta + offset),
+    dv_N1 = n a di_F and dv_R1 from the deployer magnitude (Eq. 13). Offset 0 is the paper's.
+    With ``mission`` the nearest T-N crossings (Figure 9, nominal and at the mission's sigma
+    level of deployer under-performance) are those of the new release.
+
+    >>> from safesep.mission import default_mission
+    >>> d = design_separation(default_mission())
+    >>> p = phased_design(d, 0.0)
+    >>> bool(np.allclose(p.dv1_rtn_m_s, d.dv1_rtn_m_s) and np.allclose(p.dv2_relative_rtn_m_s, d.dv2_relative_rtn_m_s))
+    True
+    """
+    from dataclasses import replace
+
+    n, ade, adi = design.n_rad_s, design.ade_f_m, design.adi_f_m
+    phase = design.eta_rad + float(offset_rad)
+    dv_t1 = 0.25 * n * ade * math.cos(phase)
+    dv_n1 = math.copysign(n * adi, design.dv1_rtn_m_s[2])
+    dv = math.sqrt(sum(x * x for x in design.dv1_rtn_m_s))
+    rest = dv * dv - dv_t1 * dv_t1 - dv_n1 * dv_n1
+    if rest <= 0.0:
+        raise InputError("horizon.phase_offset_deg", math.degrees(offset_rad), "deg",
+                         "such that the deployer magnitude can reach a de_F, a di_F (Eq. 13)")
+    dv_r1 = math.copysign(math.sqrt(rest), design.dv1_rtn_m_s[0])
+    dv_r2 = dv_r1 + n * ade * math.sin(phase)
+    dv2 = (dv_r2, -dv_t1, 0.0)
+    dv1 = (dv_r1, dv_t1, dv_n1)
+    crossings = {}
+    if mission is not None:
+        from .design import release_tn_crossing_m
+
+        low = 1.0 - mission.errors.p_sigma_level * mission.errors.sigma_f1
+        span = design.u2_rad - design.u1_rad
+        crossings = {"nearest_tn_crossing_m": release_tn_crossing_m(dv1, n, span),
+                     "nearest_tn_crossing_3sigma_m": release_tn_crossing_m(tuple(low * x for x in dv1), n, span)}
+    return replace(design, dv1_rtn_m_s=dv1, dv2_relative_rtn_m_s=dv2,
+                   dv2_carrier_burn_rtn_m_s=tuple(-x for x in dv2), **crossings)
+
+
+def _nominal(mission, design, arc, p_m_s, grid):
+    """Nominal E2 ROE [m], dB and the nominal safety horizon [s] of ``design`` on ``arc``."""
+    drag_on = mission.drag.enabled and mission.drag.density_kg_m3 > 0.0
+    db = design.delta_b_m2_kg if drag_on else 0.0
+    dv2 = np.array(design.dv2_relative_rtn_m_s)
+    dv2[1] = dv2[1] - math.copysign(abs(p_m_s), dv2[1])
+    e2 = arc.roe_m(np.array(design.dv1_rtn_m_s), dv2, db)[0]
+    t, _ = first_time_below(lambda t: rn_distance_history(arc, e2, t, db), grid,
+                            mission.constraints.min_rn_distance_m)
+    return e2, float(t)
+
+
+@dataclass(frozen=True)
+class J2Design:
+    """The separation chosen under J2 for the longest safety horizon (p01), against the
+    paper's (u1 of the mission, phase offset 0). Horizons in seconds after burn 2."""
+
+    u1_deg: float
+    phase_offset_deg: float
+    paper: HorizonResult
+    best: HorizonResult
+    searched: int
+
+    @property
+    def gain_s(self):
+        """Nominal horizon gained [s] (inf - inf is reported as 0)."""
+        a, b = self.best.nominal_safety_s, self.paper.nominal_safety_s
+        return 0.0 if a == b else a - b
+
+    def to_dict(self):
+        p01 = self.best.safety_quantiles_s["p01"] - self.paper.safety_quantiles_s["p01"]
+        return {"u1_deg": self.u1_deg, "phase_offset_deg": self.phase_offset_deg, "searched": self.searched,
+                "paper": self.paper.to_dict(), "best": self.best.to_dict(),
+                "gain_nominal_days": self.gain_s / SECONDS_PER_DAY if math.isfinite(self.gain_s) else None,
+                "gain_p01_days": p01 / SECONDS_PER_DAY if math.isfinite(p01) else None}
+
+    def text(self):
+        def d(x):
+            return "beyond the window" if not math.isfinite(x) else f"{x / SECONDS_PER_DAY:.2f} d"
+        p, b = self.paper, self.best
+        return "\n".join([
+            f"Design under J2 (longest safety horizon at the 1 % level, Table 1 met; {self.searched} designs searched):",
+            f"  u1 = {self.u1_deg:.1f} deg, aimed e vector turned by {self.phase_offset_deg:+.1f} deg from the "
+            f"paper's phase",
+            f"  nominal horizon {d(b.nominal_safety_s)} (paper's phase {d(p.nominal_safety_s)}); samples p01 "
+            f"{d(b.safety_quantiles_s['p01'])} (paper's {d(p.safety_quantiles_s['p01'])})",
+        ])
+
+
+def design_under_j2(mission: Mission | None = None, *, u1_step_deg=90.0, offsets_deg=None, samples=1000,
+                    search_samples=1000, seed=None, p_m_s=None) -> J2Design:
+    """Choose u1 (a grid of ``u1_step_deg``, and the mission's) and the aimed e/i phase offset
+    (``offsets_deg``, default -40..40 deg by 4 deg) for the longest safety horizon under J2 at
+    the 1 % level: the p01 of the horizon over ``search_samples`` Monte Carlo samples, the
+    nominal horizon breaking ties. Kept are only designs whose Table 1 checks pass
+    (:func:`design_separation` at that u1), whose nominal E2 keeps the minimum R-N distance and
+    the along-track window, and whose release keeps the T-N crossing (Table 1, safety 4). The
+    best and the paper's (mission u1, offset 0) are then evaluated over ``samples`` samples;
+    with ``search_samples`` = ``samples`` (the default) the result is judged on the samples it
+    was chosen on (p01 is an order statistic: a smaller search set can pick a phase whose 1 %
+    tail already starts below the limit)."""
+    from .errors import InfeasibleDesignError
+
+    mission = default_mission() if mission is None else mission
+    p = mission.montecarlo.p_m_s if p_m_s is None else float(p_m_s)
+    offsets = np.arange(-40.0, 40.5, 4.0) if offsets_deg is None else np.asarray(offsets_deg, dtype=float)
+    grid = np.arange(0.0, HORIZON_DAYS * SECONDS_PER_DAY + 1.0, GRID_STEP_S)
+    con = mission.constraints
+    want = 1.0 if con.configuration == "leading" else -1.0
+    u1s = sorted(set(np.arange(0.0, 360.0, float(u1_step_deg)).tolist()) | {mission.deployer.u1_deg})
+    best = ((-1.0, -1.0), mission.deployer.u1_deg, 0.0)
+    searched = 0
+    for u1 in u1s:
+        m = mission.replace(deployer={"u1_deg": float(u1)})
+        try:
+            d = design_separation(m)
+        except InfeasibleDesignError:
+            continue
+        if not all(c.passed for c in d.checks):
+            continue
+        arc = j2_arc(m, d)
+        for off in offsets:
+            try:
+                dd = phased_design(d, math.radians(off), m)
+            except InputError:
+                continue
+            e2, t = _nominal(m, dd, arc, p, grid)
+            tn = dd.nearest_tn_crossing_3sigma_m
+            if not (float(min_rn_distance(e2)) >= con.min_rn_distance_m
+                    and con.adlambda_min_m <= want * e2[1] <= con.adlambda_max_m
+                    and (tn is None or tn >= con.min_rn_distance_m)):  # Table 1, safety 4
+                continue
+            searched += 1
+            h = safety_horizon(m, samples=search_samples, seed=seed, p_m_s=p, design=dd)
+            score = (h.safety_quantiles_s["p01"], t)
+            if score > best[0]:
+                best = (score, float(u1), float(off))
+    _, u1_best, off_best = best
+    m_best = mission.replace(deployer={"u1_deg": u1_best})
+    d_best = phased_design(design_separation(m_best), math.radians(off_best), m_best)
+    return J2Design(u1_deg=u1_best, phase_offset_deg=off_best, searched=searched,
+                    paper=safety_horizon(mission, samples=samples, seed=seed, p_m_s=p),
+                    best=safety_horizon(m_best, samples=samples, seed=seed, p_m_s=p, design=d_best))
