@@ -125,6 +125,37 @@ class MonteCarlo(_Section):
     evaporation_weight: float = Field(1.0, ge=0.0, le=1e6, description="weight of evaporation in the risk sum [-]")
 
 
+class HardBody(_Section):
+    """Hard-body sizes for the collision probability (issue 15): each body's radius, or its
+    box (three edge lengths) whose half diagonal is the radius; a radius, if given, is used."""
+
+    carrier_radius_m: Optional[float] = Field(None, gt=0.0, le=1e3, description="carrier hard-body radius [m]")
+    carrier_box_m: list[float] = Field([0.6, 0.8, 0.8], min_length=3, max_length=3,
+                                       description="carrier box edges [m] (BIROS 60x80x80 cm, paper)")
+    deployed_radius_m: Optional[float] = Field(None, gt=0.0, le=1e3, description="deployed hard-body radius [m]")
+    deployed_box_m: list[float] = Field([0.1, 0.1, 0.1], min_length=3, max_length=3,
+                                        description="deployed box edges [m] (picosatellite 10x10x10 cm, paper)")
+
+    @model_validator(mode="after")
+    def _boxes(self):
+        for name in ("carrier_box_m", "deployed_box_m"):
+            for edge in getattr(self, name):
+                if not 0.0 < edge <= 1e3:
+                    raise ValueError(f"hard_body.{name} edge = {edge:g} m: must be in (0, 1000] m")
+        return self
+
+    def radii_m(self):
+        """(carrier, deployed, combined) hard-body radius [m]: the radius if given, else half
+        the box diagonal.
+
+        >>> [round(r, 4) for r in HardBody().radii_m()]
+        [0.6403, 0.0866, 0.7269]
+        """
+        rc = self.carrier_radius_m if self.carrier_radius_m is not None else 0.5 * sum(x * x for x in self.carrier_box_m) ** 0.5
+        rd = self.deployed_radius_m if self.deployed_radius_m is not None else 0.5 * sum(x * x for x in self.deployed_box_m) ** 0.5
+        return rc, rd, rc + rd
+
+
 class Mission(_Section):
     """A whole mission description (all sections optional: defaults are BIROS/AVANTI)."""
 
@@ -137,6 +168,20 @@ class Mission(_Section):
     errors: Errors = Errors()
     drag: Drag = Drag()
     montecarlo: MonteCarlo = MonteCarlo()
+    hard_body: HardBody = HardBody()
+
+    @model_validator(mode="after")
+    def _hard_body_below_min_rn(self):
+        lim = self.constraints.min_rn_distance_m
+        rc, rd, total = self.hard_body.radii_m()
+        for name, r in (("carrier", rc), ("deployed", rd)):
+            if r > lim:
+                raise ValueError(f"hard_body.{name}_radius_m = {r:g} m: must be <= constraints.min_rn_distance_m "
+                                 f"= {lim:g} m")
+        if total > lim:
+            raise ValueError(f"hard_body: combined radius {total:g} m (carrier {rc:g} + deployed {rd:g}): must be "
+                             f"<= constraints.min_rn_distance_m = {lim:g} m")
+        return self
 
     def replace(self, **sections):
         """Copy with some values changed: ``m.replace(montecarlo={"p_m_s": 0.0})``."""
