@@ -55,11 +55,12 @@ def relative_rtn(aroe_s_m, u_s_rad, u_rad, n_rad_s, drag_scale_m=0.0):
     >>> (r.round(3) + 0.0).tolist(), (v.round(6) + 0.0).tolist()
     ([-1.4, 2.1, 0.0], [-0.0007, 0.0021, 0.0])
     """
-    roe = propagate_keplerian(aroe_s_m, u_s_rad, u_rad)
+    kep = propagate_keplerian(aroe_s_m, u_s_rad, u_rad)
     c = np.asarray(drag_scale_m, dtype=float)
-    roe[0:2] += drag_roe_m(c, u_rad, u_s_rad)
+    drag = drag_roe_m(c, u_rad, u_s_rad)
+    roe = np.stack(np.broadcast_arrays(kep[0] + drag[0], kep[1] + drag[1], *kep[2:]))
     r, v = roe_to_rtn(roe, u_rad, n_rad_s)
-    v = v + np.stack(np.broadcast_arrays(-n_rad_s * c, 0.0 * c, 0.0 * c))
+    v = np.stack(np.broadcast_arrays(v[0] - n_rad_s * c, v[1], v[2]))
     return r, v
 
 

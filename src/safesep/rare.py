@@ -1,0 +1,441 @@
+"""Rare events of the release: collision probability along the whole timeline and
+estimators of small probabilities with a stated relative error (issue 15).
+
+Every sample of the linear Monte Carlo is a function of nine standard normals ``z``
+(:data:`NORMAL_ROWS`: f1, f2, the attitude errors of the two maneuvers, dB), drawn from the
+engine's streams (:func:`safesep.montecarlo.draw_normals`). The estimators work in that space:
+
+- ``plain``: count / samples (the engine's own run for its events), Wilson interval;
+- ``importance``: samples z ~ N(mu, I) with mu the design point (the most likely point of
+  the event, found by SLSQP on 0.5 |z|^2 subject to the event margin >= 0), weights
+  phi(z) / phi(z - mu) = exp(-mu.z + |mu|^2 / 2) computed exactly; with mu = 0 it is plain
+  Monte Carlo sample for sample;
+- ``conditional``: for given attitude errors and dB, a da at E2 and a dlambda at E24 are
+  affine in (f1, f2), so the probability of their events is a normal CDF of a half-plane,
+  integrated exactly; it is averaged over the other draws.
+
+Each event has a margin: the event is ``margin > 0`` (metres).
+
+>>> r = conditional_estimate(None, "approach_e2", samples=20000, seed=1)
+>>> 1e-4 < r.estimate < 1e-3 and r.relative_error < 0.01
+True
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+import math
+import time
+
+import numpy as np
+from scipy import optimize, special
+
+from .closest import closest_approach
+from .errors import InputError
+from .impulses import impulse_roe_change
+from .mission import Mission, default_mission
+from .montecarlo import EVENTS, RNG_BLOCK, SAMPLE_FIELDS, SOURCES, Model, draw_normals
+from .stats import Probability
+
+__all__ = [
+    "NORMAL_ROWS", "ESTIMATORS", "RARE_EVENTS", "ESTIMATOR_EVENTS", "RareEstimate",
+    "hard_body_radii_m", "base_normals", "sample_fields", "sample_closest", "event_margin",
+    "design_point", "importance_estimate", "conditional_estimate", "plain_estimate", "estimate",
+    "collision_probability", "report_numbers", "figure_min_distance",
+]
+
+#: Rows of the (9, N) standard normals per source, in :data:`safesep.montecarlo.SOURCES` order.
+NORMAL_ROWS = {}
+_row = 0
+for _s, (_stream, _dims) in SOURCES.items():
+    NORMAL_ROWS[_s] = slice(_row, _row + _dims)
+    _row += _dims
+NORMAL_DIMS = _row
+
+#: The estimators.
+ESTIMATORS = ("plain", "importance", "conditional")
+
+#: The engine's events and the contact (minimum 3-D distance below the combined hard-body radius).
+RARE_EVENTS = dict(EVENTS, contact="minimum 3-D distance from release to E24 below the combined hard-body radius")
+
+#: Events each estimator handles (importance needs one connected, nearly half-space region;
+#: conditional needs an event affine in f1 and f2).
+ESTIMATOR_EVENTS = {
+    "plain": tuple(RARE_EVENTS),
+    "importance": ("approach_e2", "evaporation_e24", "radar_lost_e24", "overtaken_e24",
+                   "rn_distance_below_min_e2", "contact"),
+    "conditional": ("approach_e2", "evaporation_e24", "radar_lost_e24", "overtaken_e24"),
+}
+
+_Z95 = float(special.ndtri(0.975))
+
+
+def hard_body_radii_m(mission: Mission):
+    """(carrier, deployed, combined) hard-body radius [m] of ``mission`` ([hard_body]).
+
+    >>> round(hard_body_radii_m(default_mission())[2], 4)
+    0.7269
+    """
+    return mission.hard_body.radii_m()
+
+
+def base_normals(model: Model, seed, start, stop):
+    """Standard normals ``(9, stop - start)`` of samples start..stop-1, the engine's draws
+    (zeros for a source the model does not draw)."""
+    z = np.zeros((NORMAL_DIMS, stop - start))
+    for s in model.active_sources():
+        z[NORMAL_ROWS[s]] = draw_normals(seed, s, start, stop)
+    return z
+
+
+def sample_fields(model: Model, z, p_m_s):
+    """Per-sample outcomes (:data:`safesep.montecarlo.SAMPLE_FIELDS`, metres) of the normals
+    ``z`` ``(9, N)``, by the engine's compiled kernel (one definition of the model)."""
+    from . import kernel
+
+    z = np.ascontiguousarray(z, dtype=float)
+    size = z.shape[1]
+    out = np.empty((kernel.N_OUT, size))
+    r = NORMAL_ROWS
+    kernel.mc_kernel(np.ascontiguousarray(z[r["f1"]][0]), np.ascontiguousarray(z[r["f2"]][0]),
+                     np.ascontiguousarray(z[r["attitude1"]]), np.ascontiguousarray(z[r["attitude2"]]),
+                     np.ascontiguousarray(z[r["delta_b"]][0]), model.param_vector(), abs(float(p_m_s)),
+                     False, 1, 2 ** 62, np.empty((kernel.N_OUT, 0)), True, out,
+                     np.zeros(kernel.N_EVENTS, dtype=np.int64), _fresh_summaries(kernel.N_QUANT), np.empty((4, 0)))
+    return dict(zip(SAMPLE_FIELDS, out))
+
+
+def _fresh_summaries(n):
+    s = np.zeros((n, 6))
+    s[:, 4], s[:, 5] = np.inf, -np.inf
+    return s
+
+
+def sample_closest(model: Model, z, fields):
+    """Closest approach (:func:`safesep.closest.closest_approach`) of the samples ``z`` whose
+    outcomes are ``fields``: ROE after the release from the executed impulse, Eqs. (23) and
+    (3); ROE after the second maneuver as at E2."""
+    from .montecarlo import _executed  # Eq. (23), the engine's one definition
+
+    f1 = fields["f1"]
+    eps1 = model.sigma_att_rad * z[NORMAL_ROWS["attitude1"]]
+    dv1 = np.stack(np.broadcast_arrays(*_executed(f1, eps1, model.dv1)))
+    aroe1 = impulse_roe_change(dv1, model.u1, model.n)
+    aroe2 = np.stack([fields[k] for k in ("ada_e2", "adlambda_e2", "adex_e2", "adey_e2", "adix_e2", "adiy_e2")])
+    c = model.drag_per_db * fields["delta_b"]
+    return closest_approach(aroe1, aroe2, model.u1, model.u2, model.ue, model.n, c)
+
+
+def event_margin(model: Model, event, fields, closest=None, radius_m=None):
+    """Margin [m] of ``event`` per sample: the event holds where it is > 0 (NaN: never).
+    ``contact`` needs ``closest`` (:func:`sample_closest`) and the combined radius ``radius_m``."""
+    w = model.want
+    if event == "approach_e2":
+        return w * fields["ada_e2"]
+    sep = w * fields["adlambda_e24"]
+    if event == "evaporation_e24":
+        return sep - model.evaporation
+    if event == "radar_lost_e24":
+        return model.adlambda_min - sep
+    if event == "overtaken_e24":
+        return -sep
+    if event == "visibility_e2":
+        return np.maximum(fields["ade_e2"] - model.ade_max, fields["adi_e2"] - model.adi_max)
+    if event == "rn_distance_below_min_e2":
+        return model.min_rn - fields["min_rn_e2"]
+    if event == "tn_crossing_below_min":
+        return model.min_rn - fields["tn_crossing"]
+    if event == "contact":
+        return radius_m - closest["overall_m"]
+    raise InputError("--event", event, "-", "one of " + ", ".join(RARE_EVENTS))
+
+
+def _margin_of(model, event, z, p_m_s, radius_m):
+    fields = sample_fields(model, z, p_m_s)
+    closest = sample_closest(model, z, fields) if event == "contact" else None
+    return event_margin(model, event, fields, closest, radius_m)
+
+
+@dataclass
+class RareEstimate:
+    """A probability estimate with its estimator, 95 % interval and error measures."""
+
+    event: str
+    estimator: str
+    estimate: float
+    ci95: list
+    samples: int
+    relative_error: float
+    effective_samples: float
+    plain_equivalent_samples: float
+    seconds: float = 0.0
+    shift: list = field(default_factory=list)
+    count: int | None = None
+
+    def to_dict(self):
+        d = {"estimate": self.estimate, "ci95": list(self.ci95), "samples": self.samples,
+             "relative_error": self.relative_error, "effective_samples": self.effective_samples,
+             "plain_equivalent_samples": self.plain_equivalent_samples, "estimator": self.estimator,
+             "seconds": self.seconds}
+        if self.count is not None:
+            d["count"] = self.count
+        if self.shift:
+            d["shift"] = list(self.shift)
+            d["shift_norm"] = float(np.linalg.norm(self.shift))
+        return d
+
+
+def _check_event(estimator, event):
+    if estimator not in ESTIMATORS:
+        raise InputError("--estimator", estimator, "-", "one of " + ", ".join(ESTIMATORS))
+    if event not in ESTIMATOR_EVENTS[estimator]:
+        why = {"importance": "one mean shift covers only a connected, nearly half-space event",
+               "conditional": "only events affine in f1 and f2"}.get(estimator, "")
+        raise InputError("--event", event, "-", f"one of {', '.join(ESTIMATOR_EVENTS[estimator])} "
+                         f"for the {estimator} estimator ({why})" if why else
+                         f"one of {', '.join(ESTIMATOR_EVENTS[estimator])}")
+
+
+def _setup(mission, samples, seed, p_m_s):
+    mission = default_mission() if mission is None else mission
+    mc = mission.montecarlo
+    samples = mc.samples if samples is None else int(samples)
+    seed = mc.seed if seed is None else int(seed)
+    p = mc.p_m_s if p_m_s is None else abs(float(p_m_s))
+    if not 1 <= samples <= 10 ** 10:
+        raise InputError("--samples", samples, "-", f"in [1, {10 ** 10:g}]")
+    if not 0 <= seed < 2 ** 63:
+        raise InputError("--seed", seed, "-", "in [0, 2**63)")
+    if not (math.isfinite(p) and p <= 10.0):
+        raise InputError("--p", p, "m/s", "in [0, 10]")
+    return mission, Model.from_mission(mission), samples, seed, p
+
+
+def _blocks(samples):
+    b = 0
+    while b < samples:
+        e = min(samples, b + RNG_BLOCK)
+        yield b, e
+        b = e
+
+
+def design_point(mission: Mission | None, event, p_m_s=None):
+    """Design point of ``event`` in the space of the standard normals: the z nearest the
+    origin with margin(z) >= 0 (SLSQP from the linearised design point). Returns ``(9,)``."""
+    mission, model, _, _, p = _setup(mission, 1, 0, p_m_s)
+    radius = hard_body_radii_m(mission)[2]
+    active = np.zeros(NORMAL_DIMS, dtype=bool)
+    for s in model.active_sources():
+        active[NORMAL_ROWS[s]] = True
+    idx = np.flatnonzero(active)
+
+    def full(x):
+        z = np.zeros((NORMAL_DIMS, 1))
+        z[idx, 0] = x
+        return z
+
+    def g(x):
+        return float(_margin_of(model, event, full(x), p, radius)[0])
+
+    x0 = np.zeros(idx.size)
+    g0 = g(x0)
+    h = 1e-4
+    grad = np.array([(g(x0 + h * e) - g(x0 - h * e)) / (2 * h) for e in np.eye(idx.size)])
+    gn = float(grad @ grad)
+    start = x0 if gn == 0.0 else -g0 * grad / gn
+    res = optimize.minimize(lambda x: 0.5 * float(x @ x), start, jac=lambda x: x, method="SLSQP",
+                            constraints=[{"type": "ineq", "fun": g}], options={"maxiter": 200, "ftol": 1e-12})
+    x = res.x if (res.success and g(res.x) >= -1e-6 * (1.0 + abs(g0))) else start
+    mu = np.zeros(NORMAL_DIMS)
+    mu[idx] = x
+    return mu
+
+
+def importance_estimate(mission: Mission | None, event, samples=None, seed=None, p_m_s=None, shift=None):
+    """Importance sampling of ``event`` with a mean shift (default: :func:`design_point`).
+
+    Sample i is the engine's draw x_i plus the shift mu, weighted by
+    w_i = phi(x_i + mu) / phi(x_i) = exp(-mu.x_i - |mu|^2 / 2). Estimate mean(1{event} w),
+    95 % interval from its standard error (normal approximation), relative error = standard
+    error / estimate, effective samples (sum w)^2 / sum w^2, and the plain Monte Carlo
+    samples that give the same error, p (1 - p) / se^2. With ``shift`` zero it is plain
+    Monte Carlo sample for sample.
+    """
+    _check_event("importance", event)
+    t0 = time.perf_counter()
+    mission, model, samples, seed, p = _setup(mission, samples, seed, p_m_s)
+    radius = hard_body_radii_m(mission)[2]
+    mu = design_point(mission, event, p) if shift is None else np.asarray(shift, dtype=float).reshape(NORMAL_DIMS)
+    mu2 = float(mu @ mu)
+    s1 = s2 = sw = sw2 = 0.0
+    count = 0
+    for b, e in _blocks(samples):
+        x = base_normals(model, seed, b, e)
+        hit = _margin_of(model, event, x + mu[:, None], p, radius) > 0.0
+        w = np.exp(-(mu @ x) - 0.5 * mu2) if mu2 > 0.0 else np.ones(e - b)
+        iw = np.where(hit, w, 0.0)
+        count += int(np.count_nonzero(hit))
+        s1 += float(np.sum(iw))
+        s2 += float(np.dot(iw, iw))
+        sw += float(np.sum(w))
+        sw2 += float(np.dot(w, w))
+    return _from_sums("importance", event, samples, s1, s2, sw, sw2, count, time.perf_counter() - t0, mu)
+
+
+def _from_sums(estimator, event, n, s1, s2, sw, sw2, count, seconds, mu=None):
+    est = s1 / n
+    var = max(0.0, (s2 / n - est * est)) * n / max(n - 1, 1)
+    se = math.sqrt(var / n)
+    rel = se / est if est > 0 else float("inf")
+    plain_eq = est * (1.0 - est) / (se * se) if se > 0 else float("inf")
+    ess = sw * sw / sw2 if sw2 > 0 else 0.0
+    return RareEstimate(event, estimator, est, [max(0.0, est - _Z95 * se), est + _Z95 * se], n, rel, ess,
+                        plain_eq, seconds, [] if mu is None else [float(v) for v in mu], count)
+
+
+def conditional_estimate(mission: Mission | None, event, samples=None, seed=None, p_m_s=None):
+    """Conditional (semi-analytic) estimate of an event affine in (f1, f2).
+
+    For each of the engine's draws of the attitude errors and dB, the event's margin is
+    m = alpha + b1 z1 + b2 z2 in the standard normals of f1 and f2 (the coefficients from
+    the model at three points), so P(m > 0 | others) = Phi(alpha / sqrt(b1^2 + b2^2))
+    exactly; the estimate is its mean over the samples, with the standard error of that
+    mean. Effective samples = samples (equal weights).
+    """
+    _check_event("conditional", event)
+    t0 = time.perf_counter()
+    mission, model, samples, seed, p = _setup(mission, samples, seed, p_m_s)
+    r1, r2 = NORMAL_ROWS["f1"].start, NORMAL_ROWS["f2"].start
+    s1 = s2 = 0.0
+    for b, e in _blocks(samples):
+        x = base_normals(model, seed, b, e)
+        x[r1] = 0.0
+        x[r2] = 0.0
+        alpha = _margin_of(model, event, x, p, None)
+        ms = []
+        for r in (r1, r2):
+            xe = x.copy()
+            xe[r] = 1.0
+            ms.append(_margin_of(model, event, xe, p, None) - alpha)
+        sd = np.hypot(ms[0], ms[1])
+        prob = np.where(sd > 0, special.ndtr(np.divide(alpha, sd, out=np.zeros_like(alpha), where=sd > 0)),
+                        (alpha > 0).astype(float))
+        s1 += float(np.sum(prob))
+        s2 += float(np.dot(prob, prob))
+    n = samples
+    return _from_sums("conditional", event, n, s1, s2, float(n), float(n), None, time.perf_counter() - t0)
+
+
+def plain_estimate(mission: Mission | None, event, samples=None, seed=None, p_m_s=None):
+    """Plain Monte Carlo: count / samples with the Wilson interval (the engine's run for its
+    events; the closest approach of each sample for ``contact``)."""
+    _check_event("plain", event)
+    t0 = time.perf_counter()
+    mission, model, samples, seed, p = _setup(mission, samples, seed, p_m_s)
+    if event in EVENTS:
+        from .montecarlo import run_montecarlo
+        count = run_montecarlo(mission, samples=samples, seed=seed, p_m_s=p).probabilities[event].count
+    else:
+        count = importance_estimate(mission, event, samples, seed, p, shift=np.zeros(NORMAL_DIMS)).count
+    pr = Probability.from_counts(count, samples)
+    est = pr.estimate
+    rel = math.sqrt((1.0 - est) / (samples * est)) if est > 0 else float("inf")
+    return RareEstimate(event, "plain", est, list(pr.ci95), samples, rel, float(samples), float(samples),
+                        time.perf_counter() - t0, [], count)
+
+
+def estimate(mission: Mission | None, event, estimator="plain", samples=None, seed=None, p_m_s=None):
+    """``event``'s probability by ``estimator`` (one of :data:`ESTIMATORS`)."""
+    _check_event(estimator, event)
+    fn = {"plain": plain_estimate, "importance": importance_estimate, "conditional": conditional_estimate}[estimator]
+    return fn(mission, event, samples, seed, p_m_s)
+
+
+# ---------------------------------------------------------------------------------------
+# Collision probability and the distribution of the minimum distance
+
+
+def collision_probability(mission: Mission | None = None, samples=None, seed=None, p_m_s=None, d_grid_m=None):
+    """Probability that the minimum 3-D distance from release to E24 falls below the
+    combined hard-body radius (plain Monte Carlo, Wilson interval), the importance-sampling
+    estimate of it, and the curve P(d_min < d) over ``d_grid_m`` with pointwise 95 % Wilson
+    intervals. Distances per segment: release to the second maneuver, and to E24.
+    """
+    mission, model, samples, seed, p = _setup(mission, samples, seed, p_m_s)
+    rc, rd, radius = hard_body_radii_m(mission)
+    d_all = []
+    t_all = []
+    for b, e in _blocks(samples):
+        x = base_normals(model, seed, b, e)
+        fields = sample_fields(model, x, p)
+        cl = sample_closest(model, x, fields)
+        d_all.append(cl["d_min_m"])
+        t_all.append(cl["t_s"])
+    d = np.concatenate(d_all, axis=1)
+    t = np.concatenate(t_all, axis=1)
+    overall = np.fmin(d[0], d[1])
+    grid = (np.geomspace(0.1, max(1.0, float(np.nanmax(overall))), 60) if d_grid_m is None
+            else np.asarray(d_grid_m, dtype=float))
+    srt = np.sort(overall[np.isfinite(overall)])
+    counts = np.searchsorted(srt, grid, side="left")
+    curve = [Probability.from_counts(int(c), samples) for c in counts]
+    hits = int(np.count_nonzero(overall < radius))
+    pr = Probability.from_counts(hits, samples)
+    imp = importance_estimate(mission, "contact", samples=min(samples, 100_000), seed=seed, p_m_s=p)
+    i_min = int(np.nanargmin(overall))
+    return {
+        "radius_m": {"carrier": rc, "deployed": rd, "combined": radius},
+        "samples": samples, "seed": seed, "p_m_s": p,
+        "probability": pr.to_dict(),
+        "importance": imp.to_dict(),
+        "segments": {name: {"d_min_m_min": float(np.nanmin(d[k])), "d_min_m_p50": float(np.nanmedian(d[k])),
+                            "t_s_p50": float(np.nanmedian(t[k]))}
+                     for k, name in enumerate(("release_to_burn2", "burn2_to_e24"))},
+        "smallest": {"d_min_m": float(overall[i_min]), "sample": i_min,
+                     "t_s": float(t[0, i_min] if d[0, i_min] <= d[1, i_min] else t[1, i_min])},
+        "curve": {"d_m": [float(v) for v in grid], "probability": [c.estimate for c in curve],
+                  "ci95": [list(c.ci95) for c in curve], "interval": "Wilson score, 95 %, pointwise"},
+    }
+
+
+def report_numbers(mission: Mission | None = None, samples=None, seed=None, p_m_s=None, rare_samples=100_000):
+    """The report's rare-event section: the collision probability with the minimum-distance
+    curve, and each event's probability by the estimator that gave it with its relative error
+    (conditional where it applies, else importance sampling)."""
+    mission = default_mission() if mission is None else mission
+    out = {"collision": collision_probability(mission, samples, seed, p_m_s), "events": {}}
+    for ev in ESTIMATOR_EVENTS["importance"]:
+        if ev == "contact":
+            out["events"][ev] = out["collision"]["importance"]
+            continue
+        est = "conditional" if ev in ESTIMATOR_EVENTS["conditional"] else "importance"
+        out["events"][ev] = estimate(mission, ev, est, rare_samples, seed, p_m_s).to_dict()
+    return out
+
+
+def figure_min_distance(collision, path=None):
+    """Figure: P(d_min < d) over d with its 95 % band and the combined hard-body radius.
+    Returns the matplotlib figure (saved to ``path`` if given)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    cur = collision["curve"]
+    d = np.asarray(cur["d_m"])
+    pr = np.asarray(cur["probability"])
+    lo, hi = np.asarray(cur["ci95"]).T
+    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    ax.fill_between(d, lo, hi, color="tab:blue", alpha=0.25, label="95 % interval (Wilson)")
+    ax.step(d, pr, where="post", color="tab:blue", label="P(d_min < d), plain Monte Carlo")
+    ax.axvline(collision["radius_m"]["combined"], color="tab:red", ls="--",
+               label=f"combined hard-body radius {collision['radius_m']['combined']:.3f} m")
+    ax.set_xscale("log")
+    ax.set_yscale("symlog", linthresh=1.0 / collision["samples"])
+    ax.set_xlabel("d [m]")
+    ax.set_ylabel("probability")
+    ax.set_title(f"Minimum 3-D distance, release to E24 ({collision['samples']} samples)")
+    ax.legend(loc="upper left", fontsize=8)
+    fig.tight_layout()
+    if path is not None:
+        fig.savefig(path)
+    return fig
