@@ -205,3 +205,42 @@ def test_contact_design_point_is_a_failed_push(mission):
     assert mu[NORMAL_ROWS["f1"]][0] == pytest.approx(-10.0, abs=0.1)
     r = importance_estimate(mission, "contact", samples=4000, seed=1, shift=mu)
     assert 0 < r.estimate < 1e-20
+
+
+def _cli(capsys, *argv):
+    from safesep.cli import main
+    code = main(list(argv))
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def test_cli_estimators_json_shape(capsys):
+    import json
+    for est in ("importance", "conditional", "plain"):
+        code, out, err = _cli(capsys, "montecarlo", "--estimator", est, "--event", "approach_e2",
+                              "--samples", "3000", "--json")
+        assert code == 0, err
+        d = json.loads(out)["probabilities"]["approach_e2"]
+        assert {"estimate", "ci95", "samples", "relative_error", "effective_samples"} <= set(d)
+        assert d["samples"] == 3000 and d["estimator"] == est
+    code, out, _ = _cli(capsys, "montecarlo", "--samples", "3000", "--json")
+    d = json.loads(out)["probabilities"]["approach_e2"]
+    assert code == 0 and {"estimate", "ci95", "samples", "relative_error", "effective_samples"} <= set(d)
+
+
+def test_cli_estimator_errors(capsys):
+    code, out, err = _cli(capsys, "montecarlo", "--estimator", "conditional", "--event", "rn_distance_below_min_e2")
+    assert code == 2 and out == ""
+    assert err == ("safesep: error: --event = 'rn_distance_below_min_e2': must be one of approach_e2, "
+                   "evaporation_e24, radar_lost_e24, overtaken_e24 for the conditional estimator "
+                   "(only events affine in f1 and f2)\n")
+    code, _, err = _cli(capsys, "montecarlo", "--estimator", "magic")
+    assert code == 2 and err.count("\n") == 1 and "--estimator = 'magic'" in err
+
+
+def test_cli_bad_hard_body_file(capsys, tmp_path):
+    f = tmp_path / "m.toml"
+    f.write_text("[hard_body]\ncarrier_radius_m = -2.0\n")
+    code, _, err = _cli(capsys, "montecarlo", str(f), "--estimator", "importance")
+    assert code == 2
+    assert err == f"safesep: error: {f}: hard_body.carrier_radius_m = -2.0 m: must be in (0, 1000] m\n"

@@ -83,6 +83,10 @@ def build_parser():
     m.add_argument("--checkpoint", default=None, metavar="DIR", help="keep finished chunks in DIR; a rerun resumes")
     m.add_argument("--samples-out", default=None, metavar="FILE.npy",
                    help="write every sample's outcomes to FILE.npy (structured array)")
+    m.add_argument("--estimator", default=None, metavar="E",
+                   help="plain (default), importance (design-point mean shift) or conditional (exact over f1, f2)")
+    m.add_argument("--event", action="append", default=None, metavar="EVENT",
+                   help="event to estimate (repeatable; default: every event the estimator handles)")
     m.set_defaults(func=cmd_montecarlo)
 
     s = sub.add_parser("sweep", parents=[_mission_parent(), _json_parent()],
@@ -175,12 +179,18 @@ def cmd_montecarlo(args):
     from .montecarlo import run_montecarlo
 
     mission = _mission_for_run(args)
+    if args.estimator not in (None, "plain") or args.event:  # rare-event estimators (issue 15)
+        from .rare import estimators_text, run_estimators
+        res = run_estimators(mission, args.estimator, args.event, samples=args.samples, seed=args.seed, p_m_s=args.p)
+        print(dumps(res, indent=2) if args.json else estimators_text(res))
+        return 0
     result = run_montecarlo(mission, samples=args.samples, seed=args.seed, p_m_s=args.p,
                             chunk_size=args.chunk_size, workers=args.workers, scheduler=args.scheduler,
                             checkpoint_dir=args.checkpoint, samples_path=_new_file(args.samples_out),
                             progress=True)
     if args.json:
-        print(dumps(result.to_dict(), indent=2))
+        from .rare import add_error_measures
+        print(dumps(add_error_measures(result.to_dict()), indent=2))
     else:
         print(montecarlo_text(result))
     return 0

@@ -439,3 +439,50 @@ def figure_min_distance(collision, path=None):
     if path is not None:
         fig.savefig(path)
     return fig
+
+
+# ---------------------------------------------------------------------------------------
+# Command line (`safesep montecarlo --estimator ... --event ...`)
+
+
+def run_estimators(mission: Mission | None, estimator="plain", events=None, samples=None, seed=None, p_m_s=None):
+    """Estimates of ``events`` (default: all the estimator handles) as one JSON-ready dict,
+    the shape of ``safesep montecarlo --json`` (probabilities: estimate, ci95, samples, plus
+    relative_error and effective_samples). Every event is checked before any run."""
+    estimator = "plain" if estimator is None else estimator
+    if estimator not in ESTIMATORS:
+        raise InputError("--estimator", estimator, "-", "one of " + ", ".join(ESTIMATORS))
+    events = list(ESTIMATOR_EVENTS[estimator] if not events else events)
+    for ev in events:
+        _check_event(estimator, ev)
+    mission, _, samples, seed, p = _setup(mission, samples, seed, p_m_s)
+    probs = {ev: estimate(mission, ev, estimator, samples, seed, p).to_dict() for ev in events}
+    return {"mission": mission.name, "samples": samples, "seed": seed, "p_m_s": p, "estimator": estimator,
+            "probabilities": probs, "event_definitions": {ev: RARE_EVENTS[ev] for ev in events}}
+
+
+def add_error_measures(result_dict):
+    """Add ``relative_error`` and ``effective_samples`` (= samples) to each probability of a
+    plain Monte Carlo result dict (:meth:`safesep.montecarlo.MonteCarloResult.to_dict`)."""
+    for pr in result_dict["probabilities"].values():
+        est, n = pr["estimate"], pr["samples"]
+        pr["relative_error"] = math.sqrt((1.0 - est) / (n * est)) if est > 0 else float("inf")
+        pr["effective_samples"] = float(n)
+        pr["estimator"] = "plain"
+    return result_dict
+
+
+def estimators_text(res):
+    """Text table of :func:`run_estimators`'s result."""
+    lines = [f"mission: {res['mission']}",
+             f"samples: {res['samples']}, seed: {res['seed']}, |p| = {res['p_m_s']:g} m/s, "
+             f"estimator: {res['estimator']}", "",
+             f"{'event':<26} {'probability':>12}   {'95 % interval':<25} {'rel. error':>10} {'eff. samples':>12}"
+             f" {'plain MC needs':>15}"]
+    for ev, d in res["probabilities"].items():
+        lo, hi = d["ci95"]
+        lines.append(f"{ev:<26} {d['estimate']:>12.4e}   [{lo:.4e}, {hi:.4e}] {100 * d['relative_error']:>9.2f}%"
+                     f" {d['effective_samples']:>12.4g} {d['plain_equivalent_samples']:>15.4g}")
+    lines.append("")
+    lines.append("plain MC needs: samples plain Monte Carlo would need for the same standard error")
+    return "\n".join(lines)
