@@ -73,23 +73,24 @@ def test_weights_are_exact_likelihood_ratios(mission):
 
 
 def _gauss_only(mission):
-    """The mission without attitude errors and with a fixed dB: approach is then exactly a
-    half-plane in (z_f1, z_f2)."""
-    return mission.replace(errors={"attitude_sigma_arcsec": 0.0, "delta_b_sigma_fraction": 0.0})
+    """The mission without attitude errors: approach is then exactly a half-space in
+    (z_f1, z_f2, z_dB)."""
+    return mission.replace(errors={"attitude_sigma_arcsec": 0.0})
 
 
 def test_conditional_exact_for_a_half_plane(mission, design):
-    """Without attitude errors and dB spread, P(approach) = Phi(mean / sd) of the Gaussian
-    a da at E2 = (2/n)(f1 dv_T1 + f2 (dv_T2 - p)) - c (u2 - u1) (Eqs. 3, 23, 25), written
-    here independently; the conditional estimator gives it to rounding, the importance
-    estimator within its interval."""
+    """Without attitude errors, P(approach) = Phi(mean / sd) of the Gaussian
+    a da at E2 = (2/n)(f1 dv_T1 + f2 (dv_T2 - p)) - c (u2 - u1) (Eqs. 3, 23, 25), c with a
+    20 % spread, written here independently; the conditional estimator gives it to
+    rounding, the importance estimator within its interval."""
     m = _gauss_only(mission)
     p = 0.055
     e = m.errors
     n = design.n_rad_s
     t1, t2 = design.dv1_rtn_m_s[1], design.dv2_relative_rtn_m_s[1] - p
     mean = 2 / n * (t1 + t2) - design.drag_scale_m * (design.u2_rad - design.u1_rad)
-    sd = 2 / n * math.hypot(e.sigma_f1 * t1, e.sigma_f2 * t2)
+    c_du = design.drag_scale_m * (design.u2_rad - design.u1_rad)
+    sd = math.sqrt((2 / n * e.sigma_f1 * t1) ** 2 + (2 / n * e.sigma_f2 * t2) ** 2 + (e.delta_b_sigma_fraction * c_du) ** 2)
     exact = stats.norm.sf(-mean / sd)
     c = conditional_estimate(m, "approach_e2", samples=1000, seed=1, p_m_s=p)
     assert c.estimate == pytest.approx(exact, rel=1e-9)
@@ -100,20 +101,20 @@ def test_conditional_exact_for_a_half_plane(mission, design):
 
 
 @pytest.mark.parametrize("event", ESTIMATOR_EVENTS["conditional"])
-def test_conditional_margins_are_affine_in_f1_f2(model, event):
-    """The conditional estimator's premise: for fixed attitude and dB draws the margin is
-    affine in the standard normals of f1 and f2 (checked at an off-axis point)."""
+def test_conditional_margins_are_affine_in_f1_f2_db(model, event):
+    """The conditional estimator's premise: for fixed attitude draws the margin is affine in
+    the standard normals of f1, f2 and dB (checked at an off-axis point)."""
     z = base_normals(model, 2, 0, 500)
-    r1, r2 = NORMAL_ROWS["f1"].start, NORMAL_ROWS["f2"].start
+    rows = [NORMAL_ROWS[s].start for s in ("f1", "f2", "delta_b")]
 
-    def m(a, b):
+    def m(a, b, c):
         x = z.copy()
-        x[r1], x[r2] = a, b
+        x[rows[0]], x[rows[1]], x[rows[2]] = a, b, c
         return event_margin(model, event, sample_fields(model, x, 0.03))
 
-    base = m(0.0, 0.0)
-    pred = base + 2.7 * (m(1.0, 0.0) - base) - 1.9 * (m(0.0, 1.0) - base)
-    np.testing.assert_allclose(m(2.7, -1.9), pred, atol=one_millimetre, rtol=0)
+    base = m(0.0, 0.0, 0.0)
+    pred = base + 2.7 * (m(1.0, 0.0, 0.0) - base) - 1.9 * (m(0.0, 1.0, 0.0) - base) + 3.1 * (m(0.0, 0.0, 1.0) - base)
+    np.testing.assert_allclose(m(2.7, -1.9, 3.1), pred, atol=one_millimetre, rtol=0)
 
 
 @pytest.mark.parametrize("event,p_m_s", [("approach_e2", 0.055), ("evaporation_e24", 0.055),
@@ -148,7 +149,7 @@ def test_estimator_cannot_handle_event(mission):
         estimate(mission, "visibility_e2", "conditional", samples=100)
     msg = str(exc.value)
     assert msg.startswith("--event = 'visibility_e2': must be one of approach_e2") and "\n" not in msg
-    assert "affine in f1 and f2" in msg
+    assert "affine in f1, f2 and dB" in msg
     with pytest.raises(InputError, match="--event = 'tn_crossing_below_min'.*importance"):
         estimate(mission, "tn_crossing_below_min", "importance", samples=100)
     with pytest.raises(InputError, match="--estimator = 'bayes': must be one of plain, importance, conditional"):
@@ -233,7 +234,7 @@ def test_cli_estimator_errors(capsys):
     assert code == 2 and out == ""
     assert err == ("safesep: error: --event = 'rn_distance_below_min_e2': must be one of approach_e2, "
                    "evaporation_e24, radar_lost_e24, overtaken_e24 for the conditional estimator "
-                   "(only events affine in f1 and f2)\n")
+                   "(only events affine in f1, f2 and dB)\n")
     code, _, err = _cli(capsys, "montecarlo", "--estimator", "magic")
     assert code == 2 and err.count("\n") == 1 and "--estimator = 'magic'" in err
 

@@ -10,9 +10,9 @@ engine's streams (:func:`safesep.montecarlo.draw_normals`). The estimators work 
   the event, found by SLSQP on 0.5 |z|^2 subject to the event margin >= 0), weights
   phi(z) / phi(z - mu) = exp(-mu.z + |mu|^2 / 2) computed exactly; with mu = 0 it is plain
   Monte Carlo sample for sample;
-- ``conditional``: for given attitude errors and dB, a da at E2 and a dlambda at E24 are
-  affine in (f1, f2), so the probability of their events is a normal CDF of a half-plane,
-  integrated exactly; it is averaged over the other draws.
+- ``conditional``: for given attitude errors, a da at E2 and a dlambda at E24 are affine
+  in the normals of f1, f2 and dB, so the probability of their events is a normal CDF of a
+  half-space, integrated exactly; it is averaged over the attitude draws.
 
 Each event has a margin: the event is ``margin > 0`` (metres).
 
@@ -59,7 +59,7 @@ ESTIMATORS = ("plain", "importance", "conditional")
 RARE_EVENTS = dict(EVENTS, contact="minimum 3-D distance from release to E24 below the combined hard-body radius")
 
 #: Events each estimator handles (importance needs one connected, nearly half-space region;
-#: conditional needs an event affine in f1 and f2).
+#: conditional needs an event affine in f1, f2 and dB).
 ESTIMATOR_EVENTS = {
     "plain": tuple(RARE_EVENTS),
     "importance": ("approach_e2", "evaporation_e24", "radar_lost_e24", "overtaken_e24",
@@ -190,7 +190,7 @@ def _check_event(estimator, event):
         raise InputError("--estimator", estimator, "-", "one of " + ", ".join(ESTIMATORS))
     if event not in ESTIMATOR_EVENTS[estimator]:
         why = {"importance": "one mean shift covers only a connected, nearly half-space event",
-               "conditional": "only events affine in f1 and f2"}.get(estimator, "")
+               "conditional": "only events affine in f1, f2 and dB"}.get(estimator, "")
         raise InputError("--event", event, "-", f"one of {', '.join(ESTIMATOR_EVENTS[estimator])} "
                          f"for the {estimator} estimator ({why})" if why else
                          f"one of {', '.join(ESTIMATOR_EVENTS[estimator])}")
@@ -294,30 +294,30 @@ def _from_sums(estimator, event, n, s1, s2, sw, sw2, count, seconds, mu=None):
 
 
 def conditional_estimate(mission: Mission | None, event, samples=None, seed=None, p_m_s=None):
-    """Conditional (semi-analytic) estimate of an event affine in (f1, f2).
+    """Conditional (semi-analytic) estimate of an event affine in f1, f2 and dB.
 
-    For each of the engine's draws of the attitude errors and dB, the event's margin is
-    m = alpha + b1 z1 + b2 z2 in the standard normals of f1 and f2 (the coefficients from
-    the model at three points), so P(m > 0 | others) = Phi(alpha / sqrt(b1^2 + b2^2))
-    exactly; the estimate is its mean over the samples, with the standard error of that
-    mean. Effective samples = samples (equal weights).
+    For each of the engine's draws of the attitude errors, the event's margin is
+    m = alpha + b1 z1 + b2 z2 + b3 z3 in the standard normals of f1, f2 and dB (a da at E2
+    and a dlambda at E24 are affine in the impulse factors, Eq. 23, and in the drag scale,
+    Eqs. 24-25; the coefficients come from the model at four points), so
+    P(m > 0 | attitude) = Phi(alpha / |b|) exactly; the estimate is its mean over the
+    samples, with the standard error of that mean. Effective samples = samples (equal weights).
     """
     _check_event("conditional", event)
     t0 = time.perf_counter()
     mission, model, samples, seed, p = _setup(mission, samples, seed, p_m_s)
-    r1, r2 = NORMAL_ROWS["f1"].start, NORMAL_ROWS["f2"].start
+    rows = [NORMAL_ROWS[s].start for s in ("f1", "f2", "delta_b")]
     s1 = s2 = 0.0
     for b, e in _blocks(samples):
         x = base_normals(model, seed, b, e)
-        x[r1] = 0.0
-        x[r2] = 0.0
+        x[rows] = 0.0
         alpha = _margin_of(model, event, x, p, None)
-        ms = []
-        for r in (r1, r2):
+        var = np.zeros_like(alpha)
+        for r in rows:
             xe = x.copy()
             xe[r] = 1.0
-            ms.append(_margin_of(model, event, xe, p, None) - alpha)
-        sd = np.hypot(ms[0], ms[1])
+            var += (_margin_of(model, event, xe, p, None) - alpha) ** 2
+        sd = np.sqrt(var)
         prob = np.where(sd > 0, special.ndtr(np.divide(alpha, sd, out=np.zeros_like(alpha), where=sd > 0)),
                         (alpha > 0).astype(float))
         s1 += float(np.sum(prob))
