@@ -245,3 +245,14 @@ def test_cli_bad_hard_body_file(capsys, tmp_path):
     code, _, err = _cli(capsys, "montecarlo", str(f), "--estimator", "importance")
     assert code == 2
     assert err == f"safesep: error: {f}: hard_body.carrier_radius_m = -2.0 m: must be in (0, 1000] m\n"
+
+
+def test_report_numbers_and_section(mission):
+    """The report's section names, for each event, its estimator and relative error."""
+    from safesep.rare import report_numbers, report_section_html
+    nums = report_numbers(mission, samples=3000, seed=4, rare_samples=3000)
+    assert set(nums["events"]) == set(ESTIMATOR_EVENTS["importance"])
+    assert nums["events"]["approach_e2"]["estimator"] == "conditional"
+    assert nums["events"]["rn_distance_below_min_e2"]["estimator"] == "importance"
+    html = report_section_html(nums)
+    assert "0.727 m" in html and "conditional" in html and html.count("<tr>") == 1 + len(nums["events"])

@@ -71,6 +71,12 @@ CASES = {
                             lambda s: {"rt_m": s, "rn_m": s, "u_rad": s, "status": s}),
     "within_camera_fov": (lambda g, s: ((aroe(g, s), np.radians(6.8), np.radians(9.15)), {}), lambda s: s),
     "radar_separable": (lambda g, s: ((aroe(g, s), 5000.0), {}), lambda s: s),
+    # issue 15: closest approach (release to burn 2, burn 2 to E24) and the relative trajectory
+    "closest_approach": (lambda g, s: ((aroe(g, s), aroe(g, s), 1.5, 1.5 + 3 * np.pi, 20.0, N),
+                                       {"drag_scale_m": g.uniform(0.5, 1.0, s)}),
+                         lambda s: {"d_min_m": (2,) + s, "t_s": (2,) + s, "overall_m": s, "status": s}),
+    "relative_rtn": (lambda g, s: ((aroe(g, s), 1.5, g.uniform(1.5, 20, s), N), {"drag_scale_m": g.uniform(0.5, 1.0, s)}),
+                     lambda s: ((3,) + s, (3,) + s)),
 }
 
 #: Public names of safesep.api that are not array functions (scalars, mission, design, types).
@@ -79,6 +85,9 @@ NOT_ARRAY_FUNCTIONS = {
     "SafesepError", "InputError", "InfeasibleDesignError", "CarrierOrbit",
     "Mission", "default_mission", "load_mission", "mission_from_dict",
     "Design", "Check", "design_separation", "carrier_orbit", "delta_b_m2_kg", "status",
+    # issue 15: estimators and reports (missions in, estimates out)
+    "estimate", "importance_estimate", "conditional_estimate", "plain_estimate", "design_point",
+    "collision_probability", "hard_body_radii_m", "report_numbers", "figure_min_distance",
 }
 
 

@@ -34,3 +34,15 @@ __all__ = [
     "min_rn_distance", "nearest_tn_crossing", "within_camera_fov", "radar_separable",
     "status",
 ]
+
+# Rare events and collision probability (issue 15).
+from .closest import closest_approach, relative_rtn  # noqa: E402
+from .rare import (estimate, importance_estimate, conditional_estimate, plain_estimate,  # noqa: E402
+                   design_point, collision_probability, hard_body_radii_m, report_numbers,
+                   figure_min_distance)
+
+__all__ += [
+    "closest_approach", "relative_rtn",
+    "estimate", "importance_estimate", "conditional_estimate", "plain_estimate", "design_point",
+    "collision_probability", "hard_body_radii_m", "report_numbers", "figure_min_distance",
+]

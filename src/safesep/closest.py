@@ -81,51 +81,95 @@ def _state(da, dl, dex, dey, dix, diy, c, w, cu, su):
     return R * R + T * T + N * N, g, gp
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _min_abs_quadratic(q0, q1, q2, wa, wb):
+    """min of |q0 + q1 w + q2 w^2| over [wa, wb]."""
+    fa = q0 + q1 * wa + q2 * wa * wa
+    fb = q0 + q1 * wb + q2 * wb * wb
+    if fa * fb <= 0.0:
+        return 0.0
+    m = min(abs(fa), abs(fb))
+    if q2 != 0.0:
+        wv = -q1 / (2.0 * q2)
+        if wa < wv < wb:
+            fv = q0 + q1 * wv + q2 * wv * wv
+            if fv * fa <= 0.0:
+                return 0.0
+            m = min(m, abs(fv))
+    return m
+
+
 @njit(cache=True, nogil=True)
 def segment_minimum(da, dl, dex, dey, dix, diy, c, u_s, w_lo, w_hi, steps_per_rev, with_start):
     """Minimum distance [m] and its w = u - u_s [rad] on [w_lo, w_hi] for one sample (numba).
 
     Brackets the sign changes (- to +) of r . r' on a grid of ``steps_per_rev`` points per
     revolution, refines each by Newton steps kept inside the bracket (bisection where a step
-    leaves it) and compares with the end w_hi and, with ``with_start``, the start w_lo.
+    leaves it) and compares with the end w_hi and, with ``with_start``, the start w_lo. A
+    revolution is skipped where a lower bound of |r_T| (its secular part less the
+    oscillation 2 a de) exceeds the best distance found so far.
     """
     span = w_hi - w_lo
     cells = max(1, int(math.ceil(span * steps_per_rev / (2.0 * math.pi))))
     h = span / cells
-    best_f = np.inf
-    best_w = np.nan
-    w0 = w_lo
-    f0, g0, _ = _state(da, dl, dex, dey, dix, diy, c, w0, math.cos(u_s + w0), math.sin(u_s + w0))
+    f_end, _, _ = _state(da, dl, dex, dey, dix, diy, c, w_hi, math.cos(u_s + w_hi), math.sin(u_s + w_hi))
+    best_f, best_w = f_end, w_hi
     if with_start:
-        best_f, best_w = f0, w0
-    for k in range(1, cells + 1):
-        w1 = w_hi if k == cells else w_lo + k * h
-        f1, g1, _ = _state(da, dl, dex, dey, dix, diy, c, w1, math.cos(u_s + w1), math.sin(u_s + w1))
-        if g0 < 0.0 and g1 >= 0.0:
-            lo, hi = w0, w1
-            x = w0 - g0 * (w1 - w0) / (g1 - g0)
-            fx = np.inf
-            for _ in range(60):
-                fx, gx, gpx = _state(da, dl, dex, dey, dix, diy, c, x, math.cos(u_s + x), math.sin(u_s + x))
-                if gx < 0.0:
-                    lo = x
-                else:
-                    hi = x
-                if gx == 0.0 or hi - lo <= 1e-15 * (1.0 + abs(x)):
-                    break
-                nx = x - gx / gpx if gpx > 0.0 else 0.5 * (lo + hi)
-                if not (lo < nx < hi):
-                    nx = 0.5 * (lo + hi)
-                if abs(nx - x) <= 4e-16 * (1.0 + abs(x)):
-                    x = nx
+        f_st, _, _ = _state(da, dl, dex, dey, dix, diy, c, w_lo, math.cos(u_s + w_lo), math.sin(u_s + w_lo))
+        if f_st <= best_f:
+            best_f, best_w = f_st, w_lo
+    osc = 2.0 * math.hypot(dex, dey)
+    ch, sh = math.cos(h), math.sin(h)
+    k = 0
+    fresh = True
+    w0 = w_lo
+    g0 = 0.0
+    while k < cells:
+        kb = min(cells, k + steps_per_rev)
+        wa = w_lo + k * h
+        wb = w_hi if kb == cells else w_lo + kb * h
+        low = _min_abs_quadratic(dl, -1.5 * da, 0.75 * c, wa, wb) - osc
+        if low > 0.0 and low * low > best_f:
+            k = kb
+            fresh = True
+            continue
+        # cos, sin of u on the block's grid by rotation from its exact start value
+        cu, su = math.cos(u_s + wa), math.sin(u_s + wa)
+        if fresh:
+            w0 = wa
+            _, g0, _ = _state(da, dl, dex, dey, dix, diy, c, w0, cu, su)
+            fresh = False
+        for j in range(k + 1, kb + 1):
+            cu, su = cu * ch - su * sh, su * ch + cu * sh
+            w1 = w_lo + j * h
+            if j == cells:
+                w1 = w_hi
+                cu, su = math.cos(u_s + w1), math.sin(u_s + w1)
+            _, g1, _ = _state(da, dl, dex, dey, dix, diy, c, w1, cu, su)
+            if g0 < 0.0 and g1 >= 0.0:
+                lo, hi = w0, w1
+                x = w0 - g0 * (w1 - w0) / (g1 - g0)
+                fx = np.inf
+                for _ in range(60):
                     fx, gx, gpx = _state(da, dl, dex, dey, dix, diy, c, x, math.cos(u_s + x), math.sin(u_s + x))
-                    break
-                x = nx
-            if fx < best_f:
-                best_f, best_w = fx, x
-        w0, f0, g0 = w1, f1, g1
-    if f0 < best_f:  # the end of the segment
-        best_f, best_w = f0, w0
+                    if gx < 0.0:
+                        lo = x
+                    else:
+                        hi = x
+                    if gx == 0.0 or hi - lo <= 1e-15 * (1.0 + abs(x)):
+                        break
+                    nx = x - gx / gpx if gpx > 0.0 else 0.5 * (lo + hi)
+                    if not (lo < nx < hi):
+                        nx = 0.5 * (lo + hi)
+                    if abs(nx - x) <= 4e-16 * (1.0 + abs(x)):
+                        x = nx
+                        fx, gx, gpx = _state(da, dl, dex, dey, dix, diy, c, x, math.cos(u_s + x), math.sin(u_s + x))
+                        break
+                    x = nx
+                if fx < best_f:
+                    best_f, best_w = fx, x
+            w0, g0 = w1, g1
+        k = kb
     return math.sqrt(max(best_f, 0.0)), best_w
 
 
