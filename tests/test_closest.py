@@ -7,7 +7,8 @@ import pytest
 from safesep import status
 from safesep.closest import closest_approach, relative_rtn
 from safesep.impulses import impulse_roe_change
-from safesep.montecarlo import Model
+from safesep.execution import executed_impulse
+from safesep.model import Model
 from safesep.rare import base_normals, sample_closest, sample_fields
 
 one_millimetre = 1e-3
@@ -43,35 +44,33 @@ def test_against_dense_scan(model, p_m_s):
     z = base_normals(model, 7, 0, 12)
     fields = sample_fields(model, z, p_m_s)
     res = sample_closest(model, z, fields)
-    from safesep.montecarlo import _executed
-    dv1 = np.stack(np.broadcast_arrays(*_executed(fields["f1"], model.sigma_att_rad * z[2:5], model.dv1)))
-    a1 = impulse_roe_change(dv1, model.u1, model.n)
+    dv1 = np.stack(np.broadcast_arrays(*executed_impulse(fields["f1"], *(model.sigma_att_rad * z[2:5]), *model.dv1_rtn_m_s)))
+    a1 = impulse_roe_change(dv1, model.u1_rad, model.n_rad_s)
     a2 = np.stack([fields[k] for k in ("ada_e2", "adlambda_e2", "adex_e2", "adey_e2", "adix_e2", "adiy_e2")])
-    c = model.drag_per_db * fields["delta_b"]
-    span1, span2 = model.u2 - model.u1, model.ue - model.u2
-    step = 0.3 * model.n
-    d1, u1 = _brute(a1, model.u1, model.u1 + 1e-6, model.u2, model.n, c, int(span1 / step),
+    c = model.drag_m_per_delta_b * fields["delta_b"]
+    span1, span2 = model.u2_rad - model.u1_rad, model.ue_rad - model.u2_rad
+    step = 0.3 * model.n_rad_s
+    d1, u1 = _brute(a1, model.u1_rad, model.u1_rad + 1e-6, model.u2_rad, model.n_rad_s, c, int(span1 / step),
                     with_start=False)
-    d2, u2 = _brute(a2, model.u2, model.u2, model.ue, model.n, c, int(span2 / step))
+    d2, u2 = _brute(a2, model.u2_rad, model.u2_rad, model.ue_rad, model.n_rad_s, c, int(span2 / step))
     assert np.all(res["d_min_m"][0] <= d1 + one_micrometre)
     assert np.all(res["d_min_m"][1] <= d2 + one_micrometre)
     np.testing.assert_allclose(res["d_min_m"][0], d1, atol=one_millimetre, rtol=0)
     np.testing.assert_allclose(res["d_min_m"][1], d2, atol=one_millimetre, rtol=0)
-    np.testing.assert_allclose(res["t_s"][0], (u1 - model.u1) / model.n, atol=1.0)
-    np.testing.assert_allclose(res["t_s"][1], (u2 - model.u1) / model.n, atol=1.0)
+    np.testing.assert_allclose(res["t_s"][0], (u1 - model.u1_rad) / model.n_rad_s, atol=1.0)
+    np.testing.assert_allclose(res["t_s"][1], (u2 - model.u1_rad) / model.n_rad_s, atol=1.0)
 
 
 def test_position_continuous_at_second_maneuver(model):
     """The second impulse keeps the position: segment 1 ends where segment 2 starts."""
     z = base_normals(model, 3, 0, 50)
     fields = sample_fields(model, z, 0.055)
-    from safesep.montecarlo import _executed
-    dv1 = np.stack(np.broadcast_arrays(*_executed(fields["f1"], model.sigma_att_rad * z[2:5], model.dv1)))
-    a1 = impulse_roe_change(dv1, model.u1, model.n)
+    dv1 = np.stack(np.broadcast_arrays(*executed_impulse(fields["f1"], *(model.sigma_att_rad * z[2:5]), *model.dv1_rtn_m_s)))
+    a1 = impulse_roe_change(dv1, model.u1_rad, model.n_rad_s)
     a2 = np.stack([fields[k] for k in ("ada_e2", "adlambda_e2", "adex_e2", "adey_e2", "adix_e2", "adiy_e2")])
-    c = model.drag_per_db * fields["delta_b"]
-    r_end, _ = relative_rtn(a1, model.u1, model.u2, model.n, c)
-    r_start, _ = relative_rtn(a2, model.u2, model.u2, model.n, c)
+    c = model.drag_m_per_delta_b * fields["delta_b"]
+    r_end, _ = relative_rtn(a1, model.u1_rad, model.u2_rad, model.n_rad_s, c)
+    r_start, _ = relative_rtn(a2, model.u2_rad, model.u2_rad, model.n_rad_s, c)
     np.testing.assert_allclose(r_end, r_start, atol=one_micrometre * 100)
 
 

@@ -8,8 +8,11 @@ from scipy import stats
 
 from safesep.errors import InputError
 from safesep.mission import default_mission, mission_from_dict
-from safesep.montecarlo import EVENTS, Model, run_montecarlo, simulate
+from safesep.montecarlo import EVENTS, run_montecarlo, simulate
+from safesep.model import Model
+from safesep.outcomes import event_flags
 from safesep.rare import (ESTIMATOR_EVENTS, NORMAL_DIMS, NORMAL_ROWS, base_normals, collision_probability,
+                          dispersions_from_normals,
                           conditional_estimate, design_point, estimate, event_margin, figure_min_distance,
                           hard_body_radii_m, importance_estimate, sample_fields)
 
@@ -48,13 +51,19 @@ def test_zero_shift_sample_for_sample(model):
     """Per sample, the events from the margins equal the engine's event definitions."""
     z = base_normals(model, 5, 0, 20000)
     f = sample_fields(model, z, 0.0)
-    w = model.want
-    engine = {"approach_e2": w * f["ada_e2"] > 0, "radar_lost_e24": w * f["adlambda_e24"] < model.adlambda_min,
-              "overtaken_e24": w * f["adlambda_e24"] < 0, "evaporation_e24": w * f["adlambda_e24"] > model.evaporation,
-              "rn_distance_below_min_e2": f["min_rn_e2"] < model.min_rn}
+    engine = dict(zip(EVENTS, event_flags(f, model.thresholds())))
     for ev, hit in engine.items():
         assert np.array_equal(event_margin(model, ev, f) > 0, hit), ev
     assert engine["radar_lost_e24"].any() and engine["approach_e2"].any()
+
+
+def test_dispersions_from_normals_are_the_engines(model):
+    """The normals -> dispersions map equals the engine's own (safesep.rng.draw_dispersions)."""
+    from safesep.rng import draw_dispersions
+    mine = dispersions_from_normals(model, base_normals(model, 13, 65000, 66000))
+    ref = draw_dispersions(model, 13, 65000, 66000)
+    for a, b in zip(mine, ref):
+        assert np.array_equal(a, b)
 
 
 def test_weights_are_exact_likelihood_ratios(mission):

@@ -32,14 +32,18 @@ from scipy import optimize, special
 
 from .closest import closest_approach
 from .errors import InputError
+from .execution import executed_impulse
 from .impulses import impulse_roe_change
 from .mission import Mission, default_mission
-from .montecarlo import EVENTS, RNG_BLOCK, SAMPLE_FIELDS, SOURCES, Model, draw_normals
+from .model import Model
+from .outcomes import EVENTS
+from .reference import rows_dict
+from .rng import RNG_BLOCK, SOURCES, Dispersions, raw_normals
 from .stats import Probability
 
 __all__ = [
     "NORMAL_ROWS", "ESTIMATORS", "RARE_EVENTS", "ESTIMATOR_EVENTS", "RareEstimate",
-    "hard_body_radii_m", "base_normals", "sample_fields", "sample_closest", "event_margin",
+    "hard_body_radii_m", "base_normals", "dispersions_from_normals", "sample_fields", "sample_closest", "event_margin",
     "design_point", "importance_estimate", "conditional_estimate", "plain_estimate", "estimate",
     "collision_probability", "report_numbers", "report_section_html", "figure_min_distance",
     "run_estimators", "add_error_measures", "estimators_text",
@@ -82,70 +86,64 @@ def hard_body_radii_m(mission: Mission):
 
 def base_normals(model: Model, seed, start, stop):
     """Standard normals ``(9, stop - start)`` of samples start..stop-1, the engine's draws
-    (zeros for a source the model does not draw)."""
-    z = np.zeros((NORMAL_DIMS, stop - start))
-    for s in model.active_sources():
-        z[NORMAL_ROWS[s]] = draw_normals(seed, s, start, stop)
-    return z
+    (:func:`safesep.rng.raw_normals`; zeros for a source the model does not draw)."""
+    z = raw_normals(model, seed, start, stop)
+    return np.concatenate([z[s] for s in SOURCES])
+
+
+def dispersions_from_normals(model: Model, z):
+    """The dispersions (:class:`safesep.rng.Dispersions`) of standard normals ``z`` ``(9, N)``,
+    mapped as :func:`safesep.rng.draw_dispersions` maps the engine's draws (a test checks
+    that both agree exactly on the engine's normals)."""
+    r = NORMAL_ROWS
+    return Dispersions(1.0 + model.sigma_f1 * z[r["f1"]][0], 1.0 + model.sigma_f2 * z[r["f2"]][0],
+                       model.sigma_att_rad * z[r["attitude1"]], model.sigma_att_rad * z[r["attitude2"]],
+                       model.delta_b_nom_m2_kg * (1.0 + model.delta_b_sigma * z[r["delta_b"]][0]))
 
 
 def sample_fields(model: Model, z, p_m_s):
-    """Per-sample outcomes (:data:`safesep.montecarlo.SAMPLE_FIELDS`, metres) of the normals
-    ``z`` ``(9, N)``, by the engine's compiled kernel (one definition of the model)."""
-    from . import kernel
+    """Per-sample rows (:data:`safesep.outcomes.ENGINE_FIELDS`, metres) of the normals ``z``
+    ``(9, N)`` by the engine's compiled kernel (one definition of the model)."""
+    from .kernel import simulate_rows
 
-    z = np.ascontiguousarray(z, dtype=float)
-    size = z.shape[1]
-    out = np.empty((kernel.N_OUT, size))
-    r = NORMAL_ROWS
-    kernel.mc_kernel(np.ascontiguousarray(z[r["f1"]][0]), np.ascontiguousarray(z[r["f2"]][0]),
-                     np.ascontiguousarray(z[r["attitude1"]]), np.ascontiguousarray(z[r["attitude2"]]),
-                     np.ascontiguousarray(z[r["delta_b"]][0]), model.param_vector(), abs(float(p_m_s)),
-                     False, 1, 2 ** 62, np.empty((kernel.N_OUT, 0)), True, out,
-                     np.zeros(kernel.N_EVENTS, dtype=np.int64), _fresh_summaries(kernel.N_QUANT), np.empty((4, 0)))
-    return dict(zip(SAMPLE_FIELDS, out))
-
-
-def _fresh_summaries(n):
-    s = np.zeros((n, 6))
-    s[:, 4], s[:, 5] = np.inf, -np.inf
-    return s
+    disp = dispersions_from_normals(model, np.asarray(z, dtype=float))
+    disp = Dispersions(*(np.ascontiguousarray(x) for x in disp))
+    return rows_dict(simulate_rows(model, disp, p_m_s))
 
 
 def sample_closest(model: Model, z, fields):
     """Closest approach (:func:`safesep.closest.closest_approach`) of the samples ``z`` whose
     outcomes are ``fields``: ROE after the release from the executed impulse, Eqs. (23) and
     (3); ROE after the second maneuver as at E2."""
-    from .montecarlo import _executed  # Eq. (23), the engine's one definition
-
-    f1 = fields["f1"]
     eps1 = model.sigma_att_rad * z[NORMAL_ROWS["attitude1"]]
-    dv1 = np.stack(np.broadcast_arrays(*_executed(f1, eps1, model.dv1)))
-    aroe1 = impulse_roe_change(dv1, model.u1, model.n)
+    dv1 = np.stack(np.broadcast_arrays(*executed_impulse(fields["f1"], *eps1, *model.dv1_rtn_m_s)))
+    aroe1 = impulse_roe_change(dv1, model.u1_rad, model.n_rad_s)
     aroe2 = np.stack([fields[k] for k in ("ada_e2", "adlambda_e2", "adex_e2", "adey_e2", "adix_e2", "adiy_e2")])
-    c = model.drag_per_db * fields["delta_b"]
-    return closest_approach(aroe1, aroe2, model.u1, model.u2, model.ue, model.n, c)
+    c = model.drag_m_per_delta_b * fields["delta_b"]
+    return closest_approach(aroe1, aroe2, model.u1_rad, model.u2_rad, model.ue_rad, model.n_rad_s, c)
 
 
 def event_margin(model: Model, event, fields, closest=None, radius_m=None):
-    """Margin [m] of ``event`` per sample: the event holds where it is > 0 (NaN: never).
-    ``contact`` needs ``closest`` (:func:`sample_closest`) and the combined radius ``radius_m``."""
-    w = model.want
+    """Margin [m] of ``event`` per sample: the event holds where it is > 0 (NaN: never), the
+    continuous form of :func:`safesep.outcomes.event_flags` (a test checks that both flag
+    the same samples). ``contact`` needs ``closest`` (:func:`sample_closest`) and the
+    combined radius ``radius_m``."""
+    th = model.thresholds()
     if event == "approach_e2":
-        return w * fields["ada_e2"]
-    sep = w * fields["adlambda_e24"]
+        return th.want * fields["ada_e2"]
+    sep = th.want * fields["adlambda_e24"]
     if event == "evaporation_e24":
-        return sep - model.evaporation
+        return sep - th.evaporation_m
     if event == "radar_lost_e24":
-        return model.adlambda_min - sep
+        return th.adlambda_min_m - sep
     if event == "overtaken_e24":
         return -sep
     if event == "visibility_e2":
-        return np.maximum(fields["ade_e2"] - model.ade_max, fields["adi_e2"] - model.adi_max)
+        return np.maximum(fields["ade_e2"] - th.ade_max_m, fields["adi_e2"] - th.adi_max_m)
     if event == "rn_distance_below_min_e2":
-        return model.min_rn - fields["min_rn_e2"]
+        return th.min_rn_m - fields["min_rn_e2"]
     if event == "tn_crossing_below_min":
-        return model.min_rn - fields["tn_crossing"]
+        return th.min_rn_m - fields["tn_crossing"]
     if event == "contact":
         return radius_m - closest["overall_m"]
     raise InputError("--event", event, "-", "one of " + ", ".join(RARE_EVENTS))
