@@ -166,12 +166,13 @@ def test_estimator_cannot_handle_event(mission):
 
 
 @pytest.mark.parametrize("section,message", [
-    ({"carrier_radius_m": 0.0}, "hard_body.carrier_radius_m = 0.0 m: must be in (0, 1000] m"),
-    ({"deployed_radius_m": -0.1}, "hard_body.deployed_radius_m = -0.1 m: must be in (0, 1000] m"),
-    ({"carrier_radius_m": 151.0}, "hard_body.carrier_radius_m = 151 m: must be <= constraints.min_rn_distance_m = 150 m"),
-    ({"carrier_radius_m": 100.0, "deployed_radius_m": 60.0},
+    ({"carrier_m": 0.0}, "hard_body.carrier_m = 0 m: must be a radius in (0, 1000] m or three box edges in (0, 1000] m"),
+    ({"deployed_m": -0.1}, "hard_body.deployed_m = -0.1 m: must be a radius in (0, 1000] m or three box edges in (0, 1000] m"),
+    ({"deployed_m": [0.1, 0.0, 0.1]},
+     "hard_body.deployed_m = [0.1, 0, 0.1] m: must be a radius in (0, 1000] m or three box edges in (0, 1000] m"),
+    ({"carrier_m": 151.0}, "hard_body.carrier_m: radius 151 m: must be <= constraints.min_rn_distance_m = 150 m"),
+    ({"carrier_m": 100.0, "deployed_m": 60.0},
      "hard_body: combined radius 160 m (carrier 100 + deployed 60): must be <= constraints.min_rn_distance_m = 150 m"),
-    ({"deployed_box_m": [0.1, 0.0, 0.1]}, "hard_body.deployed_box_m edge = 0 m: must be in (0, 1000] m"),
 ])
 def test_bad_hard_body_radius(section, message):
     with pytest.raises(InputError) as exc:
@@ -185,7 +186,7 @@ def test_hard_body_radius_from_box():
     assert rc == pytest.approx(0.5 * math.sqrt(0.36 + 0.64 + 0.64), rel=1e-12)
     assert rd == pytest.approx(0.5 * math.sqrt(0.03), rel=1e-12)
     assert total == pytest.approx(rc + rd)
-    given = mission_from_dict({"hard_body": {"carrier_radius_m": 1.5}})
+    given = mission_from_dict({"hard_body": {"carrier_m": 1.5}})
     assert hard_body_radii_m(given)[0] == 1.5
 
 
@@ -250,10 +251,10 @@ def test_cli_estimator_errors(capsys):
 
 def test_cli_bad_hard_body_file(capsys, tmp_path):
     f = tmp_path / "m.toml"
-    f.write_text("[hard_body]\ncarrier_radius_m = -2.0\n")
+    f.write_text("[hard_body]\ncarrier_m = -2.0\n")
     code, _, err = _cli(capsys, "montecarlo", str(f), "--estimator", "importance")
     assert code == 2
-    assert err == f"safesep: error: {f}: hard_body.carrier_radius_m = -2.0 m: must be in (0, 1000] m\n"
+    assert err == f"safesep: error: {f}: hard_body.carrier_m = -2 m: must be a radius in (0, 1000] m or three box edges in (0, 1000] m\n"
 
 
 def test_report_numbers_and_section(mission):

@@ -126,33 +126,35 @@ class MonteCarlo(_Section):
 
 
 class HardBody(_Section):
-    """Hard-body sizes for the collision probability (issue 15): each body's radius, or its
-    box (three edge lengths) whose half diagonal is the radius; a radius, if given, is used."""
+    """Hard-body size of each body for the collision probability (issue 15): a radius [m],
+    or the body's box as three edge lengths [m], whose half diagonal is then the radius."""
 
-    carrier_radius_m: Optional[float] = Field(None, gt=0.0, le=1e3, description="carrier hard-body radius [m]")
-    carrier_box_m: list[float] = Field([0.6, 0.8, 0.8], min_length=3, max_length=3,
-                                       description="carrier box edges [m] (BIROS 60x80x80 cm, paper)")
-    deployed_radius_m: Optional[float] = Field(None, gt=0.0, le=1e3, description="deployed hard-body radius [m]")
-    deployed_box_m: list[float] = Field([0.1, 0.1, 0.1], min_length=3, max_length=3,
-                                        description="deployed box edges [m] (picosatellite 10x10x10 cm, paper)")
+    carrier_m: float | list[float] = Field([0.6, 0.8, 0.8], description="carrier hard-body radius [m], or its box "
+                                           "edges [m] (BIROS 60 x 80 x 80 cm, paper)")
+    deployed_m: float | list[float] = Field([0.1, 0.1, 0.1], description="deployed hard-body radius [m], or its box "
+                                            "edges [m] (picosatellite 10 x 10 x 10 cm, paper)")
 
     @model_validator(mode="after")
-    def _boxes(self):
-        for name in ("carrier_box_m", "deployed_box_m"):
-            for edge in getattr(self, name):
-                if not 0.0 < edge <= 1e3:
-                    raise ValueError(f"hard_body.{name} edge = {edge:g} m: must be in (0, 1000] m")
+    def _sizes(self):
+        for name in ("carrier_m", "deployed_m"):
+            v = getattr(self, name)
+            values = v if isinstance(v, list) else [v]
+            if len(values) not in (1, 3) or not all(0.0 < x <= 1e3 for x in values):
+                shown = f"{v:g} m" if not isinstance(v, list) else "[" + ", ".join(f"{x:g}" for x in v) + "] m"
+                raise ValueError(f"hard_body.{name} = {shown}: must be a radius in (0, 1000] m or three box "
+                                 "edges in (0, 1000] m")
         return self
 
     def radii_m(self):
-        """(carrier, deployed, combined) hard-body radius [m]: the radius if given, else half
-        the box diagonal.
+        """(carrier, deployed, combined) hard-body radius [m]: the radius, or half the box diagonal.
 
         >>> [round(r, 4) for r in HardBody().radii_m()]
         [0.6403, 0.0866, 0.7269]
         """
-        rc = self.carrier_radius_m if self.carrier_radius_m is not None else 0.5 * sum(x * x for x in self.carrier_box_m) ** 0.5
-        rd = self.deployed_radius_m if self.deployed_radius_m is not None else 0.5 * sum(x * x for x in self.deployed_box_m) ** 0.5
+        def radius(v):
+            return 0.5 * sum(x * x for x in v) ** 0.5 if isinstance(v, list) else float(v)
+
+        rc, rd = radius(self.carrier_m), radius(self.deployed_m)
         return rc, rd, rc + rd
 
 
@@ -176,7 +178,7 @@ class Mission(_Section):
         rc, rd, total = self.hard_body.radii_m()
         for name, r in (("carrier", rc), ("deployed", rd)):
             if r > lim:
-                raise ValueError(f"hard_body.{name}_radius_m = {r:g} m: must be <= constraints.min_rn_distance_m "
+                raise ValueError(f"hard_body.{name}_m: radius {r:g} m: must be <= constraints.min_rn_distance_m "
                                  f"= {lim:g} m")
         if total > lim:
             raise ValueError(f"hard_body: combined radius {total:g} m (carrier {rc:g} + deployed {rd:g}): must be "
