@@ -5,9 +5,12 @@ Prints, all measured in this run:
 1. Agreement: for events near 1e-2..1e-5 (approach and evaporation at p = 0.055 m/s,
    radar lost and overtaken at p = 0), the plain Monte Carlo estimate with its 95 % Wilson
    interval from ``--plain-samples`` samples (default 10^8, the engine's
-   :func:`safesep.montecarlo.run_montecarlo`), and the importance and conditional estimates
-   (10^5 samples each), each marked IN or OUT of the plain interval.
-2. Reach: evaporation near 1e-6 (|p| = 0.04 m/s) and at the paper's p (0.055 m/s): the
+   :func:`safesep.montecarlo.run_montecarlo`), and the importance (10^6 samples) and
+   conditional (10^5) estimates, each marked IN or OUT of the plain interval, with their
+   difference in combined standard errors (for radar lost, 3 %, the plain run of 10^8 is
+   the more precise one).
+2. Reach: evaporation near 1e-7 and 1e-6 (|p| = 0.03, 0.04 m/s) and at the paper's p
+   (0.055 m/s): the
    importance estimator's samples and time to 10 % relative error (doubling the samples
    from 1000, at most 10^6), against the samples plain Monte Carlo needs for the same
    error, p (1 - p) / se^2, and the time they would take at the plain rate measured in part 1.
@@ -17,6 +20,7 @@ Run: ``.venv/bin/python benchmarks/bench_rare.py [--plain-samples N] [--workers 
 """
 
 import argparse
+import math
 import time
 
 from safesep.mission import default_mission
@@ -30,7 +34,7 @@ def agreement(mission, plain_samples, workers):
     print(f"1. agreement with plain Monte Carlo ({plain_samples:.3g} samples, 95 % Wilson interval)")
     cases = {0.055: ("approach_e2", "evaporation_e24"), 0.0: ("radar_lost_e24", "overtaken_e24")}
     rate = None
-    ok = True
+    ok = agree = True
     for p, events in cases.items():
         t = time.perf_counter()
         plain = run_montecarlo(mission, samples=plain_samples, seed=SEED, p_m_s=p, workers=workers)
@@ -41,19 +45,23 @@ def agreement(mission, plain_samples, workers):
             pr = plain.probabilities[ev]
             lo, hi = pr.ci95
             print(f"   {ev:<18} plain        {pr.estimate:.4e}  [{lo:.4e}, {hi:.4e}]  ({pr.count} events)")
-            for est in (importance_estimate(mission, ev, 100_000, SEED + 1, p),
+            se_plain = (pr.estimate * (1 - pr.estimate) / plain_samples) ** 0.5
+            for est in (importance_estimate(mission, ev, 1_000_000, SEED + 1, p),
                         conditional_estimate(mission, ev, 100_000, SEED + 2, p)):
                 inside = lo <= est.estimate <= hi
+                z = abs(est.estimate - pr.estimate) / math.hypot(se_plain, est.estimate * est.relative_error)
                 ok &= inside
-                print(f"   {'':<18} {est.estimator:<12} {est.estimate:.4e}  rel. error {100 * est.relative_error:.2f} %"
-                      f"  from {est.samples:.0e} samples in {est.seconds:.2f} s  {'IN' if inside else 'OUT'}")
-    print(f"   all inside the plain interval: {ok}")
+                agree &= z <= 2.0
+                print(f"   {'':<18} {est.estimator:<12} {est.estimate:.4e}  rel. error {100 * est.relative_error:.3f} %"
+                      f"  from {est.samples:.0e} samples in {est.seconds:.2f} s  {'IN' if inside else 'OUT'}"
+                      f"  (difference {z:.2f} combined standard errors)")
+    print(f"   all inside the plain interval: {ok}; all within 2 combined standard errors: {agree}")
     return rate
 
 
 def reach(mission, plain_rate):
     print("2. reach: importance sampling to 10 % relative error (samples doubled from 1000, at most 1e6)")
-    for p in (0.04, 0.055):
+    for p in (0.03, 0.04, 0.055):
         n = 1000
         while True:
             est = importance_estimate(mission, "evaporation_e24", n, SEED, p)

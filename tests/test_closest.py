@@ -130,3 +130,19 @@ def test_shapes_and_bad_samples():
     assert np.isfinite(np.delete(res["overall_m"].ravel(), 7)).all()
     single = closest_approach(a1[:, 0, 0], a2[:, 0, 0], 1.5, 1.5 + 3 * np.pi, 20.0, 1.1e-3, 0.7)
     np.testing.assert_allclose(single["d_min_m"], res["d_min_m"][:, 0, 0], rtol=1e-14)
+
+
+def test_never_farther_than_the_nearest_tn_crossing(model):
+    """Cross-check with safety.nearest_tn_crossing (Figure 9): at that crossing the distance
+    is hypot(r_T, r_N), so the minimum 3-D distance before the second maneuver is at most it."""
+    from safesep.safety import nearest_tn_crossing
+    z = base_normals(model, 21, 0, 400)
+    fields = sample_fields(model, z, 0.055)
+    res = sample_closest(model, z, fields)
+    dv1 = np.stack(np.broadcast_arrays(*executed_impulse(fields["f1"], *(model.sigma_att_rad * z[2:5]), *model.dv1_rtn_m_s)))
+    a1 = impulse_roe_change(dv1, model.u1_rad, model.n_rad_s)
+    c = model.drag_m_per_delta_b * fields["delta_b"]
+    tn = nearest_tn_crossing(a1, model.u1_rad, model.u2_rad, c)
+    ok = tn["status"] == status.OK
+    assert ok.mean() > 0.9
+    assert np.all(res["d_min_m"][0][ok] <= np.hypot(tn["rt_m"], tn["rn_m"])[ok] + one_micrometre)

@@ -373,7 +373,7 @@ def collision_probability(mission: Mission | None = None, samples=None, seed=Non
     d = np.concatenate(d_all, axis=1)
     t = np.concatenate(t_all, axis=1)
     overall = np.fmin(d[0], d[1])
-    grid = (np.geomspace(0.1, max(1.0, float(np.nanmax(overall))), 60) if d_grid_m is None
+    grid = (np.geomspace(0.1, max(1.0, float(np.nanmax(overall))), 240) if d_grid_m is None
             else np.asarray(d_grid_m, dtype=float))
     srt = np.sort(overall[np.isfinite(overall)])
     counts = np.searchsorted(srt, grid, side="left")
@@ -425,11 +425,17 @@ def figure_min_distance(collision, path=None):
     lo, hi = np.asarray(cur["ci95"]).T
     fig, ax = plt.subplots(figsize=(6.4, 4.2))
     ax.fill_between(d, lo, hi, color="tab:blue", alpha=0.25, label="95 % interval (Wilson)")
-    ax.step(d, pr, where="post", color="tab:blue", label="P(d_min < d), plain Monte Carlo")
-    ax.axvline(collision["radius_m"]["combined"], color="tab:red", ls="--",
-               label=f"combined hard-body radius {collision['radius_m']['combined']:.3f} m")
+    ax.step(d, np.where(pr > 0, pr, np.nan), where="post", color="tab:blue", label="P(d_min < d), plain Monte Carlo")
+    rad = collision["radius_m"]["combined"]
+    ax.axvline(rad, color="tab:red", ls="--", label=f"combined hard-body radius {rad:.3f} m")
+    imp = collision.get("importance")
+    if imp and imp["estimate"] > 0:
+        ax.errorbar([rad], [imp["estimate"]], yerr=[[imp["estimate"] - imp["ci95"][0]], [imp["ci95"][1] - imp["estimate"]]],
+                    fmt="o", color="tab:red", ms=4, label=f"importance sampling at the radius: {imp['estimate']:.1e}")
     ax.set_xscale("log")
-    ax.set_yscale("symlog", linthresh=1.0 / collision["samples"])
+    floor = min(1.0 / collision["samples"], imp["ci95"][0] if imp and imp["ci95"][0] > 0 else 1.0)
+    ax.set_yscale("log")
+    ax.set_ylim(floor / 3, 2.0)
     ax.set_xlabel("d [m]")
     ax.set_ylabel("probability")
     ax.set_title(f"Minimum 3-D distance, release to E24 ({collision['samples']} samples)")
