@@ -69,11 +69,11 @@ def reach(mission, plain_rate):
                 break
             n = min(1_000_000, 2 * n)
         ref = conditional_estimate(mission, "evaporation_e24", 100_000, SEED + 2, p)
-        plain_t = est.plain_equivalent_samples / plain_rate
+        plain_t = est.effective_samples / plain_rate
         print(f"   evaporation at p = {p:g} m/s: {est.estimate:.3e} (conditional {ref.estimate:.3e}), "
               f"rel. error {100 * est.relative_error:.1f} % from {est.samples} samples in {est.seconds:.2f} s")
-        print(f"      plain Monte Carlo needs {est.plain_equivalent_samples:.3g} samples for that error, "
-              f"about {plain_t:.3g} s at the rate above: {est.plain_equivalent_samples / est.samples:.3g} x the "
+        print(f"      plain Monte Carlo needs {est.effective_samples:.3g} samples for that error, "
+              f"about {plain_t:.3g} s at the rate above: {est.effective_samples / est.samples:.3g} x the "
               f"samples, {plain_t / max(est.seconds, 1e-9):.3g} x the time")
 
 

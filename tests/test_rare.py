@@ -44,7 +44,9 @@ def test_zero_shift_is_plain_monte_carlo(mission, p_m_s):
         r = importance_estimate(mission, ev, samples=n, seed=5, p_m_s=p_m_s, shift=np.zeros(NORMAL_DIMS))
         assert r.count == plain.probabilities[ev].count, ev
         assert r.estimate == plain.probabilities[ev].estimate
-        assert r.effective_samples == pytest.approx(n, rel=1e-12)
+        if r.count:
+            assert r.effective_samples == pytest.approx(n, rel=1e-9)  # p (1 - p) / se^2 of plain MC
+        assert r.kish_effective_samples == pytest.approx(n, rel=1e-12)
 
 
 def test_zero_shift_sample_for_sample(model):
@@ -144,7 +146,7 @@ def test_importance_reaches_small_evaporation(mission, p_m_s):
     i = importance_estimate(mission, "evaporation_e24", samples=20000, seed=8, p_m_s=p_m_s)
     assert i.relative_error <= 0.10
     assert 1e-7 < i.estimate < 1e-4
-    assert i.plain_equivalent_samples > 100 * i.samples
+    assert i.effective_samples > 100 * i.samples
 
 
 def test_same_seed_same_numbers(mission):

@@ -165,8 +165,8 @@ class RareEstimate:
     ci95: list
     samples: int
     relative_error: float
-    effective_samples: float
-    plain_equivalent_samples: float
+    effective_samples: float  # plain Monte Carlo samples with the same standard error, p (1 - p) / se^2
+    kish_effective_samples: float  # (sum w)^2 / sum w^2 of the weights (diagnostic of the shift)
     seconds: float = 0.0
     shift: list = field(default_factory=list)
     count: int | None = None
@@ -174,7 +174,7 @@ class RareEstimate:
     def to_dict(self):
         d = {"estimate": self.estimate, "ci95": list(self.ci95), "samples": self.samples,
              "relative_error": self.relative_error, "effective_samples": self.effective_samples,
-             "plain_equivalent_samples": self.plain_equivalent_samples, "estimator": self.estimator,
+             "kish_effective_samples": self.kish_effective_samples, "estimator": self.estimator,
              "seconds": self.seconds}
         if self.count is not None:
             d["count"] = self.count
@@ -256,9 +256,9 @@ def importance_estimate(mission: Mission | None, event, samples=None, seed=None,
     Sample i is the engine's draw x_i plus the shift mu, weighted by
     w_i = phi(x_i + mu) / phi(x_i) = exp(-mu.x_i - |mu|^2 / 2). Estimate mean(1{event} w),
     95 % interval from its standard error (normal approximation), relative error = standard
-    error / estimate, effective samples (sum w)^2 / sum w^2, and the plain Monte Carlo
-    samples that give the same error, p (1 - p) / se^2. With ``shift`` zero it is plain
-    Monte Carlo sample for sample.
+    error / estimate, effective samples = the plain Monte Carlo samples that give the same
+    error, p (1 - p) / se^2, and Kish's (sum w)^2 / sum w^2 of the weights. With ``shift``
+    zero it is plain Monte Carlo sample for sample.
     """
     _check_event("importance", event)
     t0 = time.perf_counter()
@@ -283,13 +283,12 @@ def importance_estimate(mission: Mission | None, event, samples=None, seed=None,
 
 def _from_sums(estimator, event, n, s1, s2, sw, sw2, count, seconds, mu=None):
     est = s1 / n
-    var = max(0.0, (s2 / n - est * est)) * n / max(n - 1, 1)
-    se = math.sqrt(var / n)
+    se = math.sqrt(max(0.0, s2 / n - est * est) / n)
     rel = se / est if est > 0 else float("inf")
     plain_eq = est * (1.0 - est) / (se * se) if se > 0 else float("inf")
-    ess = sw * sw / sw2 if sw2 > 0 else 0.0
-    return RareEstimate(event, estimator, est, [max(0.0, est - _Z95 * se), est + _Z95 * se], n, rel, ess,
-                        plain_eq, seconds, [] if mu is None else [float(v) for v in mu], count)
+    kish = sw * sw / sw2 if sw2 > 0 else 0.0
+    return RareEstimate(event, estimator, est, [max(0.0, est - _Z95 * se), est + _Z95 * se], n, rel, plain_eq,
+                        kish, seconds, [] if mu is None else [float(v) for v in mu], count)
 
 
 def conditional_estimate(mission: Mission | None, event, samples=None, seed=None, p_m_s=None):
@@ -300,7 +299,7 @@ def conditional_estimate(mission: Mission | None, event, samples=None, seed=None
     and a dlambda at E24 are affine in the impulse factors, Eq. 23, and in the drag scale,
     Eqs. 24-25; the coefficients come from the model at four points), so
     P(m > 0 | attitude) = Phi(alpha / |b|) exactly; the estimate is its mean over the
-    samples, with the standard error of that mean. Effective samples = samples (equal weights).
+    samples, with the standard error of that mean; effective samples p (1 - p) / se^2.
     """
     _check_event("conditional", event)
     t0 = time.perf_counter()
@@ -473,6 +472,7 @@ def add_error_measures(result_dict):
         est, n = pr["estimate"], pr["samples"]
         pr["relative_error"] = math.sqrt((1.0 - est) / (n * est)) if est > 0 else float("inf")
         pr["effective_samples"] = float(n)
+        pr["kish_effective_samples"] = float(n)
         pr["estimator"] = "plain"
     return result_dict
 
@@ -483,13 +483,14 @@ def estimators_text(res):
              f"samples: {res['samples']}, seed: {res['seed']}, |p| = {res['p_m_s']:g} m/s, "
              f"estimator: {res['estimator']}", "",
              f"{'event':<26} {'probability':>12}   {'95 % interval':<25} {'rel. error':>10} {'eff. samples':>12}"
-             f" {'plain MC needs':>15}"]
+             f" {'Kish ESS':>10}"]
     for ev, d in res["probabilities"].items():
         lo, hi = d["ci95"]
         lines.append(f"{ev:<26} {d['estimate']:>12.4e}   [{lo:.4e}, {hi:.4e}] {100 * d['relative_error']:>9.2f}%"
-                     f" {d['effective_samples']:>12.4g} {d['plain_equivalent_samples']:>15.4g}")
+                     f" {d['effective_samples']:>12.4g} {d['kish_effective_samples']:>10.4g}")
     lines.append("")
-    lines.append("plain MC needs: samples plain Monte Carlo would need for the same standard error")
+    lines.append("eff. samples: plain Monte Carlo samples with the same standard error, p (1 - p) / se^2;")
+    lines.append("Kish ESS: (sum w)^2 / sum w^2 of the importance weights (small for a large shift, by design)")
     return "\n".join(lines)
 
 
