@@ -236,9 +236,13 @@ def test_cli_estimators_json_shape(capsys):
         d = json.loads(out)["probabilities"]["approach_e2"]
         assert {"estimate", "ci95", "samples", "relative_error", "effective_samples"} <= set(d)
         assert d["samples"] == 3000 and d["estimator"] == est
-    code, out, _ = _cli(capsys, "montecarlo", "--samples", "3000", "--json")
-    d = json.loads(out)["probabilities"]["approach_e2"]
-    assert code == 0 and {"estimate", "ci95", "samples", "relative_error", "effective_samples"} <= set(d)
+    code, out, _ = _cli(capsys, "montecarlo", "--estimator", "plain", "--samples", "3000", "--json")
+    probs = json.loads(out)["probabilities"]
+    assert code == 0 and set(probs) == set(ESTIMATOR_EVENTS["plain"])
+    plain = run_montecarlo(samples=3000)
+    for ev in EVENTS:
+        assert probs[ev]["count"] == plain.probabilities[ev].count
+        assert {"estimate", "ci95", "samples", "relative_error", "effective_samples"} <= set(probs[ev])
 
 
 def test_cli_estimator_errors(capsys):

@@ -179,7 +179,7 @@ def cmd_montecarlo(args):
     from .montecarlo import run_montecarlo
 
     mission = _mission_for_run(args)
-    if args.estimator not in (None, "plain") or args.event:  # rare-event estimators (issue 15)
+    if args.estimator is not None or args.event:  # rare-event estimators (issue 15)
         from .rare import estimators_text, run_estimators
         res = run_estimators(mission, args.estimator, args.event, samples=args.samples, seed=args.seed, p_m_s=args.p)
         print(dumps(res, indent=2) if args.json else estimators_text(res))
@@ -189,8 +189,7 @@ def cmd_montecarlo(args):
                             checkpoint_dir=args.checkpoint, samples_path=_new_file(args.samples_out),
                             progress=True)
     if args.json:
-        from .rare import add_error_measures
-        print(dumps(add_error_measures(result.to_dict()), indent=2))
+        print(dumps(result.to_dict(), indent=2))
     else:
         print(montecarlo_text(result))
     return 0

@@ -46,7 +46,7 @@ __all__ = [
     "hard_body_radii_m", "base_normals", "dispersions_from_normals", "sample_fields", "sample_closest", "event_margin",
     "design_point", "importance_estimate", "conditional_estimate", "plain_estimate", "estimate",
     "collision_probability", "report_numbers", "report_section_html", "figure_min_distance",
-    "run_estimators", "add_error_measures", "estimators_text",
+    "run_estimators", "estimators_text",
 ]
 
 #: Rows of the (9, N) standard normals per source, in :data:`safesep.montecarlo.SOURCES` order.
@@ -335,11 +335,13 @@ def plain_estimate(mission: Mission | None, event, samples=None, seed=None, p_m_
         count = run_montecarlo(mission, samples=samples, seed=seed, p_m_s=p).probabilities[event].count
     else:
         count = importance_estimate(mission, event, samples, seed, p, shift=np.zeros(NORMAL_DIMS)).count
-    pr = Probability.from_counts(count, samples)
-    est = pr.estimate
-    rel = math.sqrt((1.0 - est) / (samples * est)) if est > 0 else float("inf")
-    return RareEstimate(event, "plain", est, list(pr.ci95), samples, rel, float(samples), float(samples),
-                        time.perf_counter() - t0, [], count)
+    return _plain_from_probability(event, Probability.from_counts(count, samples), time.perf_counter() - t0)
+
+
+def _plain_from_probability(event, pr: Probability, seconds):
+    est, n = pr.estimate, pr.samples
+    rel = math.sqrt((1.0 - est) / (n * est)) if est > 0 else float("inf")
+    return RareEstimate(event, "plain", est, list(pr.ci95), n, rel, float(n), float(n), seconds, [], pr.count)
 
 
 def estimate(mission: Mission | None, event, estimator="plain", samples=None, seed=None, p_m_s=None):
@@ -460,21 +462,20 @@ def run_estimators(mission: Mission | None, estimator="plain", events=None, samp
     for ev in events:
         _check_event(estimator, ev)
     mission, _, samples, seed, p = _setup(mission, samples, seed, p_m_s)
-    probs = {ev: estimate(mission, ev, estimator, samples, seed, p).to_dict() for ev in events}
+    plain = None
+    if estimator == "plain" and any(ev in EVENTS for ev in events):  # one engine run for all its events
+        from .montecarlo import run_montecarlo
+        t0 = time.perf_counter()
+        plain = run_montecarlo(mission, samples=samples, seed=seed, p_m_s=p)
+        plain_s = time.perf_counter() - t0
+    probs = {}
+    for ev in events:
+        if plain is not None and ev in EVENTS:
+            probs[ev] = _plain_from_probability(ev, plain.probabilities[ev], plain_s).to_dict()
+        else:
+            probs[ev] = estimate(mission, ev, estimator, samples, seed, p).to_dict()
     return {"mission": mission.name, "samples": samples, "seed": seed, "p_m_s": p, "estimator": estimator,
             "probabilities": probs, "event_definitions": {ev: RARE_EVENTS[ev] for ev in events}}
-
-
-def add_error_measures(result_dict):
-    """Add ``relative_error`` and ``effective_samples`` (= samples) to each probability of a
-    plain Monte Carlo result dict (:meth:`safesep.montecarlo.MonteCarloResult.to_dict`)."""
-    for pr in result_dict["probabilities"].values():
-        est, n = pr["estimate"], pr["samples"]
-        pr["relative_error"] = math.sqrt((1.0 - est) / (n * est)) if est > 0 else float("inf")
-        pr["effective_samples"] = float(n)
-        pr["kish_effective_samples"] = float(n)
-        pr["estimator"] = "plain"
-    return result_dict
 
 
 def estimators_text(res):
