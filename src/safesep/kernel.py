@@ -8,6 +8,10 @@ checked against that layout at import. Events, summaries and the p sweep are com
 from these rows by :mod:`safesep.outcomes` and :mod:`safesep.chunks`, the same for every
 engine. The small formulas are the plain functions of :mod:`safesep.execution`,
 :mod:`safesep.safety` and :mod:`safesep.crossing`, compiled here.
+
+Numba's on-disk cache (``cache=True``) is keyed to the time stamp of *this* file only:
+after editing one of those modules, delete ``src/safesep/__pycache__/*.nb[ic]`` (the
+kernel-equals-numpy tests fail otherwise, which is how a stale cache shows).
 """
 
 import inspect
@@ -89,6 +93,6 @@ def mc_kernel(f1, f2, eps1, eps2, delta_b, prm, out):
 def simulate_rows(model, disp, p_m_s):
     """Rows (N_FIELDS, n) of the samples with dispersions ``disp`` at |p| = ``p_m_s``."""
     out = np.empty((N_FIELDS, disp.f1.size))
-    mc_kernel(disp.f1, disp.f2, np.ascontiguousarray(disp.eps1_rad), np.ascontiguousarray(disp.eps2_rad),
+    mc_kernel(disp.f1, disp.f2, disp.eps1_rad, disp.eps2_rad,
               disp.delta_b_m2_kg, model.kernel_params(abs(float(p_m_s))), out)
     return out
