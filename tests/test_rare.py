@@ -272,3 +272,12 @@ def test_report_numbers_and_section(mission):
     assert nums["events"]["rn_distance_below_min_e2"]["estimator"] == "importance"
     html = report_section_html(nums)
     assert "0.727 m" in html and "conditional" in html and html.count("<tr>") == 1 + len(nums["events"])
+
+
+def test_huge_shift_underflows_quietly(mission):
+    """A shift of 40 standard deviations gives weights below 1e-308 for some samples: they
+    count as 0, the run does not raise (np.seterr(all="raise") is on in the tests)."""
+    mu = np.zeros(NORMAL_DIMS)
+    mu[NORMAL_ROWS["f1"]] = -40.0
+    r = importance_estimate(mission, "approach_e2", samples=2000, seed=1, shift=mu)
+    assert np.isfinite(r.estimate) and r.estimate >= 0.0

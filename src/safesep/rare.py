@@ -271,13 +271,14 @@ def importance_estimate(mission: Mission | None, event, samples=None, seed=None,
     for b, e in _blocks(samples):
         x = base_normals(model, seed, b, e)
         hit = _margin_of(model, event, x + mu[:, None], p, radius) > 0.0
-        w = np.exp(-(mu @ x) - 0.5 * mu2) if mu2 > 0.0 else np.ones(e - b)
-        iw = np.where(hit, w, 0.0)
+        with np.errstate(under="ignore"):  # a weight below 1e-308 is 0 to the sums
+            w = np.exp(-(mu @ x) - 0.5 * mu2) if mu2 > 0.0 else np.ones(e - b)
+            iw = np.where(hit, w, 0.0)
+            s1 += float(np.sum(iw))
+            s2 += float(np.dot(iw, iw))
+            sw += float(np.sum(w))
+            sw2 += float(np.dot(w, w))
         count += int(np.count_nonzero(hit))
-        s1 += float(np.sum(iw))
-        s2 += float(np.dot(iw, iw))
-        sw += float(np.sum(w))
-        sw2 += float(np.dot(w, w))
     return _from_sums("importance", event, samples, s1, s2, sw, sw2, count, time.perf_counter() - t0, mu)
 
 
