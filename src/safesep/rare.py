@@ -288,7 +288,9 @@ def _from_sums(estimator, event, n, s1, s2, sw, sw2, count, seconds, mu=None):
     rel = se / est if est > 0 else float("inf")
     plain_eq = est * (1.0 - est) / (se * se) if se > 0 else float("inf")
     kish = sw * sw / sw2 if sw2 > 0 else 0.0
-    return RareEstimate(event, estimator, est, [max(0.0, est - _Z95 * se), est + _Z95 * se], n, rel, plain_eq,
+    # No event sampled: no interval from the spread of the samples (its upper end is unknown).
+    ci = [max(0.0, est - _Z95 * se), est + _Z95 * se] if est > 0 else [0.0, float("nan")]
+    return RareEstimate(event, estimator, est, ci, n, rel, plain_eq,
                         kish, seconds, [] if mu is None else [float(v) for v in mu], count)
 
 
