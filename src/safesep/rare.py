@@ -74,6 +74,10 @@ ESTIMATOR_EVENTS = {
 
 _Z95 = float(special.ndtri(0.975))
 
+#: Largest |z| of a design point's components (standard deviations): beyond it the linear
+#: error model (small attitude angles, Eq. 23) has no meaning.
+DESIGN_POINT_BOUND = 40.0
+
 
 def hard_body_radii_m(mission: Mission):
     """(carrier, deployed, combined) hard-body radius [m] of ``mission`` ([hard_body]).
@@ -220,7 +224,9 @@ def _blocks(samples):
 
 def design_point(mission: Mission | None, event, p_m_s=None):
     """Design point of ``event`` in the space of the standard normals: the z nearest the
-    origin with margin(z) >= 0 (SLSQP from the linearised design point). Returns ``(9,)``."""
+    origin with margin(z) >= 0 (SLSQP within |z_k| <= :data:`DESIGN_POINT_BOUND` from the
+    linearised design point and, for ``contact``, from f1 = 0 too; the nearest feasible
+    result is kept). Returns ``(9,)``."""
     mission, model, _, _, p = _setup(mission, 1, 0, p_m_s)
     radius = hard_body_radii_m(mission)[2]
     active = np.zeros(NORMAL_DIMS, dtype=bool)
@@ -242,9 +248,20 @@ def design_point(mission: Mission | None, event, p_m_s=None):
     grad = np.array([(g(x0 + h * e) - g(x0 - h * e)) / (2 * h) for e in np.eye(idx.size)])
     gn = float(grad @ grad)
     start = x0 if gn == 0.0 else -g0 * grad / gn
-    res = optimize.minimize(lambda x: 0.5 * float(x @ x), start, jac=lambda x: x, method="SLSQP",
-                            constraints=[{"type": "ineq", "fun": g}], options={"maxiter": 200, "ftol": 1e-12})
-    x = res.x if (res.success and g(res.x) >= -1e-6 * (1.0 + abs(g0))) else start
+    starts = [start]
+    f1_row = NORMAL_ROWS["f1"].start
+    if event == "contact" and model.sigma_f1 > 0 and f1_row in idx:  # the push missing: f1 = 0
+        s0 = np.zeros(idx.size)
+        s0[list(idx).index(f1_row)] = -1.0 / model.sigma_f1
+        starts.append(s0)
+    x, best = start, math.inf
+    for s0 in starts:
+        res = optimize.minimize(lambda v: 0.5 * float(v @ v), s0, jac=lambda v: v, method="SLSQP",
+                                bounds=[(-DESIGN_POINT_BOUND, DESIGN_POINT_BOUND)] * idx.size,
+                                constraints=[{"type": "ineq", "fun": g}], options={"maxiter": 200, "ftol": 1e-12})
+        norm = float(res.x @ res.x)
+        if res.success and g(res.x) >= -1e-6 * (1.0 + abs(g0)) and norm < best:
+            x, best = res.x, norm
     mu = np.zeros(NORMAL_DIMS)
     mu[idx] = x
     return mu
