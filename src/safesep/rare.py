@@ -275,7 +275,9 @@ def importance_estimate(mission: Mission | None, event, samples=None, seed=None,
     95 % interval from its standard error (normal approximation), relative error = standard
     error / estimate, effective samples = the plain Monte Carlo samples that give the same
     error, p (1 - p) / se^2, and Kish's (sum w)^2 / sum w^2 of the weights. With ``shift``
-    zero it is plain Monte Carlo sample for sample.
+    zero it is plain Monte Carlo sample for sample. One shift covers the region around one
+    design point: for an event reached in several separate ways (a small minimum distance)
+    the estimate is that of the most likely way and can be low.
     """
     _check_event("importance", event)
     t0 = time.perf_counter()
