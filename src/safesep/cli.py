@@ -84,7 +84,8 @@ def build_parser():
     m.add_argument("--samples-out", default=None, metavar="FILE.npy",
                    help="write every sample's outcomes to FILE.npy (structured array)")
     m.add_argument("--estimator", default=None, metavar="E",
-                   help="plain (default), importance (design-point mean shift) or conditional (exact over f1, f2)")
+                   help="plain, importance (design-point mean shift) or conditional (exact over f1, f2, dB): "
+                        "the estimates with relative_error and effective_samples (one process)")
     m.add_argument("--event", action="append", default=None, metavar="EVENT",
                    help="event to estimate (repeatable; default: every event the estimator handles)")
     m.set_defaults(func=cmd_montecarlo)
