@@ -29,6 +29,9 @@ def _inside(info):
     ann, (lo, hi) = info.annotation, _bounds(info)
     if ann is bool:
         return st.booleans()
+    if "list" in str(ann):  # a size: one radius or three box edges [m] ([hard_body])
+        size = st.floats(1e-3, 1e3)
+        return st.one_of(size, st.lists(size, min_size=3, max_size=3))
     if "Literal" in str(ann):
         return st.sampled_from(list(ann.__args__))
     if ann is str or "str" in str(ann):

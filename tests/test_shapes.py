@@ -82,6 +82,12 @@ CASES = {
     "osculating_to_mean": (lambda g, s: ((kep(g, s),), {}), lambda s: (6,) + s),
     "cartesian_from_mean_elements": (lambda g, s: ((kep(g, s),), {}), lambda s: ((3,) + s, (3,) + s)),
     "j2_secular_rates": (lambda g, s: ((kep(g, s),), {}), lambda s: (3,) + s),
+    # issue 15: closest approach (release to burn 2, burn 2 to E24) and the relative trajectory
+    "closest_approach": (lambda g, s: ((aroe(g, s), aroe(g, s), 1.5, 1.5 + 3 * np.pi, 20.0, N),
+                                       {"drag_scale_m": g.uniform(0.5, 1.0, s)}),
+                         lambda s: {"d_min_m": (2,) + s, "t_s": (2,) + s, "overall_m": s, "status": s}),
+    "relative_rtn": (lambda g, s: ((aroe(g, s), 1.5, g.uniform(1.5, 20, s), N), {"drag_scale_m": g.uniform(0.5, 1.0, s)}),
+                     lambda s: ((3,) + s, (3,) + s)),
 }
 
 #: Public names of safesep.api that are not array functions (scalars, mission, design, types).
@@ -106,6 +112,9 @@ NOT_ARRAY_FUNCTIONS = {
     "Propagation", "keplerian_propagation", "draw_dispersions", "Model",
     # Minima along sampled trajectories (3, ..., T): batch shapes tested in test_propagation.py.
     "trajectory_minima",
+    # issue 15: estimators and reports (missions in, estimates out)
+    "estimate", "importance_estimate", "conditional_estimate", "plain_estimate", "design_point",
+    "collision_probability", "hard_body_radii_m", "report_numbers", "figure_min_distance",
 }
 
 

@@ -198,6 +198,39 @@ class FastModel(_Section):
         "keplerian", description="'keplerian' (the paper's Eq. 2) or 'j2' (Koenig et al. 2017 STM)")
 
 
+class HardBody(_Section):
+    """Hard-body size of each body for the collision probability (issue 15): a radius [m],
+    or the body's box as three edge lengths [m], whose half diagonal is then the radius."""
+
+    carrier_m: float | list[float] = Field([0.6, 0.8, 0.8], description="carrier hard-body radius [m], or its box "
+                                           "edges [m] (BIROS 60 x 80 x 80 cm, paper)")
+    deployed_m: float | list[float] = Field([0.1, 0.1, 0.1], description="deployed hard-body radius [m], or its box "
+                                            "edges [m] (picosatellite 10 x 10 x 10 cm, paper)")
+
+    @model_validator(mode="after")
+    def _sizes(self):
+        for name in ("carrier_m", "deployed_m"):
+            v = getattr(self, name)
+            values = v if isinstance(v, list) else [v]
+            if len(values) not in (1, 3) or not all(0.0 < x <= 1e3 for x in values):
+                shown = f"{v:g} m" if not isinstance(v, list) else "[" + ", ".join(f"{x:g}" for x in v) + "] m"
+                raise ValueError(f"hard_body.{name} = {shown}: must be a radius in (0, 1000] m or three box "
+                                 "edges in (0, 1000] m")
+        return self
+
+    def radii_m(self):
+        """(carrier, deployed, combined) hard-body radius [m]: the radius, or half the box diagonal.
+
+        >>> [round(r, 4) for r in HardBody().radii_m()]
+        [0.6403, 0.0866, 0.7269]
+        """
+        def radius(v):
+            return 0.5 * sum(x * x for x in v) ** 0.5 if isinstance(v, list) else float(v)
+
+        rc, rd = radius(self.carrier_m), radius(self.deployed_m)
+        return rc, rd, rc + rd
+
+
 class Mission(_Section):
     """A whole mission description (all sections optional: defaults are BIROS/AVANTI)."""
 
@@ -214,6 +247,20 @@ class Mission(_Section):
     dynamics: Dynamics = Dynamics()
     acceptance: Acceptance = Acceptance()
     fast_model: FastModel = FastModel()
+    hard_body: HardBody = HardBody()
+
+    @model_validator(mode="after")
+    def _hard_body_below_min_rn(self):
+        lim = self.constraints.min_rn_distance_m
+        rc, rd, total = self.hard_body.radii_m()
+        for name, r in (("carrier", rc), ("deployed", rd)):
+            if r > lim:
+                raise ValueError(f"hard_body.{name}_m: radius {r:g} m: must be <= constraints.min_rn_distance_m "
+                                 f"= {lim:g} m")
+        if total > lim:
+            raise ValueError(f"hard_body: combined radius {total:g} m (carrier {rc:g} + deployed {rd:g}): must be "
+                             f"<= constraints.min_rn_distance_m = {lim:g} m")
+        return self
 
     def replace(self, **sections):
         """Copy with some values changed: ``m.replace(montecarlo={"p_m_s": 0.0})``."""
