@@ -4,7 +4,7 @@ network), ``figures/*.png|svg``, ``summary.json`` (every number of the page) and
 ``samples.parquet`` (every sample of the SAME nominal run the report's statistics come from).
 
 Modules: :mod:`safesep.summary` (the numbers), :mod:`safesep.htmlreport` (the page, Jinja2),
-:mod:`safesep.export` (Parquet), :mod:`safesep.evidence` (per-sample statistics). To add a
+:mod:`safesep.samplesparquet` (Parquet), :mod:`safesep.evidence` (per-sample statistics). To add a
 section, add its data to the summary and its block to ``templates/report.html``.
 """
 
@@ -198,7 +198,7 @@ def write_report(bundle, out_dir, parquet=False, evidence=None, samples_file=Non
         summary["figures"][stem] = {"title": FIGURES[stem], "caption": caption, "png": f"figures/{stem}.png",
                                     "svg": f"figures/{stem}.svg"}
     if parquet:
-        from .export import write_samples_parquet
+        from .samplesparquet import write_samples_parquet
 
         write_samples_parquet(samples_file, out / "samples.parquet", bundle)
         summary["samples_parquet"] = "samples.parquet"
