@@ -39,6 +39,13 @@ class Carrier(_Section):
     mass_kg: float = Field(140.0, ge=1e-3, le=1e6, description="mass [kg]")
     area_m2: float = Field(0.48, ge=1e-6, le=1e3, description="drag cross-section [m^2] (0.8 m x 0.6 m)")
     drag_coefficient: float = Field(2.3, gt=0.0, le=10.0, description="drag coefficient c_D [-]")
+    # CCSDS exchange (issue 11): the carrier's place on its orbit at the mission epoch, its ID, its engine.
+    argp_deg: float = Field(0.0, ge=0.0, lt=360.0, description="argument of perigee (mean) [deg]")
+    u_epoch_deg: float = Field(0.0, ge=0.0, lt=360.0,
+                               description="mean argument of latitude at the mission epoch [deg]")
+    object_id: str = Field("UNKNOWN", min_length=1, max_length=64, description="CCSDS OBJECT_ID [-]")
+    isp_s: Optional[float] = Field(None, gt=0.0, le=1e5, description="specific impulse of the carrier's "
+                                   "thruster [s] (gives MAN_DELTA_MASS); omit if unknown")
 
 
 class Deployed(_Section):
@@ -48,6 +55,7 @@ class Deployed(_Section):
     mass_kg: float = Field(1.0, ge=1e-3, le=1e4, description="mass [kg]")
     area_m2: float = Field(0.01, ge=1e-6, le=1e2, description="drag cross-section [m^2] (0.1 m x 0.1 m)")
     drag_coefficient: float = Field(2.3, gt=0.0, le=10.0, description="drag coefficient c_D [-]")
+    object_id: str = Field("UNKNOWN", min_length=1, max_length=64, description="CCSDS OBJECT_ID [-]")
 
 
 class Deployer(_Section):
@@ -125,6 +133,21 @@ class MonteCarlo(_Section):
     evaporation_weight: float = Field(1.0, ge=0.0, le=1e6, description="weight of evaporation in the risk sum [-]")
 
 
+class Ccsds(_Section):
+    """CCSDS exchange files (OPM, OEM; CCSDS 502.0-B-3)."""
+
+    originator: str = Field("SAFESEP", min_length=1, max_length=64, description="CCSDS ORIGINATOR [-]")
+    oem_step_s: float = Field(60.0, gt=0.0, le=600.0, description="OEM step [s] (interpolation error "
+                              "below 1 cm at 60 s in LEO)")
+
+
+def _check_epoch(text):
+    from .timescales import utc_iso_to_tai_s
+
+    utc_iso_to_tai_s(text)  # InputError (a ValueError) with a one-line message
+    return text
+
+
 class Mission(_Section):
     """A whole mission description (all sections optional: defaults are BIROS/AVANTI)."""
 
@@ -137,6 +160,15 @@ class Mission(_Section):
     errors: Errors = Errors()
     drag: Drag = Drag()
     montecarlo: MonteCarlo = MonteCarlo()
+    epoch: str = Field("2026-01-01T00:00:00.000", description="mission epoch, UTC, ISO 8601 [UTC]")
+    carrier_opm: Optional[str] = Field(None, description="CCSDS OPM (KVN or XML) of the carrier's state, "
+                                       "replacing the carrier's elements and the epoch [-]")
+    ccsds: Ccsds = Ccsds()
+
+    @model_validator(mode="after")
+    def _epoch_utc(self):
+        _check_epoch(self.epoch)
+        return self
 
     def replace(self, **sections):
         """Copy with some values changed: ``m.replace(montecarlo={"p_m_s": 0.0})``."""
