@@ -121,7 +121,7 @@ def opm_model(state: OpmState, originator: str, creation_tai_s: float, header_co
             drag_coeff=None if state.drag_coeff is None else float(state.drag_coeff))
     mans = []
     for man in state.maneuvers:
-        dv = [m.VelocityTypeUo(value=float(x) / _KM, units=m.VelocityUnits.KM_S) for x in man.dv_rtn_m_s]
+        dv = [m.VelocityTypeUo(value=float(x) / _KM + 0.0, units=m.VelocityUnits.KM_S) for x in man.dv_rtn_m_s]
         dm = 0.0 if man.delta_mass_kg is None else -abs(float(man.delta_mass_kg))
         mans.append(m.ManeuverParametersType(
             comment=list(man.comments), man_epoch_ignition=tai_s_to_iso(man.epoch_ignition_tai_s, ts, EPOCH_DIGITS),

@@ -26,3 +26,7 @@ SECONDS_PER_DAY = 86400.0
 
 #: One gram per cubic kilometre in kg/m^3: the paper's density unit (Notation, rho [g/km^3]).
 G_PER_KM3_KG_M3 = 1e-3 / 1e9
+
+#: Standard acceleration of gravity g0 [m/s^2], exact by definition (3rd CGPM, 1901); the g0 of
+#: the specific impulse (Isp [s] = exhaust speed / g0).
+STANDARD_GRAVITY_M_S2 = 9.80665

@@ -1,0 +1,342 @@
+"""The release plan as flown: epochs, states and maneuvers, written as CCSDS OPM and OEM files.
+
+From the mission epoch (UTC) and the carrier's mean elements there (or an OPM of its state)
+follow the release epoch (the first time the carrier's mean argument of latitude reaches u1
+at or after the epoch), the epoch of burn 2 (k half revolutions later) and E24 (24 h after
+burn 2). ``carrier.opm`` holds the carrier at release with burn 2 as its maneuver,
+``deployed.opm`` the deployed satellite just after the deployer impulse with that impulse as
+its maneuver, ``nominal.oem`` both bodies' nominal ephemerides from release to E24.
+
+The ephemerides come from :func:`safesep.propagation.propagate_release` (J2 + drag) when that
+module is present; otherwise from the two-body stand-in below, which is the linear design's
+model (Kepler, no J2, no drag) and is labelled so in every file's COMMENT lines.
+
+>>> plan = release_plan(default_mission())
+>>> round(plan.t2_s, 3), plan.burn2_epoch_utc[:10]
+(8543.338, '2026-01-01')
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import os
+import tempfile
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from .constants import R_EARTH_M, DEG_RAD, STANDARD_GRAVITY_M_S2
+from .design import Design, design_separation, carrier_orbit
+from .errors import InputError
+from .kepler import keplerian_to_cartesian, cartesian_to_keplerian
+from .mission import Mission, default_mission, DEFAULT_MISSION_TOML
+from .roe import rtn_basis
+from .timescales import utc_iso_to_tai_s, tai_s_to_utc_iso
+from . import ccsds
+
+__all__ = ["ReleasePlan", "release_plan", "rocket_delta_mass_kg", "nominal_segments", "write_ccsds",
+           "carrier_from_opm", "resolve_carrier", "mission_sha256", "propagator", "two_body_release",
+           "CCSDS_FILES"]
+
+#: The files written, by stem (each ``.opm``/``.oem``; ``.xml`` added with ``xml=True``).
+CCSDS_FILES = ("carrier.opm", "deployed.opm", "nominal.oem")
+
+
+def rocket_delta_mass_kg(mass_kg, dv_m_s, isp_s):
+    """Propellant used [kg, positive] by an impulse |dv| [m/s] (Tsiolkovsky's rocket equation,
+    m1 = m0 exp(-|dv| / (Isp g0))).
+
+    >>> round(float(rocket_delta_mass_kg(140.0, 1.34, 220.0)), 6)
+    0.086927
+    """
+    return mass_kg * -np.expm1(-np.abs(dv_m_s) / (isp_s * STANDARD_GRAVITY_M_S2))
+
+
+def two_body_release(r0_carrier_m, v0_carrier_m_s, dv1_rtn_m_s, t2_s, dv2_carrier_rtn_m_s, t_out_s, forces=None):
+    """Stand-in for :func:`safesep.propagation.propagate_release` with the same interface, in the
+    linear design's model: two-body (Kepler) motion, no J2, no drag; exact impulses in RTN.
+
+    Vectors ``(3, N)``, ``t2_s`` ``(N,)``, ``t_out_s`` ``(T,)``; returns four ``(3, N, T)`` arrays.
+    """
+    r0 = np.asarray(r0_carrier_m, dtype=float)
+    v0 = np.asarray(v0_carrier_m_s, dtype=float)
+    t_out = np.asarray(t_out_s, dtype=float)
+    t2 = np.asarray(t2_s, dtype=float)
+    rb = rtn_basis(r0, v0)
+    dv1 = np.asarray(dv1_rtn_m_s, dtype=float)
+    v_dep0 = v0 + sum(b * dv1[i] for i, b in enumerate(rb))
+    r_d, v_d = _kepler(r0, v_dep0, t_out[None, :] + 0.0 * t2[..., None])
+    # Carrier: to t2, burn, on.
+    r_c, v_c = _kepler(r0, v0, np.minimum(t_out[None, :], t2[..., None]))
+    r2, v2 = _kepler(r0, v0, t2[..., None])
+    r2, v2 = r2[..., 0], v2[..., 0]
+    b2 = rtn_basis(r2, v2)
+    dv2 = np.asarray(dv2_carrier_rtn_m_s, dtype=float)
+    v2p = v2 + sum(b * dv2[i] for i, b in enumerate(b2))
+    r_a, v_a = _kepler(r2, v2p, np.maximum(t_out[None, :] - t2[..., None], 0.0))
+    after = t_out[None, :] >= t2[..., None]
+    return np.where(after, r_a, r_c), np.where(after, v_a, v_c), r_d, v_d
+
+
+def _kepler(r_m, v_m_s, dt_s):
+    """Two-body states ``(3, N, T)`` at ``dt_s`` ``(N, T)`` after ``(3, N)`` states (Kepler's equation)."""
+    kep = cartesian_to_keplerian(r_m, v_m_s)
+    a = kep[0]
+    from .constants import MU_EARTH_M3_S2
+    n = np.sqrt(MU_EARTH_M3_S2 / a ** 3)
+    kep_t = np.broadcast_to(kep[..., None], kep.shape + (dt_s.shape[-1],)).copy()
+    kep_t[5] = kep[5][..., None] + n[..., None] * dt_s
+    return keplerian_to_cartesian(kep_t)
+
+
+def propagator():
+    """``(propagate_release, forces, label)``: the nonlinear propagator with J2 + drag where it has
+    landed, else the two-body stand-in of the linear model."""
+    try:
+        from . import propagation  # the "nonlinear" branch's module
+    except ImportError:
+        return two_body_release, None, ("ephemerides from the LINEAR model: two-body Kepler, no J2, no drag "
+                                        "(stand-in: safesep.propagation has not landed)")
+    return propagation.propagate_release, None, "ephemerides from safesep.propagation (J2 + drag)"
+
+
+@dataclass(frozen=True)
+class ReleasePlan:
+    """Epochs (seconds of TAI since 2000-01-01T00:00:00 TAI, and UTC text), states [m, m/s], maneuvers [m/s]."""
+
+    mission: Mission
+    design: Design
+    epoch_tai_s: float
+    release_tai_s: float
+    t2_s: float
+    t_e24_s: float
+    r0_carrier_m: np.ndarray
+    v0_carrier_m_s: np.ndarray
+    dv1_rtn_m_s: np.ndarray
+    dv2_carrier_rtn_m_s: np.ndarray
+    burn2_delta_mass_kg: float | None
+    notes: tuple = field(default=())
+
+    @property
+    def release_epoch_utc(self):
+        return tai_s_to_utc_iso(self.release_tai_s)
+
+    @property
+    def burn2_epoch_utc(self):
+        return tai_s_to_utc_iso(self.release_tai_s + self.t2_s)
+
+    @property
+    def e24_epoch_utc(self):
+        return tai_s_to_utc_iso(self.release_tai_s + self.t_e24_s)
+
+
+def _microsecond(t_s):
+    return round(t_s * 1e6) / 1e6
+
+
+def release_plan(mission: Mission | None = None, design: Design | None = None, notes=()) -> ReleasePlan:
+    """Release epoch, carrier state at release, the two impulses and the epochs of burn 2 and E24.
+
+    The carrier's elements are mean elements; in the linear (two-body) model they equal the osculating
+    ones and the mean argument of latitude advances at n, so release is ((u1 - u_epoch) mod 2 pi) / n
+    after the epoch and burn 2 k pi / n after release. Epochs are rounded to the microsecond (the
+    files' resolution).
+    """
+    mission = default_mission() if mission is None else mission
+    design = design_separation(mission) if design is None else design
+    c = mission.carrier
+    orbit = carrier_orbit(mission)
+    n = orbit.n_rad_s
+    epoch = utc_iso_to_tai_s(mission.epoch)
+    u0 = c.u_epoch_deg * DEG_RAD
+    u1 = design.u1_rad
+    release = _microsecond(epoch + ((u1 - u0) % (2.0 * math.pi)) / n)
+    argp = c.argp_deg * DEG_RAD
+    kep = np.array([orbit.a_m, c.eccentricity, orbit.inclination_rad, orbit.raan_rad, argp, (u1 - argp) % (2 * math.pi)])
+    r0, v0 = keplerian_to_cartesian(kep)
+    t2 = _microsecond(design.k * math.pi / n)
+    t_e24 = t2 + mission.montecarlo.e24_hours * 3600.0
+    # Burn 2 as commanded by the carrier: the negative of the relative-equivalent dv2, its tangential
+    # component reduced in magnitude by |p| (Eq. 19 with the mission's p).
+    dv2_rel = np.array(design.dv2_relative_rtn_m_s)
+    dv2_rel[1] -= math.copysign(abs(mission.montecarlo.p_m_s), dv2_rel[1])
+    dv2_c = -dv2_rel
+    dm = None if c.isp_s is None else float(rocket_delta_mass_kg(c.mass_kg, np.linalg.norm(dv2_c), c.isp_s))
+    return ReleasePlan(mission, design, epoch, release, t2, t_e24, r0, v0, np.array(design.dv1_rtn_m_s), dv2_c, dm,
+                       tuple(notes))
+
+
+def _grid(t0, t1, step):
+    """t0, t0 + step, ..., and t1 itself (the last step shorter)."""
+    k = np.arange(0, math.floor((t1 - t0) / step + 1e-9) + 1)
+    t = t0 + k * step
+    return t if t[-1] >= t1 - 1e-6 else np.append(t, t1)
+
+
+def nominal_segments(plan: ReleasePlan, step_s: float | None = None, propagate=None, forces=None):
+    """Nominal ephemerides ``[(body, t_s (T,), r_m (3, T), v_m_s (3, T)), ...]``, t from release:
+    the carrier from release to burn 2 and from burn 2 to E24 (split at the maneuver), the deployed
+    satellite from release (just after the deployer impulse) to E24."""
+    step = plan.mission.ccsds.oem_step_s if step_s is None else step_s
+    if propagate is None:
+        propagate, forces, _ = propagator()
+    r0, v0 = plan.r0_carrier_m[:, None], plan.v0_carrier_m_s[:, None]
+    dv1, dv2 = plan.dv1_rtn_m_s[:, None], plan.dv2_carrier_rtn_m_s[:, None]
+    t_a = _grid(0.0, plan.t2_s, step)
+    t_b = _grid(plan.t2_s, plan.t_e24_s, step)
+    t_all = _grid(0.0, plan.t_e24_s, step)
+    never = np.array([plan.t_e24_s + 1e6])  # burn 2 after the last output: the unburned carrier
+    rc_a, vc_a, _, _ = propagate(r0, v0, dv1, never, dv2, t_a, forces)
+    rc_b, vc_b, _, _ = propagate(r0, v0, dv1, np.array([plan.t2_s]), dv2, t_b, forces)
+    _, _, rd, vd = propagate(r0, v0, dv1, np.array([plan.t2_s]), dv2, t_all, forces)
+    return [("carrier", t_a, rc_a[:, 0], vc_a[:, 0]), ("carrier", t_b, rc_b[:, 0], vc_b[:, 0]),
+            ("deployed", t_all, rd[:, 0], vd[:, 0])]
+
+
+def mission_sha256(path=None) -> str:
+    """SHA-256 (hex) of the mission file's bytes (the built-in TOML when ``path`` is None)."""
+    if path is None:
+        data = resources.files("safesep").joinpath("data", DEFAULT_MISSION_TOML).read_bytes()
+    else:
+        data = Path(path).read_bytes()
+    return hashlib.sha256(data).hexdigest()
+
+
+def carrier_from_opm(mission: Mission, path) -> tuple[Mission, tuple]:
+    """``mission`` with the carrier's elements and the epoch taken from the OPM at ``path``.
+
+    The OPM state is osculating; until the osculating -> mean conversion (``safesep.meanelements``)
+    lands, its osculating elements are used as the mean ones (exact in the two-body model, tens of
+    metres in a under J2), and the returned notes say so.
+    """
+    state = ccsds.read_opm(path)
+    kep = cartesian_to_keplerian(state.r_m, state.v_m_s)
+    a, e, inc, raan, argp, m = (float(x) for x in kep)
+    u = (argp + m) % (2 * math.pi)
+    data = {"altitude_m": a - R_EARTH_M, "eccentricity": e, "inclination_deg": inc / DEG_RAD,
+            "raan_deg": (raan / DEG_RAD) % 360.0, "argp_deg": (argp / DEG_RAD) % 360.0,
+            "u_epoch_deg": (u / DEG_RAD) % 360.0, "name": state.object_name, "object_id": state.object_id}
+    for key in ("raan_deg", "argp_deg", "u_epoch_deg"):
+        if data[key] >= 360.0:
+            data[key] = 0.0
+    out = mission.replace(carrier=data, epoch=tai_s_to_utc_iso(state.epoch_tai_s), carrier_opm=None)
+    note = (f"carrier from OPM {Path(path).name} (epoch {tai_s_to_utc_iso(state.epoch_tai_s)} UTC): osculating "
+            "elements used as mean elements (safesep.meanelements has not landed)")
+    return out, (note,)
+
+
+def resolve_carrier(mission: Mission, mission_path=None, carrier_opm=None) -> tuple[Mission, tuple]:
+    """The mission with its carrier from ``carrier_opm`` (a CLI path) or from its ``carrier_opm`` key
+    (relative to the mission file's folder); unchanged (and no notes) when neither is given."""
+    if carrier_opm is not None:
+        return carrier_from_opm(mission, carrier_opm)
+    if mission.carrier_opm is not None:
+        p = Path(mission.carrier_opm)
+        if not p.is_absolute() and mission_path is not None:
+            p = Path(mission_path).parent / p
+        return carrier_from_opm(mission, p)
+    return mission, ()
+
+
+def _comments(plan: ReleasePlan, sha256, label):
+    from . import __version__
+
+    return (f"written by safesep {__version__} (safe satellite release, Wermuth, Gaias, D'Amico 2015)",
+            f"mission: {plan.mission.name}",
+            f"mission file SHA-256: {sha256}",
+            label) + plan.notes
+
+
+def _atomic_write(path: Path, text: str, force: bool):
+    if path.exists() and not force:
+        raise InputError("--output", str(path), "-", "a folder without this file (use --force to replace it)")
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".partial", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(text if text.endswith("\n") else text + "\n")
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # as an ordinary new file, not mkstemp's 0600
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def ccsds_texts(plan: ReleasePlan, sha256: str, xml=False, creation_tai_s=None, propagate=None, forces=None,
+                label=None):
+    """``{file name: text}`` of the three messages (KVN, or XML with ``xml=True``)."""
+    if propagate is None:
+        propagate, forces, label = propagator()
+    if creation_tai_s is None:
+        creation_tai_s = _now_tai_s()
+    m = plan.mission
+    comments = _comments(plan, sha256, label)
+    t0 = plan.release_tai_s
+    carrier = m.carrier
+    burn = ccsds.Maneuver(t0 + plan.t2_s, tuple(plan.dv2_carrier_rtn_m_s), 0.0, plan.burn2_delta_mass_kg,
+                          ("burn 2, commanded by the carrier: -(relative dv2 of Eq. 17) with |p| = "
+                           f"{m.montecarlo.p_m_s:g} m/s (Eq. 19)",))
+    c_state = ccsds.OpmState(carrier.name, carrier.object_id, t0, plan.r0_carrier_m, plan.v0_carrier_m_s,
+                             mass_kg=carrier.mass_kg, drag_area_m2=carrier.area_m2,
+                             drag_coeff=carrier.drag_coefficient, maneuvers=(burn,),
+                             comments=("carrier at release (the deployer impulse at this epoch)",))
+    rb = rtn_basis(plan.r0_carrier_m, plan.v0_carrier_m_s)
+    v_dep = plan.v0_carrier_m_s + sum(b * plan.dv1_rtn_m_s[i] for i, b in enumerate(rb))
+    dep = m.deployed
+    impulse = ccsds.Maneuver(t0, tuple(plan.dv1_rtn_m_s), 0.0, 0.0,
+                             ("deployer impulse dv1 of Eq. (17), ALREADY INCLUDED in the state vector above",))
+    d_state = ccsds.OpmState(dep.name, dep.object_id, t0, plan.r0_carrier_m, v_dep, mass_kg=dep.mass_kg,
+                             drag_area_m2=dep.area_m2, drag_coeff=dep.drag_coefficient, maneuvers=(impulse,),
+                             comments=("deployed satellite just after the deployer impulse",))
+    segs = []
+    for body, t, r, v in nominal_segments(plan, propagate=propagate, forces=forces):
+        obj = carrier if body == "carrier" else dep
+        what = {0: "release to burn 2 (state before the burn)", 1: "burn 2 (state after the burn) to E24"}
+        text = what[len(segs)] if body == "carrier" else "release (after the deployer impulse) to E24"
+        segs.append(ccsds.OemSegmentData(obj.name, obj.object_id, t0 + t, r, v, comments=(f"{body}: {text}",)))
+    suffix = ".xml" if xml else ""
+    o = m.ccsds.originator
+    return {"carrier.opm" + suffix: ccsds.opm_text(c_state, o, creation_tai_s, comments, xml),
+            "deployed.opm" + suffix: ccsds.opm_text(d_state, o, creation_tai_s, comments, xml),
+            "nominal.oem" + suffix: ccsds.oem_text(segs, o, creation_tai_s, comments, xml)}
+
+
+def _now_tai_s():
+    import datetime as dt
+
+    return utc_iso_to_tai_s(dt.datetime.now(dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%S.%f"))
+
+
+def write_ccsds(mission: Mission, out_dir, *, xml=False, force=False, sha256=None, notes=(), creation_tai_s=None):
+    """Write ``carrier.opm``, ``deployed.opm``, ``nominal.oem`` (and with ``xml`` the ``.xml`` versions)
+    into ``out_dir`` (made if missing), each atomically; an existing file is replaced only with ``force``.
+    Returns the paths written."""
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise InputError("--output", str(out), "-", "a folder (a file of that name exists)")
+    plan = release_plan(mission, notes=notes)
+    sha256 = sha256 or mission_sha256(None)
+    creation_tai_s = _now_tai_s() if creation_tai_s is None else creation_tai_s
+    texts = dict(ccsds_texts(plan, sha256, xml=False, creation_tai_s=creation_tai_s))
+    if xml:
+        texts.update(ccsds_texts(plan, sha256, xml=True, creation_tai_s=creation_tai_s))
+    paths = [out / name for name in texts]
+    if not force:
+        for p in paths:
+            if p.exists():
+                raise InputError("--output", str(p), "-", "a file that does not exist yet (use --force to replace it)")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError("--output", str(out), "-", f"a folder that can be made ({exc.strerror})") from None
+    for p in paths:
+        try:
+            _atomic_write(p, texts[p.name], force=True)
+        except OSError as exc:
+            raise InputError("--output", str(p), "-", f"a writable file ({exc.strerror})") from None
+    return paths
