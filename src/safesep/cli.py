@@ -27,6 +27,9 @@ EXAMPLES = {
     "run": "examples:\n  safesep run                       # default mission into ./safesep-report\n"
            "  safesep run examples/cubesat_sso.toml -o cubesat-report --samples 200000",
     "schema": "examples:\n  safesep schema > mission.schema.json",
+    "export": "examples:\n  safesep export -o plan/                      # carrier.opm, deployed.opm, nominal.oem\n"
+              "  safesep export examples/cubesat_sso.toml -o plan/ --xml --force\n"
+              "  safesep export -o plan/ --carrier-opm carrier_state.opm",
 }
 
 
@@ -62,6 +65,8 @@ def build_parser():
     d = sub.add_parser("design", parents=[_mission_parent(), _json_parent()],
                        help="the separation design: bounds, impulses, k, p range, checks",
                        epilog=EXAMPLES["design"], formatter_class=argparse.RawDescriptionHelpFormatter)
+    d.add_argument("--carrier-opm", default=None, metavar="FILE",
+                   help="CCSDS OPM (KVN or XML) of the carrier's state; replaces the mission's carrier elements and epoch")
     d.set_defaults(func=cmd_design)
 
     def runner_options(p, samples_default_text):
@@ -102,6 +107,15 @@ def build_parser():
     r.add_argument("--force", action="store_true", help="replace a non-empty report folder")
     r.add_argument("--parquet", action="store_true", help="also write every sample's outcomes as samples.parquet")
     r.set_defaults(func=cmd_run)
+
+    x = sub.add_parser("export", parents=[_mission_parent()],
+                       help="CCSDS files of the release plan: carrier.opm, deployed.opm, nominal.oem",
+                       epilog=EXAMPLES["export"], formatter_class=argparse.RawDescriptionHelpFormatter)
+    x.add_argument("-o", "--output", required=True, metavar="DIR", help="folder of the files (made if missing)")
+    x.add_argument("--xml", action="store_true", help="also write the XML versions (*.opm.xml, *.oem.xml)")
+    x.add_argument("--force", action="store_true", help="replace files of the same names")
+    x.add_argument("--carrier-opm", default=None, metavar="FILE", help="CCSDS OPM of the carrier's state")
+    x.set_defaults(func=cmd_export)
 
     sc = sub.add_parser("schema", help="print the JSON Schema of mission files", epilog=EXAMPLES["schema"],
                         formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -154,8 +168,28 @@ def design_text(d: Design, mission) -> str:
     return "\n".join(lines)
 
 
+def _carrier_resolved(mission, args):
+    """The mission with its carrier from an OPM (--carrier-opm or the carrier_opm key); notes to stderr."""
+    from .export import resolve_carrier
+
+    mission, notes = resolve_carrier(mission, getattr(args, "mission", None), getattr(args, "carrier_opm", None))
+    for note in notes:
+        print(f"safesep: note: {note}", file=sys.stderr)
+    return mission, notes
+
+
+def cmd_export(args):
+    from .export import mission_sha256, write_ccsds
+
+    mission, notes = _carrier_resolved(load_mission(args.mission), args)
+    paths = write_ccsds(mission, args.output, xml=args.xml, force=args.force,
+                        sha256=mission_sha256(args.mission), notes=notes)
+    print("\n".join(f"written {p}" for p in paths))
+    return 0
+
+
 def cmd_design(args):
-    mission = load_mission(args.mission)
+    mission, _ = _carrier_resolved(load_mission(args.mission), args)
     d = design_separation(mission)
     if args.json:
         print(dumps(d.to_dict(), indent=2))
@@ -165,7 +199,7 @@ def cmd_design(args):
 
 
 def _mission_for_run(args):
-    mission = load_mission(args.mission)
+    mission, _ = _carrier_resolved(load_mission(args.mission), args)
     if getattr(args, "no_drag", False):
         mission = mission.replace(drag={"enabled": False})
     return mission
@@ -254,7 +288,7 @@ def cmd_run(args):
 
     if args.parquet:
         require_parquet()
-    mission = load_mission(args.mission)
+    mission, ccsds_notes = _carrier_resolved(load_mission(args.mission), args)
     out = Path(args.output)
     if out.exists() and not out.is_dir():
         raise InputError("--output", str(out), "-", "a folder (a file of that name exists)")
@@ -267,6 +301,8 @@ def cmd_run(args):
         bundle = run_all(mission, samples=args.samples, seed=args.seed, workers=args.workers,
                          scheduler=args.scheduler, progress=True)
         write_report(bundle, tmp, parquet=args.parquet)
+        from .export import mission_sha256, write_ccsds  # CCSDS files of the plan (issue 11)
+        write_ccsds(mission, tmp / "ccsds", sha256=mission_sha256(args.mission), notes=ccsds_notes)
         if out.exists():
             old = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".old", dir=out.parent))
             os.replace(out, old / out.name)

@@ -222,7 +222,11 @@ def carrier_from_opm(mission: Mission, path) -> tuple[Mission, tuple]:
     for key in ("raan_deg", "argp_deg", "u_epoch_deg"):
         if data[key] >= 360.0:
             data[key] = 0.0
-    out = mission.replace(carrier=data, epoch=tai_s_to_utc_iso(state.epoch_tai_s), carrier_opm=None)
+    try:
+        out = mission.replace(carrier=data, epoch=tai_s_to_utc_iso(state.epoch_tai_s), carrier_opm=None)
+    except InputError as exc:
+        text = str(exc).removeprefix("mission: ")
+        raise ccsds.OpmError(f"{path}: the OPM's carrier orbit is outside the model: {text}") from None
     note = (f"carrier from OPM {Path(path).name} (epoch {tai_s_to_utc_iso(state.epoch_tai_s)} UTC): osculating "
             "elements used as mean elements (safesep.meanelements has not landed)")
     return out, (note,)
@@ -319,6 +323,9 @@ def write_ccsds(mission: Mission, out_dir, *, xml=False, force=False, sha256=Non
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
         raise InputError("--output", str(out), "-", "a folder (a file of that name exists)")
+    if mission.carrier.object_id == mission.deployed.object_id:
+        raise InputError("deployed.object_id", mission.deployed.object_id, "-",
+                         "different from carrier.object_id (one OEM holds both bodies, told apart by OBJECT_ID)")
     plan = release_plan(mission, notes=notes)
     sha256 = sha256 or mission_sha256(None)
     creation_tai_s = _now_tai_s() if creation_tai_s is None else creation_tai_s

@@ -43,7 +43,8 @@ class Carrier(_Section):
     argp_deg: float = Field(0.0, ge=0.0, lt=360.0, description="argument of perigee (mean) [deg]")
     u_epoch_deg: float = Field(0.0, ge=0.0, lt=360.0,
                                description="mean argument of latitude at the mission epoch [deg]")
-    object_id: str = Field("UNKNOWN", min_length=1, max_length=64, description="CCSDS OBJECT_ID [-]")
+    object_id: str = Field("CARRIER", min_length=1, max_length=64, description="CCSDS OBJECT_ID [-] "
+                           "(e.g. the international designator)")
     isp_s: Optional[float] = Field(None, gt=0.0, le=1e5, description="specific impulse of the carrier's "
                                    "thruster [s] (gives MAN_DELTA_MASS); omit if unknown")
 
@@ -55,7 +56,8 @@ class Deployed(_Section):
     mass_kg: float = Field(1.0, ge=1e-3, le=1e4, description="mass [kg]")
     area_m2: float = Field(0.01, ge=1e-6, le=1e2, description="drag cross-section [m^2] (0.1 m x 0.1 m)")
     drag_coefficient: float = Field(2.3, gt=0.0, le=10.0, description="drag coefficient c_D [-]")
-    object_id: str = Field("UNKNOWN", min_length=1, max_length=64, description="CCSDS OBJECT_ID [-]")
+    object_id: str = Field("DEPLOYED", min_length=1, max_length=64, description="CCSDS OBJECT_ID [-] "
+                           "(e.g. the international designator)")
 
 
 class Deployer(_Section):
