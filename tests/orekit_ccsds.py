@@ -106,8 +106,10 @@ def from_seconds_tai(tai_s):
     return AbsoluteDate(AbsoluteDate(2000, 1, 1, 0, 0, 0.0, tai), float(tai_s))
 
 
-def propagate_opm(opm, end_date, zonal_degree=0, drag=False, rho_kg_m3=1e-12, apply_maneuvers_after_epoch=True,
-                  mass_kg=None):
+CONSTANT_MASS_ISP_S = 1e30
+
+
+def propagate_opm(opm, end_date, zonal_degree=0, drag=False, rho_kg_m3=1e-12):
     """Numerical propagation (Dormand-Prince 8(5,3), tight tolerances) of an OPM's state to ``end_date``,
     Orekit applying the OPM's maneuvers (impulses in the local RTN = Orekit's QSW frame) itself.
     Maneuvers at the state's epoch are taken as already in the state. Returns (position, velocity) [m, m/s]."""
@@ -125,7 +127,6 @@ def propagate_opm(opm, end_date, zonal_degree=0, drag=False, rho_kg_m3=1e-12, ap
     from org.orekit.propagation import SpacecraftState
     from org.orekit.propagation.events import DateDetector
     from org.orekit.propagation.numerical import NumericalPropagator
-    from org.orekit.utils import Constants
 
     seg = opm.getSegments().get(0)
     data = seg.getData()
@@ -133,7 +134,7 @@ def propagate_opm(opm, end_date, zonal_degree=0, drag=False, rho_kg_m3=1e-12, ap
     pv = data.getStateVectorBlock().toTimeStampedPVCoordinates()
     orbit = CartesianOrbit(pv, frame, MU_EARTH_M3_S2)
     sc = data.getSpacecraftParametersBlock()
-    mass = float(sc.getMass()) if mass_kg is None else mass_kg
+    mass = float(sc.getMass())
     state = SpacecraftState(orbit).withMass(mass)
     tol = NumericalPropagator.tolerances(1e-6, orbit, OrbitType.CARTESIAN)
     integ = DormandPrince853Integrator(1e-3, 300.0, tol[0], tol[1])
@@ -149,16 +150,15 @@ def propagate_opm(opm, end_date, zonal_degree=0, drag=False, rho_kg_m3=1e-12, ap
         # Spherical Earth fixed in the inertial frame: a non-rotating atmosphere of constant density.
         earth = OneAxisEllipsoid(R_EARTH_M, 0.0, frame)
         atmosphere = SimpleExponentialAtmosphere(earth, rho_kg_m3, 515e3, float("inf"))
-        prop.addForceModel(DragForce(atmosphere, IsotropicDrag(float(sc.getDragArea()), float(sc.getDragCoefficient()))))
-    del Constants
+        prop.addForceModel(DragForce(atmosphere, IsotropicDrag(float(sc.getDragArea()), float(sc.getDragCoeff()))))
     for man in data.getManeuvers():
-        dv = man.getDV()
-        if man.getEpochIgnition().durationFrom(pv.getDate()) <= 0.0 and not apply_maneuvers_after_epoch:
-            continue
         if man.getEpochIgnition().durationFrom(pv.getDate()) <= 0.0:
-            continue  # already in the state vector (safesep's deployed.opm)
-        att = LofOffset(frame, LOFType.QSW)
-        prop.addEventDetector(ImpulseManeuver(DateDetector(man.getEpochIgnition()), att, Vector3D(dv.getX(), dv.getY(), dv.getZ()), 300.0))
+            continue  # already in the state vector (safesep's deployed.opm says so)
+        dv = man.getDV()
+        # Orekit's QSW local frame is RTN (Q = R, S = T, W = N). Mass held constant like safesep's
+        # propagator (an Isp of 1e30 s burns no propellant): the drag acceleration depends on it.
+        prop.addEventDetector(ImpulseManeuver(DateDetector(man.getEpochIgnition()), LofOffset(frame, LOFType.QSW),
+                                              Vector3D(dv.getX(), dv.getY(), dv.getZ()), CONSTANT_MASS_ISP_S))
     end = prop.propagate(end_date)
     pvf = end.getPVCoordinates(frame)
     p, v = pvf.getPosition(), pvf.getVelocity()

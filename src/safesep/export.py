@@ -7,9 +7,10 @@ burn 2). ``carrier.opm`` holds the carrier at release with burn 2 as its maneuve
 ``deployed.opm`` the deployed satellite just after the deployer impulse with that impulse as
 its maneuver, ``nominal.oem`` both bodies' nominal ephemerides from release to E24.
 
-The ephemerides come from :func:`safesep.propagation.propagate_release` (J2 + drag) when that
-module is present; otherwise from the two-body stand-in below, which is the linear design's
-model (Kepler, no J2, no drag) and is labelled so in every file's COMMENT lines.
+The ephemerides come from :func:`safesep.propagation.propagate_release` (point mass + J2 and
+the mission's drag on each body); :func:`two_body_release` is the linear design's model (Kepler,
+no J2, no drag) with the same interface, for checks and as a stand-in. COMMENT lines in every
+file say which model made it and what is not modelled yet (:data:`PENDING_NOTES`).
 
 >>> plan = release_plan(default_mission())
 >>> round(plan.t2_s, 3), plan.burn2_epoch_utc[:10]
@@ -92,15 +93,31 @@ def _kepler(r_m, v_m_s, dt_s):
     return keplerian_to_cartesian(kep_t)
 
 
-def propagator():
-    """``(propagate_release, forces, label)``: the nonlinear propagator with J2 + drag where it has
-    landed, else the two-body stand-in of the linear model."""
+def force_model(mission: Mission):
+    """The nominal force model of the ephemerides: J2, and drag on each body with its own
+    B = c_D A / m in the mission's constant density, atmosphere not rotating (SPEC, nonlinear runs)."""
+    from .drag import ballistic_drag_coefficient
+    from .propagation import ForceModel
+
+    c, d = mission.carrier, mission.deployed
+    return ForceModel(zonal_degree=2, drag=mission.drag.enabled, rho_ref_kg_m3=mission.drag.density_kg_m3,
+                      b_carrier_m2_kg=ballistic_drag_coefficient(c.drag_coefficient, c.area_m2, c.mass_kg),
+                      b_deployed_m2_kg=ballistic_drag_coefficient(d.drag_coefficient, d.area_m2, d.mass_kg))
+
+
+def propagator(mission: Mission | None = None):
+    """``(propagate_release, forces, label)``: the nonlinear propagator (J2 and the mission's drag);
+    the two-body stand-in of the linear model where :mod:`safesep.propagation` is absent."""
     try:
         from . import propagation  # the "nonlinear" branch's module
     except ImportError:
         return two_body_release, None, ("ephemerides from the LINEAR model: two-body Kepler, no J2, no drag "
-                                        "(stand-in: safesep.propagation has not landed)")
-    return propagation.propagate_release, None, "ephemerides from safesep.propagation (J2 + drag)"
+                                        "(stand-in: safesep.propagation is absent)")
+    forces = force_model(default_mission() if mission is None else mission)
+    drag = (f"drag rho = {forces.rho_ref_kg_m3:g} kg/m^3 constant, atmosphere not rotating, B carrier = "
+            f"{forces.b_carrier_m2_kg:.6g} m^2/kg, B deployed = {forces.b_deployed_m2_kg:.6g} m^2/kg"
+            if forces.drag else "no drag")
+    return propagation.propagate_release, forces, f"ephemerides: safesep.propagation, point mass + J2, {drag}"
 
 
 @dataclass(frozen=True)
@@ -131,6 +148,13 @@ class ReleasePlan:
     @property
     def e24_epoch_utc(self):
         return tai_s_to_utc_iso(self.release_tai_s + self.t_e24_s)
+
+
+#: What the plan does not model yet, said in every file (COMMENT lines) until the modules land.
+PENDING_NOTES = (
+    "initial state: the mission's MEAN elements used as OSCULATING ones (safesep.meanelements not landed)",
+    "burn 2 at t = k pi / n after release (timing by the mean argument of latitude u2 not landed)",
+)
 
 
 def _microsecond(t_s):
@@ -166,7 +190,7 @@ def release_plan(mission: Mission | None = None, design: Design | None = None, n
     dv2_c = -dv2_rel
     dm = None if c.isp_s is None else float(rocket_delta_mass_kg(c.mass_kg, np.linalg.norm(dv2_c), c.isp_s))
     return ReleasePlan(mission, design, epoch, release, t2, t_e24, r0, v0, np.array(design.dv1_rtn_m_s), dv2_c, dm,
-                       tuple(notes))
+                       tuple(notes) + PENDING_NOTES)
 
 
 def _grid(t0, t1, step):
@@ -182,7 +206,7 @@ def nominal_segments(plan: ReleasePlan, step_s: float | None = None, propagate=N
     satellite from release (just after the deployer impulse) to E24."""
     step = plan.mission.ccsds.oem_step_s if step_s is None else step_s
     if propagate is None:
-        propagate, forces, _ = propagator()
+        propagate, forces, _ = propagator(plan.mission)
     r0, v0 = plan.r0_carrier_m[:, None], plan.v0_carrier_m_s[:, None]
     dv1, dv2 = plan.dv1_rtn_m_s[:, None], plan.dv2_carrier_rtn_m_s[:, None]
     t_a = _grid(0.0, plan.t2_s, step)
@@ -275,7 +299,7 @@ def ccsds_texts(plan: ReleasePlan, sha256: str, xml=False, creation_tai_s=None, 
                 label=None):
     """``{file name: text}`` of the three messages (KVN, or XML with ``xml=True``)."""
     if propagate is None:
-        propagate, forces, label = propagator()
+        propagate, forces, label = propagator(plan.mission)
     if creation_tai_s is None:
         creation_tai_s = _now_tai_s()
     m = plan.mission
