@@ -1,0 +1,434 @@
+"""CCSDS exchange (issue 11): OPM and OEM files that Orekit reads back and propagates.
+
+Orekit (orekit-jpype, offline; UTC from the astropy-iers-data leap seconds, see
+``orekit_ccsds.py``) is the independent reader and propagator. Same constants on both sides
+(mu, R_E, J2 of ``safesep.constants``).
+"""
+
+import math
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from safesep import ccsds
+from safesep.cli import main
+from safesep.constants import DEG_RAD, MU_EARTH_M3_S2
+from safesep.design import design_separation
+from safesep.errors import InputError
+from safesep.export import (PENDING_NOTES, ccsds_texts, force_model, mission_sha256, nominal_segments, propagator,
+                            release_plan, resolve_carrier, rocket_delta_mass_kg, two_body_release, write_ccsds)
+from safesep.kepler import cartesian_to_keplerian, wrap_pi
+from safesep.mission import default_mission
+from safesep.propagation import ForceModel, propagate_release
+from safesep.timescales import utc_iso_to_tai_s
+
+pytest.importorskip("orekit_jpype")
+from orekit_ccsds import context, from_seconds_tai, parse, propagate_opm, to_seconds_tai  # noqa: E402
+
+one_micrometre = 1e-6
+one_millimetre = 1e-3
+one_centimetre = 1e-2
+one_metre = 1.0
+one_microsecond = 1e-6
+one_nanometre_per_second = 1e-9
+CREATION_TAI_S = utc_iso_to_tai_s("2026-12-14T06:00:00")
+
+
+@pytest.fixture(scope="module")
+def plan():
+    return release_plan(default_mission())
+
+
+@pytest.fixture(scope="module")
+def out_dir(tmp_path_factory):
+    """The default mission's files, KVN and XML, written once by the library call the CLI uses."""
+    d = tmp_path_factory.mktemp("ccsds")
+    write_ccsds(default_mission(), d, xml=True, sha256=mission_sha256(None), creation_tai_s=CREATION_TAI_S)
+    return d
+
+
+def _vec(v):
+    return np.array([v.getX(), v.getY(), v.getZ()])
+
+
+def _pv(tpv):
+    return _vec(tpv.getPosition()), _vec(tpv.getVelocity())
+
+
+# --- the plan -----------------------------------------------------------------------------------------
+
+def test_release_epoch_is_the_first_time_the_carrier_reaches_u1(plan):
+    """Release within one revolution after the epoch, where the carrier's argument of latitude is u1."""
+    n = plan.design.n_rad_s
+    assert 0.0 <= plan.release_tai_s - plan.epoch_tai_s < 2 * math.pi / n
+    kep = cartesian_to_keplerian(plan.r0_carrier_m, plan.v0_carrier_m_s)
+    assert float(wrap_pi(kep[4] + kep[5] - plan.design.u1_rad)) == pytest.approx(0.0, abs=1e-9)
+    # Epoch at u = 0 (default), u1 = 88 deg: release 88/360 of a revolution later, to the microsecond.
+    assert plan.release_tai_s - plan.epoch_tai_s == pytest.approx(88 * DEG_RAD / n, abs=one_microsecond)
+    assert plan.t2_s == pytest.approx(3 * math.pi / n, abs=one_microsecond)  # k = 3
+    assert plan.t_e24_s - plan.t2_s == 24 * 3600.0
+
+
+def test_burn2_is_the_negative_of_the_relative_dv2_with_p(plan):
+    dv2 = np.array(plan.design.dv2_relative_rtn_m_s)
+    p = default_mission().montecarlo.p_m_s
+    assert plan.dv2_carrier_rtn_m_s == pytest.approx(-(dv2 - np.array([0.0, p, 0.0])), abs=1e-15)
+
+
+def test_delta_mass_from_isp():
+    m = default_mission().replace(carrier={"isp_s": 220.0})
+    plan = release_plan(m)
+    dv = np.linalg.norm(plan.dv2_carrier_rtn_m_s)
+    # Tsiolkovsky, by hand: 140 kg (1 - exp(-|dv| / (220 s * 9.80665 m/s^2))).
+    assert plan.burn2_delta_mass_kg == pytest.approx(140.0 * (1 - math.exp(-dv / (220.0 * 9.80665))), rel=1e-12)
+    text = ccsds_texts(plan, "0" * 64, creation_tai_s=CREATION_TAI_S)["carrier.opm"]
+    assert ccsds.read_opm_text(text).maneuvers[0].delta_mass_kg == pytest.approx(-plan.burn2_delta_mass_kg,
+                                                                                  rel=1e-12)
+    assert rocket_delta_mass_kg(np.array([[140.0, 70.0]]), 1.0, 300.0).shape == (1, 2)
+
+
+def test_two_body_stand_in_agrees_with_the_numerical_propagator_without_j2(plan):
+    """The stand-in (Kepler's equation) against safesep.propagation with a point mass only, and shapes."""
+    r0 = np.stack([plan.r0_carrier_m, plan.r0_carrier_m * 1.001], axis=1)
+    v0 = np.stack([plan.v0_carrier_m_s, plan.v0_carrier_m_s], axis=1)
+    dv1 = np.repeat(plan.dv1_rtn_m_s[:, None], 2, axis=1)
+    dv2 = np.repeat(plan.dv2_carrier_rtn_m_s[:, None], 2, axis=1)
+    t2 = np.array([plan.t2_s, plan.t2_s / 3])
+    t = np.array([0.0, 1000.0, plan.t2_s, 20000.0])
+    kep = two_body_release(r0, v0, dv1, t2, dv2, t)
+    num = propagate_release(r0, v0, dv1, t2, dv2, t, ForceModel(zonal_degree=0))
+    for a, b in zip(kep, num):
+        assert a.shape == (3, 2, 4)
+    assert np.max(np.abs(kep[0] - num[0])) < one_millimetre
+    assert np.max(np.abs(kep[2] - num[2])) < one_millimetre
+    assert np.max(np.abs(kep[1] - num[1])) < one_millimetre  # m/s, far below: the orbits are the same
+
+
+# --- Orekit reads every output ----------------------------------------------------------------------------
+
+@pytest.mark.parametrize("suffix", ["", ".xml"])
+def test_orekit_reads_the_opms(out_dir, plan, suffix):
+    m = default_mission()
+    c = parse(out_dir / f"carrier.opm{suffix}", "opm")
+    d = parse(out_dir / f"deployed.opm{suffix}", "opm")
+    assert c.getHeader().getOriginator() == m.ccsds.originator
+    comments = list(c.getHeader().getComments())
+    assert comments[0].startswith("written by safesep 0.1.0")
+    assert f"mission file SHA-256: {mission_sha256(None)}" in comments
+    for opm, obj in ((c, m.carrier), (d, m.deployed)):
+        meta = opm.getSegments().get(0).getMetadata()
+        # Orekit reads KVN text values in upper case (its lexical analyser), XML as written.
+        assert (meta.getObjectName().upper(), meta.getObjectID()) == (obj.name.upper(), obj.object_id)
+        assert str(meta.getTimeSystem()) == "UTC" and meta.getFrame().getName() == "EME2000"
+    r, v = _pv(c.getSegments().get(0).getData().getStateVectorBlock().toTimeStampedPVCoordinates())
+    assert np.max(np.abs(r - plan.r0_carrier_m)) < one_micrometre
+    assert np.max(np.abs(v - plan.v0_carrier_m_s)) < one_nanometre_per_second
+    sv = c.getSegments().get(0).getData().getStateVectorBlock()
+    assert to_seconds_tai(sv.getEpoch()) == pytest.approx(plan.release_tai_s, abs=one_microsecond)
+    burn = c.getManeuvers().get(0)
+    assert to_seconds_tai(burn.getEpochIgnition()) == pytest.approx(plan.release_tai_s + plan.t2_s,
+                                                                   abs=one_microsecond)
+    assert burn.getDuration() == 0.0
+    assert _vec(burn.getDV()) == pytest.approx(plan.dv2_carrier_rtn_m_s, abs=one_nanometre_per_second)
+    assert str(burn.getReferenceFrame().asOrbitRelativeFrame()) == "RTN"
+    # The deployed satellite: the carrier's state plus dv1 in the carrier's RTN frame, dv1 as its maneuver.
+    rd, vd = _pv(d.getSegments().get(0).getData().getStateVectorBlock().toTimeStampedPVCoordinates())
+    e_r, e_t, e_n = (u / np.linalg.norm(u) for u in (r, np.cross(np.cross(r, v), r), np.cross(r, v)))
+    assert np.max(np.abs(rd - r)) == 0.0
+    assert np.array([e_r @ (vd - v), e_t @ (vd - v), e_n @ (vd - v)]) == pytest.approx(plan.dv1_rtn_m_s, abs=1e-9)
+    assert _vec(d.getManeuvers().get(0).getDV()) == pytest.approx(plan.dv1_rtn_m_s, abs=one_nanometre_per_second)
+
+
+@pytest.mark.parametrize("suffix", ["", ".xml"])
+def test_orekit_reads_the_oem(out_dir, plan, suffix):
+    oem = parse(out_dir / f"nominal.oem{suffix}", "oem")
+    sats = oem.getSatellites()
+    assert sorted(sats.keySet()) == ["CARRIER", "DEPLOYED"]
+    carrier, deployed = sats.get("CARRIER").getSegments(), sats.get("DEPLOYED").getSegments()
+    assert (carrier.size(), deployed.size()) == (2, 1)  # the carrier's ephemeris is split at burn 2
+    t0 = plan.release_tai_s
+    spans = [(to_seconds_tai(s.getStart()) - t0, to_seconds_tai(s.getStop()) - t0) for s in carrier]
+    assert spans[0] == pytest.approx((0.0, plan.t2_s), abs=one_microsecond)
+    assert spans[1] == pytest.approx((plan.t2_s, plan.t_e24_s), abs=one_microsecond)
+    assert to_seconds_tai(deployed.get(0).getStop()) - t0 == pytest.approx(plan.t_e24_s, abs=one_microsecond)
+    meta = carrier.get(0).getMetadata()
+    assert (str(meta.getInterpolationMethod()), meta.getInterpolationDegree()) == ("HERMITE", 7)
+    # Burn 2 is the jump between the two carrier segments: same position, velocity changed by dv2 in RTN.
+    before, after = carrier.get(0).getCoordinates(), carrier.get(1).getCoordinates()
+    r1, v1 = _pv(before.get(before.size() - 1))
+    r2, v2 = _pv(after.get(0))
+    assert np.max(np.abs(r2 - r1)) < one_micrometre
+    e_r, e_n = r1 / np.linalg.norm(r1), np.cross(r1, v1) / np.linalg.norm(np.cross(r1, v1))
+    dv_rtn = np.array([e_r @ (v2 - v1), np.cross(e_n, e_r) @ (v2 - v1), e_n @ (v2 - v1)])
+    assert dv_rtn == pytest.approx(plan.dv2_carrier_rtn_m_s, abs=1e-9)
+
+
+@pytest.mark.parametrize("stem", ["carrier.opm", "deployed.opm", "nominal.oem"])
+def test_xml_equal_in_content_to_kvn(out_dir, stem):
+    """Both forms parse (ccsds-ndm) to the same message object, and Orekit reads the same numbers."""
+    from ccsds_ndm.ndm_io import NdmIo
+
+    assert NdmIo().from_path(out_dir / stem) == NdmIo().from_path(out_dir / f"{stem}.xml")
+    kind = stem.split(".")[1]
+    k, x = parse(out_dir / stem, kind), parse(out_dir / f"{stem}.xml", kind)
+    if kind == "opm":
+        pair = [m.getSegments().get(0).getData().getStateVectorBlock().toTimeStampedPVCoordinates() for m in (k, x)]
+    else:
+        pair = [m.getSegments().get(2).getCoordinates().get(100) for m in (k, x)]
+    assert pair[0].getDate().equals(pair[1].getDate())
+    assert np.array_equal(np.concatenate(_pv(pair[0])), np.concatenate(_pv(pair[1])))
+
+
+def test_oem_interpolation_error_below_one_centimetre(out_dir, plan):
+    """Orekit's Hermite interpolation (degree 7) of the OEM between its samples, against safesep's
+    propagator at those instants: below 1 cm (the OEM step's purpose), and not trivially zero."""
+    oem = parse(out_dir / "nominal.oem", "oem")
+    step = default_mission().ccsds.oem_step_s
+    t = np.arange(0.5, plan.t_e24_s / step - 1, 7.0) * step  # midpoints between samples, spread over the span
+    propagate, forces, _ = propagator(default_mission())
+    states = propagate(plan.r0_carrier_m[:, None], plan.v0_carrier_m_s[:, None], plan.dv1_rtn_m_s[:, None],
+                       np.array([plan.t2_s]), plan.dv2_carrier_rtn_m_s[:, None], t, forces)
+    worst = 0.0
+    for name, r_ref in (("CARRIER", states[0][:, 0]), ("DEPLOYED", states[2][:, 0])):
+        ephemeris = oem.getSatellites().get(name).getPropagator()
+        frame = oem.getSegments().get(0).getMetadata().getFrame()
+        for j, tj in enumerate(t):
+            pos = _vec(ephemeris.propagate(from_seconds_tai(plan.release_tai_s + tj)).getPosition(frame))
+            worst = max(worst, float(np.linalg.norm(pos - r_ref[:, j])))
+    assert 0.0 < worst < one_centimetre
+
+
+def test_orekit_propagation_from_the_opms_matches_the_oem_at_e24(out_dir, plan):
+    """Orekit propagates both OPMs (J2 + drag, constant density, atmosphere not rotating, the same
+    constants), applying burn 2 from carrier.opm itself; at E24 it agrees with safesep's OEM to <= 1 m."""
+    forces = force_model(default_mission())
+    assert forces.zonal_degree == 2 and forces.drag  # the issue's force model
+    oem = parse(out_dir / "nominal.oem", "oem")
+    for name, stem in (("CARRIER", "carrier.opm"), ("DEPLOYED", "deployed.opm")):
+        segs = oem.getSatellites().get(name).getSegments()
+        last = segs.get(segs.size() - 1).getCoordinates()
+        final = last.get(last.size() - 1)
+        assert to_seconds_tai(final.getDate()) - plan.release_tai_s == pytest.approx(plan.t_e24_s, abs=one_microsecond)
+        r, _ = propagate_opm(parse(out_dir / stem, "opm"), final.getDate(), zonal_degree=2, drag=True,
+                             rho_kg_m3=forces.rho_ref_kg_m3)
+        assert np.linalg.norm(np.array(r) - _vec(final.getPosition())) <= one_metre
+
+
+def test_files_name_their_model_and_what_is_pending(out_dir):
+    text = (out_dir / "nominal.oem").read_text()
+    assert "COMMENT ephemerides: safesep.propagation, point mass + J2, drag rho = 1e-12 kg/m^3" in text
+    for note in PENDING_NOTES:
+        assert f"COMMENT {note}" in text
+
+
+# --- a carrier given as an OPM -----------------------------------------------------------------------------
+
+def _orekit_opm_text(mission, u_epoch_deg):
+    """An OPM that Orekit writes (KVN) for the carrier of ``mission`` with mean u = ``u_epoch_deg`` at its epoch."""
+    ctx = context()
+    from java.lang import StringBuilder
+    from java.util import ArrayList
+    from org.orekit.files.ccsds.definitions import BodyFacade, CenterName, FrameFacade, TimeSystem
+    from org.orekit.files.ccsds.ndm import WriterBuilder
+    from org.orekit.files.ccsds.ndm.odm import OdmCommonMetadata, OdmHeader, StateVector
+    from org.orekit.files.ccsds.ndm.odm.opm import Opm, OpmData, OpmWriter
+    from org.orekit.files.ccsds.section import Segment
+    from org.orekit.files.ccsds.utils.generation import KvnGenerator
+    from org.orekit.orbits import KeplerianOrbit, PositionAngleType
+    from org.orekit.utils import IERSConventions
+
+    c = mission.carrier
+    date = from_seconds_tai(utc_iso_to_tai_s(mission.epoch))
+    frame = ctx.getFrames().getEME2000()
+    orbit = KeplerianOrbit(6378137.0 + c.altitude_m, c.eccentricity, c.inclination_deg * DEG_RAD,
+                           c.argp_deg * DEG_RAD, c.raan_deg * DEG_RAD, (u_epoch_deg - c.argp_deg) * DEG_RAD,
+                           PositionAngleType.MEAN, frame, date, MU_EARTH_M3_S2)
+    r, v = _pv(orbit.getPVCoordinates())
+    header = OdmHeader()
+    header.setFormatVersion(3.0)
+    header.setCreationDate(date)
+    header.setOriginator("OREKIT")
+    meta = OdmCommonMetadata()
+    meta.setObjectName(c.name)
+    meta.setObjectID(c.object_id)
+    meta.setCenter(BodyFacade.create(CenterName.EARTH, ctx))
+    meta.setReferenceFrame(FrameFacade.map(frame))
+    meta.setTimeSystem(TimeSystem.UTC)
+    sv = StateVector()
+    sv.setEpoch(date)
+    for i in range(3):
+        sv.setP(i, float(r[i]))
+        sv.setV(i, float(v[i]))
+    segments = ArrayList()
+    segments.add(Segment(meta, OpmData(sv, None, None, None, ArrayList(), None, c.mass_kg)))
+    opm = Opm(header, segments, IERSConventions.IERS_2010, ctx, MU_EARTH_M3_S2)
+    sb = StringBuilder()
+    WriterBuilder(ctx).buildOpmWriter().writeMessage(KvnGenerator(sb, OpmWriter.KVN_PADDING_WIDTH, "carrier.opm",
+                                                                  86400.0, 0), opm)
+    return str(sb.toString())
+
+
+def test_round_trip_orekit_opm_gives_the_same_design(tmp_path):
+    """An OPM that Orekit writes for the carrier (mean = osculating elements while the mean-element
+    conversion is pending), read by safesep, gives the design and plan of the same elements in a mission file."""
+    elements = default_mission().replace(carrier={"u_epoch_deg": 30.0, "inclination_deg": 97.4, "raan_deg": 40.0},
+                                         epoch="2026-06-01T12:00:00.000")
+    path = tmp_path / "carrier.opm"
+    path.write_text(_orekit_opm_text(elements, 30.0))
+    from_opm, notes = resolve_carrier(default_mission(), carrier_opm=path)
+    assert "osculating elements used as mean elements" in notes[0]
+    a, b = design_separation(elements), design_separation(from_opm)
+    assert b.a_m == pytest.approx(a.a_m, abs=one_millimetre)
+    assert b.dv1_rtn_m_s == pytest.approx(a.dv1_rtn_m_s, abs=one_nanometre_per_second)
+    assert b.dv2_relative_rtn_m_s == pytest.approx(a.dv2_relative_rtn_m_s, abs=one_nanometre_per_second)
+    assert (b.k, b.k_admissible) == (a.k, a.k_admissible)
+    assert b.adlambda_f_m[b.k] == pytest.approx(a.adlambda_f_m[a.k], abs=one_millimetre)
+    pa, pb = release_plan(elements), release_plan(from_opm)
+    assert pb.release_tai_s == pytest.approx(pa.release_tai_s, abs=one_microsecond)
+    assert np.max(np.abs(pb.r0_carrier_m - pa.r0_carrier_m)) < one_millimetre
+    assert from_opm.carrier.object_id == "CARRIER" and from_opm.carrier.name == "BIROS"
+
+
+def test_mission_key_carrier_opm_is_relative_to_the_mission_file(tmp_path):
+    mission_dir = tmp_path / "m"
+    mission_dir.mkdir()
+    (mission_dir / "state.opm").write_text(_orekit_opm_text(default_mission(), 10.0))
+    (mission_dir / "mission.toml").write_text('carrier_opm = "state.opm"\n')
+    assert main(["design", str(mission_dir / "mission.toml")]) == 0
+    from safesep.mission import load_mission
+    m, _ = resolve_carrier(load_mission(mission_dir / "mission.toml"), mission_dir / "mission.toml")
+    assert m.carrier.u_epoch_deg == pytest.approx(10.0, abs=1e-9)
+
+
+# --- malformed OPMs: one line naming the file, the line or keyword and what was expected --------------------
+
+GOOD_KVN = """CCSDS_OPM_VERS = 3.0
+CREATION_DATE = 2026-12-14T00:00:00.000
+ORIGINATOR = TEST
+OBJECT_NAME = BIROS
+OBJECT_ID = CARRIER
+CENTER_NAME = EARTH
+REF_FRAME = EME2000
+TIME_SYSTEM = UTC
+EPOCH = 2026-12-14T01:00:00.000
+X = 6893.137 [km]
+Y = 0.0 [km]
+Z = 0.0 [km]
+X_DOT = 0.0 [km/s]
+Y_DOT = -0.98 [km/s]
+Z_DOT = 7.54 [km/s]
+"""
+
+
+def _bad(tmp_path, text, name="bad.opm"):
+    path = tmp_path / name
+    path.write_text(text)
+    with pytest.raises(ccsds.OpmError) as e:
+        ccsds.read_opm(path)
+    assert "\n" not in str(e.value)
+    return str(e.value).replace(str(path), name)
+
+
+def test_good_kvn_reads(tmp_path):
+    path = tmp_path / "good.opm"
+    path.write_text(GOOD_KVN)
+    s = ccsds.read_opm(path)
+    assert s.r_m.tolist() == [6893137.0, 0.0, 0.0] and s.v_m_s.tolist() == [0.0, -980.0, 7540.0]
+
+
+def test_missing_mandatory_keyword(tmp_path):
+    assert _bad(tmp_path, GOOD_KVN.replace("Z_DOT = 7.54 [km/s]\n", "")) == \
+        "bad.opm: missing mandatory keyword Z_DOT (expected 'Z_DOT = <value> [km/s]')"
+
+
+def test_wrong_unit(tmp_path):
+    assert _bad(tmp_path, GOOD_KVN.replace("X = 6893.137 [km]", "X = 6893137.0 [m]")) == \
+        "bad.opm: line 10: X in [m], expected [km]"
+
+
+def test_non_inertial_frame(tmp_path):
+    assert _bad(tmp_path, GOOD_KVN.replace("REF_FRAME = EME2000", "REF_FRAME = ITRF2000")) == \
+        "bad.opm: line 7: REF_FRAME = ITRF2000, expected an inertial frame (EME2000, GCRF, ICRF)"
+
+
+def test_epoch_in_an_unknown_time_scale(tmp_path):
+    assert _bad(tmp_path, GOOD_KVN.replace("TIME_SYSTEM = UTC", "TIME_SYSTEM = MET")) == \
+        "bad.opm: line 8: TIME_SYSTEM = MET, expected one of UTC, TAI, TT, GPS"
+
+
+def test_unreadable_epoch(tmp_path):
+    assert _bad(tmp_path, GOOD_KVN.replace("EPOCH = 2026-12-14T01:00:00.000", "EPOCH = 14/12/2026")) == (
+        "bad.opm: line 9: EPOCH = 14/12/2026, expected an ISO 8601 epoch in UTC (epoch = '14/12/2026' UTC: "
+        "must be an ISO 8601 date and time, e.g. 2026-12-14T06:00:00.000)")
+
+
+def test_truncated_xml(tmp_path, out_dir):
+    text = (out_dir / "carrier.opm.xml").read_text()
+    cut = text[:text.index("<Z_DOT")]
+    line = cut.count("\n") + 1
+    message = _bad(tmp_path, cut, "bad.opm.xml")
+    assert message.startswith(f"bad.opm.xml: line {line}: not well-formed XML, expected a complete <opm> document (")
+
+
+def test_cli_design_with_a_bad_opm_exits_2(tmp_path, capsys):
+    path = tmp_path / "bad.opm"
+    path.write_text(GOOD_KVN.replace("REF_FRAME = EME2000", "REF_FRAME = ITRF2000"))
+    assert main(["design", "--carrier-opm", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err == (f"safesep: error: {path}: line 7: REF_FRAME = ITRF2000, expected an inertial frame "
+                   "(EME2000, GCRF, ICRF)\n")
+
+
+def test_cli_design_with_an_opm(tmp_path, capsys):
+    path = tmp_path / "good.opm"
+    path.write_text(GOOD_KVN)
+    assert main(["design", "--carrier-opm", str(path)]) == 0
+    captured = capsys.readouterr()
+    assert "osculating elements used as mean elements" in captured.err
+    a_vis_viva_m = 1.0 / (2.0 / 6893137.0 - (0.98e3 ** 2 + 7.54e3 ** 2) / MU_EARTH_M3_S2)
+    assert f"carrier orbit: a = {a_vis_viva_m:.1f} m" in captured.out
+
+
+# --- safesep export ----------------------------------------------------------------------------------------
+
+def test_cli_export_writes_refuses_to_overwrite_and_forces(tmp_path, capsys):
+    out = tmp_path / "plan"
+    assert main(["export", "-o", str(out)]) == 0
+    assert sorted(p.name for p in out.iterdir()) == ["carrier.opm", "deployed.opm", "nominal.oem"]
+    first = (out / "carrier.opm").read_text()
+    assert main(["export", "-o", str(out)]) == 2
+    assert capsys.readouterr().err == (f"safesep: error: --output = '{out / 'carrier.opm'}': must be a file that "
+                                       "does not exist yet (use --force to replace it)\n")
+    assert (out / "carrier.opm").read_text() == first
+    assert main(["export", "-o", str(out), "--xml", "--force"]) == 0
+    assert len(list(out.iterdir())) == 6 and not list(out.glob(".*"))  # no temporary file left
+
+
+def test_cli_export_bad_output_paths(tmp_path, capsys):
+    a_file = tmp_path / "x"
+    a_file.write_text("mine")
+    assert main(["export", "-o", str(a_file)]) == 2
+    assert capsys.readouterr().err == f"safesep: error: --output = '{a_file}': must be a folder (a file of that name exists)\n"
+    assert main(["export", "-o", str(a_file / "sub")]) == 2
+    assert "must be a folder" in capsys.readouterr().err
+    assert a_file.read_text() == "mine"
+
+
+def test_same_object_id_for_both_bodies_is_refused(tmp_path):
+    m = default_mission().replace(deployed={"object_id": "CARRIER"})
+    with pytest.raises(InputError) as e:
+        write_ccsds(m, tmp_path)
+    assert str(e.value) == ("deployed.object_id = 'CARRIER': must be different from carrier.object_id "
+                            "(one OEM holds both bodies, told apart by OBJECT_ID)")
+
+
+def test_segments_cover_release_to_e24(plan):
+    segs = nominal_segments(plan, step_s=600.0, propagate=two_body_release)
+    assert [s[0] for s in segs] == ["carrier", "carrier", "deployed"]
+    assert (segs[0][1][0], segs[0][1][-1], segs[1][1][0], segs[1][1][-1]) == (0.0, plan.t2_s, plan.t2_s, plan.t_e24_s)
+    for _, t, r, v in segs:
+        assert r.shape == v.shape == (3, t.size) and np.all(np.diff(t) > 0)
