@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from pydantic import BaseModel
 from hypothesis import HealthCheck, given, settings, strategies as st
 
 from safesep.cli import main
@@ -54,11 +55,15 @@ def test_example_sets_every_key_with_a_comment(path):
     values come from in comments."""
     data = tomllib.loads(path.read_text(encoding="utf-8"))
     for section, model in Mission.model_fields.items():
-        if section == "name":
-            assert isinstance(data.get("name"), str)
+        if section in ("name", "epoch"):
+            assert isinstance(data.get(section), str)
+            continue
+        if section == "carrier_opm":  # optional: an OPM replaces the carrier's elements
             continue
         assert section in data, section
-        assert set(data[section]) == set(model.annotation.model_fields), section
+        keys = model.annotation.model_fields
+        optional = {k for k, f in keys.items() if f.default is None}  # TOML has no null: omitted means None
+        assert set(keys) - optional <= set(data[section]) <= set(keys), section
     comments = [line for line in path.read_text(encoding="utf-8").splitlines() if "#" in line]
     assert len(comments) >= 10
 
@@ -80,8 +85,9 @@ def test_a_following_example_exists_and_is_feasible():
 
 # --- bad mission files: the exact messages -------------------------------------------------------
 
-CARRIER_KEYS = "name, altitude_m, inclination_deg, eccentricity, raan_deg, mass_kg, area_m2, drag_coefficient"
-TOP_KEYS = "name, carrier, deployed, deployer, constraints, aim, errors, drag, montecarlo"
+CARRIER_KEYS = ("name, altitude_m, inclination_deg, eccentricity, raan_deg, mass_kg, area_m2, drag_coefficient, "
+                "argp_deg, u_epoch_deg, object_id, isp_s")
+TOP_KEYS = "name, carrier, deployed, deployer, constraints, aim, errors, drag, montecarlo, epoch, carrier_opm, ccsds"
 
 BAD_FILES = [
     ("wrong_type_number", '[carrier]\naltitude_m = "high"\n',
@@ -164,7 +170,8 @@ def test_missing_mission_file_for_run(capsys, tmp_path):
 
 # --- random mission files: run or fail with one line, never a traceback ---------------------------
 
-SECTION_MODELS = {name: f.annotation for name, f in Mission.model_fields.items() if name != "name"}
+SECTION_MODELS = {name: f.annotation for name, f in Mission.model_fields.items()
+                  if isinstance(f.annotation, type) and issubclass(f.annotation, BaseModel)}
 
 
 def _bounds(info):
@@ -218,6 +225,9 @@ def mission_dicts(draw):
     data = {}
     if draw(st.booleans()):
         data["name"] = draw(st.text(max_size=20) if draw(st.integers(0, 9)) else ANY_VALUE)
+    if draw(st.integers(0, 9)) == 0:  # the mission epoch (UTC text), sometimes malformed
+        data["epoch"] = draw(st.sampled_from(["2026-12-14T06:00:00Z", "2016-12-31T23:59:60", "2026-02-30T00:00:00"])
+                             if draw(st.booleans()) else ANY_VALUE)
     for section, model in SECTION_MODELS.items():
         if not draw(st.booleans()):
             continue

@@ -91,8 +91,9 @@ def test_run_writes_the_whole_report(example_run):
     assert r["stderr"] == ""  # no progress bar when stderr is not a terminal
     assert r["stdout"] == f"report written to {r['out'] / 'report.html'} (numbers in {r['out'] / 'summary.json'})\n"
     out = r["out"]
-    expected = {"report.html", "summary.json", "figures"} | ({"samples.parquet"} if r["parquet"] else set())
+    expected = {"report.html", "summary.json", "figures", "ccsds"} | ({"samples.parquet"} if r["parquet"] else set())
     assert {p.name for p in out.iterdir()} == expected
+    assert {p.name for p in (out / "ccsds").iterdir()} == {"carrier.opm", "deployed.opm", "nominal.oem"}  # issue 11
     assert {p.name for p in (out / "figures").iterdir()} == {f"{s}.{e}" for s in FIGURES for e in ("png", "svg")}
     for stem in FIGURES:
         w, h = png_size((out / "figures" / f"{stem}.png").read_bytes())

@@ -18,6 +18,9 @@ from .mission import Mission, default_mission, load_mission, mission_from_dict
 from .design import Design, Check, design_separation, carrier_orbit, delta_b_m2_kg
 from .safety import min_rn_distance, nearest_tn_crossing, within_camera_fov, radar_separable
 from .propagation import ForceModel, ReleaseStates, propagate_release
+from .timescales import utc_iso_to_tai_s, tai_s_to_utc_iso, tai_minus_utc_s
+from .ccsds import Maneuver, OpmState, OemSegmentData, OpmError, read_opm
+from .export import ReleasePlan, release_plan, write_ccsds, resolve_carrier
 from . import status
 
 __all__ = [
@@ -34,5 +37,8 @@ __all__ = [
     "Design", "Check", "design_separation", "carrier_orbit", "delta_b_m2_kg",
     "min_rn_distance", "nearest_tn_crossing", "within_camera_fov", "radar_separable",
     "ForceModel", "ReleaseStates", "propagate_release",
+    "utc_iso_to_tai_s", "tai_s_to_utc_iso", "tai_minus_utc_s",
+    "Maneuver", "OpmState", "OemSegmentData", "OpmError", "read_opm",
+    "ReleasePlan", "release_plan", "write_ccsds", "resolve_carrier",
     "status",
 ]
