@@ -19,11 +19,12 @@ from safesep.cli import main
 from safesep.constants import DEG_RAD, MU_EARTH_M3_S2
 from safesep.design import design_separation
 from safesep.errors import InputError
-from safesep.export import (PENDING_NOTES, ccsds_texts, force_model, mission_sha256, nominal_segments, propagator,
-                            release_plan, resolve_carrier, rocket_delta_mass_kg, two_body_release, write_ccsds)
+from safesep.export import (MODEL_NOTES, carrier_epoch_state, ccsds_texts, mission_sha256, nominal_segments,
+                            propagator, release_plan, resolve_carrier, rocket_delta_mass_kg, write_ccsds)
 from safesep.kepler import cartesian_to_keplerian, wrap_pi
 from safesep.mission import default_mission
-from safesep.propagation import ForceModel, propagate_release
+from safesep.meanelements import mean_argument_of_latitude
+from safesep.propagation import force_model
 from safesep.timescales import utc_iso_to_tai_s
 
 pytest.importorskip("orekit_jpype")
@@ -61,16 +62,35 @@ def _pv(tpv):
 
 # --- the plan -----------------------------------------------------------------------------------------
 
-def test_release_epoch_is_the_first_time_the_carrier_reaches_u1(plan):
-    """Release within one revolution after the epoch, where the carrier's argument of latitude is u1."""
+def test_release_and_burn2_by_mean_argument_of_latitude(plan):
+    """Release within one revolution after the epoch, where the carrier's MEAN argument of latitude
+    is u1; burn 2 where it is u1 + k pi (SPEC: not at k pi / n, which misses u2 under J2)."""
     n = plan.design.n_rad_s
     assert 0.0 <= plan.release_tai_s - plan.epoch_tai_s < 2 * math.pi / n
-    kep = cartesian_to_keplerian(plan.r0_carrier_m, plan.v0_carrier_m_s)
-    assert float(wrap_pi(kep[4] + kep[5] - plan.design.u1_rad)) == pytest.approx(0.0, abs=1e-9)
-    # Epoch at u = 0 (default), u1 = 88 deg: release 88/360 of a revolution later, to the microsecond.
-    assert plan.release_tai_s - plan.epoch_tai_s == pytest.approx(88 * DEG_RAD / n, abs=one_microsecond)
-    assert plan.t2_s == pytest.approx(3 * math.pi / n, abs=one_microsecond)  # k = 3
+    u_release = float(mean_argument_of_latitude(plan.r0_carrier_m, plan.v0_carrier_m_s))
+    assert float(wrap_pi(u_release - plan.design.u1_rad)) == pytest.approx(0.0, abs=1e-8)  # 1e-6 s x n
+    forces = force_model(default_mission())
+    states = _propagate(plan, np.array([plan.t2_s - 1e-3]), forces)  # 1 ms before the burn: u2 - n x 1 ms
+    u2 = float(mean_argument_of_latitude(states[0][:, 0, 0], states[1][:, 0, 0])) + n * 1e-3
+    assert float(wrap_pi(u2 - plan.design.u1_rad - 3 * math.pi)) == pytest.approx(0.0, abs=2e-8)
+    assert abs(plan.t2_s - 3 * math.pi / n) > 5.0  # J2: the mean u does not advance at n
     assert plan.t_e24_s - plan.t2_s == 24 * 3600.0
+
+
+def test_epoch_state_has_the_missions_mean_elements():
+    m = default_mission().replace(carrier={"u_epoch_deg": 45.0})
+    r, v = carrier_epoch_state(m)
+    from safesep.meanelements import mean_elements_from_cartesian
+    kep = mean_elements_from_cartesian(r, v)
+    assert kep[0] == pytest.approx(6378137.0 + 515e3, abs=one_millimetre)
+    assert kep[2] == pytest.approx(97.4 * DEG_RAD, abs=1e-10)
+    assert float(wrap_pi(kep[4] + kep[5] - 45.0 * DEG_RAD)) == pytest.approx(0.0, abs=1e-10)
+
+
+def _propagate(plan, t, forces):
+    propagate, _, _ = propagator(plan.mission)
+    return propagate(plan.r0_carrier_m[:, None], plan.v0_carrier_m_s[:, None], plan.dv1_rtn_m_s[:, None],
+                     np.array([plan.t2_s]), plan.dv2_carrier_rtn_m_s[:, None], t, forces)
 
 
 def test_burn2_is_the_negative_of_the_relative_dv2_with_p(plan):
@@ -89,23 +109,6 @@ def test_delta_mass_from_isp():
     assert ccsds.read_opm_text(text).maneuvers[0].delta_mass_kg == pytest.approx(-plan.burn2_delta_mass_kg,
                                                                                   rel=1e-12)
     assert rocket_delta_mass_kg(np.array([[140.0, 70.0]]), 1.0, 300.0).shape == (1, 2)
-
-
-def test_two_body_stand_in_agrees_with_the_numerical_propagator_without_j2(plan):
-    """The stand-in (Kepler's equation) against safesep.propagation with a point mass only, and shapes."""
-    r0 = np.stack([plan.r0_carrier_m, plan.r0_carrier_m * 1.001], axis=1)
-    v0 = np.stack([plan.v0_carrier_m_s, plan.v0_carrier_m_s], axis=1)
-    dv1 = np.repeat(plan.dv1_rtn_m_s[:, None], 2, axis=1)
-    dv2 = np.repeat(plan.dv2_carrier_rtn_m_s[:, None], 2, axis=1)
-    t2 = np.array([plan.t2_s, plan.t2_s / 3])
-    t = np.array([0.0, 1000.0, plan.t2_s, 20000.0])
-    kep = two_body_release(r0, v0, dv1, t2, dv2, t)
-    num = propagate_release(r0, v0, dv1, t2, dv2, t, ForceModel(zonal_degree=0))
-    for a, b in zip(kep, num):
-        assert a.shape == (3, 2, 4)
-    assert np.max(np.abs(kep[0] - num[0])) < one_millimetre
-    assert np.max(np.abs(kep[2] - num[2])) < one_millimetre
-    assert np.max(np.abs(kep[1] - num[1])) < one_millimetre  # m/s, far below: the orbits are the same
 
 
 # --- Orekit reads every output ----------------------------------------------------------------------------
@@ -189,9 +192,7 @@ def test_oem_interpolation_error_below_one_centimetre(out_dir, plan):
     oem = parse(out_dir / "nominal.oem", "oem")
     step = default_mission().ccsds.oem_step_s
     t = np.arange(0.5, plan.t_e24_s / step - 1, 7.0) * step  # midpoints between samples, spread over the span
-    propagate, forces, _ = propagator(default_mission())
-    states = propagate(plan.r0_carrier_m[:, None], plan.v0_carrier_m_s[:, None], plan.dv1_rtn_m_s[:, None],
-                       np.array([plan.t2_s]), plan.dv2_carrier_rtn_m_s[:, None], t, forces)
+    states = _propagate(plan, t, force_model(default_mission()))
     worst = 0.0
     for name, r_ref in (("CARRIER", states[0][:, 0]), ("DEPLOYED", states[2][:, 0])):
         ephemeris = oem.getSatellites().get(name).getPropagator()
@@ -220,15 +221,16 @@ def test_orekit_propagation_from_the_opms_matches_the_oem_at_e24(out_dir, plan):
 
 def test_files_name_their_model_and_what_is_pending(out_dir):
     text = (out_dir / "nominal.oem").read_text()
-    assert "COMMENT ephemerides: safesep.propagation, point mass + J2, drag rho = 1e-12 kg/m^3" in text
-    for note in PENDING_NOTES:
+    assert ("COMMENT ephemerides: safesep.propagation, point mass + J2, drag rho = 1e-12 kg/m^3 constant, "
+            "atmosphere not rotating") in text
+    for note in MODEL_NOTES:
         assert f"COMMENT {note}" in text
 
 
 # --- a carrier given as an OPM -----------------------------------------------------------------------------
 
-def _orekit_opm_text(mission, u_epoch_deg):
-    """An OPM that Orekit writes (KVN) for the carrier of ``mission`` with mean u = ``u_epoch_deg`` at its epoch."""
+def _orekit_opm_text(mission):
+    """An OPM that Orekit writes (KVN) for the carrier of ``mission``: its osculating state at the epoch."""
     ctx = context()
     from java.lang import StringBuilder
     from java.util import ArrayList
@@ -238,16 +240,12 @@ def _orekit_opm_text(mission, u_epoch_deg):
     from org.orekit.files.ccsds.ndm.odm.opm import Opm, OpmData, OpmWriter
     from org.orekit.files.ccsds.section import Segment
     from org.orekit.files.ccsds.utils.generation import KvnGenerator
-    from org.orekit.orbits import KeplerianOrbit, PositionAngleType
     from org.orekit.utils import IERSConventions
 
     c = mission.carrier
     date = from_seconds_tai(utc_iso_to_tai_s(mission.epoch))
     frame = ctx.getFrames().getEME2000()
-    orbit = KeplerianOrbit(6378137.0 + c.altitude_m, c.eccentricity, c.inclination_deg * DEG_RAD,
-                           c.argp_deg * DEG_RAD, c.raan_deg * DEG_RAD, (u_epoch_deg - c.argp_deg) * DEG_RAD,
-                           PositionAngleType.MEAN, frame, date, MU_EARTH_M3_S2)
-    r, v = _pv(orbit.getPVCoordinates())
+    r, v = carrier_epoch_state(mission)
     header = OdmHeader()
     header.setFormatVersion(3.0)
     header.setCreationDate(date)
@@ -273,14 +271,14 @@ def _orekit_opm_text(mission, u_epoch_deg):
 
 
 def test_round_trip_orekit_opm_gives_the_same_design(tmp_path):
-    """An OPM that Orekit writes for the carrier (mean = osculating elements while the mean-element
-    conversion is pending), read by safesep, gives the design and plan of the same elements in a mission file."""
+    """An OPM that Orekit writes for the carrier (the osculating state of mean elements), read by
+    safesep (osculating -> mean), gives the design and plan of those mean elements in a mission file."""
     elements = default_mission().replace(carrier={"u_epoch_deg": 30.0, "inclination_deg": 97.4, "raan_deg": 40.0},
                                          epoch="2026-06-01T12:00:00.000")
     path = tmp_path / "carrier.opm"
-    path.write_text(_orekit_opm_text(elements, 30.0))
+    path.write_text(_orekit_opm_text(elements))
     from_opm, notes = resolve_carrier(default_mission(), carrier_opm=path)
-    assert "osculating elements used as mean elements" in notes[0]
+    assert "osculating state converted to mean elements" in notes[0]
     a, b = design_separation(elements), design_separation(from_opm)
     assert b.a_m == pytest.approx(a.a_m, abs=one_millimetre)
     assert b.dv1_rtn_m_s == pytest.approx(a.dv1_rtn_m_s, abs=one_nanometre_per_second)
@@ -296,7 +294,7 @@ def test_round_trip_orekit_opm_gives_the_same_design(tmp_path):
 def test_mission_key_carrier_opm_is_relative_to_the_mission_file(tmp_path):
     mission_dir = tmp_path / "m"
     mission_dir.mkdir()
-    (mission_dir / "state.opm").write_text(_orekit_opm_text(default_mission(), 10.0))
+    (mission_dir / "state.opm").write_text(_orekit_opm_text(default_mission().replace(carrier={"u_epoch_deg": 10.0})))
     (mission_dir / "mission.toml").write_text('carrier_opm = "state.opm"\n')
     assert main(["design", str(mission_dir / "mission.toml")]) == 0
     from safesep.mission import load_mission
@@ -388,9 +386,8 @@ def test_cli_design_with_an_opm(tmp_path, capsys):
     path.write_text(GOOD_KVN)
     assert main(["design", "--carrier-opm", str(path)]) == 0
     captured = capsys.readouterr()
-    assert "osculating elements used as mean elements" in captured.err
-    a_vis_viva_m = 1.0 / (2.0 / 6893137.0 - (0.98e3 ** 2 + 7.54e3 ** 2) / MU_EARTH_M3_S2)
-    assert f"carrier orbit: a = {a_vis_viva_m:.1f} m" in captured.out
+    assert "osculating state converted to mean elements" in captured.err
+    assert "carrier orbit: a = " in captured.out and "Table 1 checks" in captured.out
 
 
 # --- safesep export ----------------------------------------------------------------------------------------
@@ -427,7 +424,7 @@ def test_same_object_id_for_both_bodies_is_refused(tmp_path):
 
 
 def test_segments_cover_release_to_e24(plan):
-    segs = nominal_segments(plan, step_s=600.0, propagate=two_body_release)
+    segs = nominal_segments(plan, step_s=600.0)
     assert [s[0] for s in segs] == ["carrier", "carrier", "deployed"]
     assert (segs[0][1][0], segs[0][1][-1], segs[1][1][0], segs[1][1][-1]) == (0.0, plan.t2_s, plan.t2_s, plan.t_e24_s)
     for _, t, r, v in segs:

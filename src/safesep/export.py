@@ -7,14 +7,14 @@ burn 2). ``carrier.opm`` holds the carrier at release with burn 2 as its maneuve
 ``deployed.opm`` the deployed satellite just after the deployer impulse with that impulse as
 its maneuver, ``nominal.oem`` both bodies' nominal ephemerides from release to E24.
 
-The ephemerides come from :func:`safesep.propagation.propagate_release` (point mass + J2 and
-the mission's drag on each body); :func:`two_body_release` is the linear design's model (Kepler,
-no J2, no drag) with the same interface, for checks and as a stand-in. COMMENT lines in every
-file say which model made it and what is not modelled yet (:data:`PENDING_NOTES`).
+The mission's carrier elements are mean elements (:mod:`safesep.meanelements`); states, epochs
+and ephemerides come from the numerical propagator :mod:`safesep.propagation` with the
+mission's force model, burn 2 when the carrier's mean argument of latitude reaches u2 (SPEC).
+COMMENT lines in every file name the model (:data:`MODEL_NOTES`).
 
 >>> plan = release_plan(default_mission())
 >>> round(plan.t2_s, 3), plan.burn2_epoch_utc[:10]
-(8543.338, '2026-01-01')
+(8554.442, '2026-01-01')
 """
 
 from __future__ import annotations
@@ -32,15 +32,14 @@ import numpy as np
 from .constants import R_EARTH_M, DEG_RAD, STANDARD_GRAVITY_M_S2
 from .design import Design, design_separation, carrier_orbit
 from .errors import InputError
-from .kepler import keplerian_to_cartesian, cartesian_to_keplerian
 from .mission import Mission, default_mission, DEFAULT_MISSION_TOML
 from .roe import rtn_basis
 from .timescales import utc_iso_to_tai_s, tai_s_to_utc_iso
 from . import ccsds
 
-__all__ = ["ReleasePlan", "release_plan", "rocket_delta_mass_kg", "nominal_segments", "write_ccsds",
-           "carrier_from_opm", "resolve_carrier", "mission_sha256", "propagator", "two_body_release",
-           "CCSDS_FILES"]
+__all__ = ["ReleasePlan", "release_plan", "rocket_delta_mass_kg", "nominal_segments", "write_ccsds", "ccsds_texts",
+           "carrier_from_opm", "carrier_epoch_state", "resolve_carrier", "mission_sha256", "propagator",
+           "CCSDS_FILES", "MODEL_NOTES"]
 
 #: The files written, by stem (each ``.opm``/``.oem``; ``.xml`` added with ``xml=True``).
 CCSDS_FILES = ("carrier.opm", "deployed.opm", "nominal.oem")
@@ -56,68 +55,23 @@ def rocket_delta_mass_kg(mass_kg, dv_m_s, isp_s):
     return mass_kg * -np.expm1(-np.abs(dv_m_s) / (isp_s * STANDARD_GRAVITY_M_S2))
 
 
-def two_body_release(r0_carrier_m, v0_carrier_m_s, dv1_rtn_m_s, t2_s, dv2_carrier_rtn_m_s, t_out_s, forces=None):
-    """Stand-in for :func:`safesep.propagation.propagate_release` with the same interface, in the
-    linear design's model: two-body (Kepler) motion, no J2, no drag; exact impulses in RTN.
-
-    Vectors ``(3, N)``, ``t2_s`` ``(N,)``, ``t_out_s`` ``(T,)``; returns four ``(3, N, T)`` arrays.
-    """
-    r0 = np.asarray(r0_carrier_m, dtype=float)
-    v0 = np.asarray(v0_carrier_m_s, dtype=float)
-    t_out = np.asarray(t_out_s, dtype=float)
-    t2 = np.asarray(t2_s, dtype=float)
-    rb = rtn_basis(r0, v0)
-    dv1 = np.asarray(dv1_rtn_m_s, dtype=float)
-    v_dep0 = v0 + sum(b * dv1[i] for i, b in enumerate(rb))
-    r_d, v_d = _kepler(r0, v_dep0, t_out[None, :] + 0.0 * t2[..., None])
-    # Carrier: to t2, burn, on.
-    r_c, v_c = _kepler(r0, v0, np.minimum(t_out[None, :], t2[..., None]))
-    r2, v2 = _kepler(r0, v0, t2[..., None])
-    r2, v2 = r2[..., 0], v2[..., 0]
-    b2 = rtn_basis(r2, v2)
-    dv2 = np.asarray(dv2_carrier_rtn_m_s, dtype=float)
-    v2p = v2 + sum(b * dv2[i] for i, b in enumerate(b2))
-    r_a, v_a = _kepler(r2, v2p, np.maximum(t_out[None, :] - t2[..., None], 0.0))
-    after = t_out[None, :] >= t2[..., None]
-    return np.where(after, r_a, r_c), np.where(after, v_a, v_c), r_d, v_d
-
-
-def _kepler(r_m, v_m_s, dt_s):
-    """Two-body states ``(3, N, T)`` at ``dt_s`` ``(N, T)`` after ``(3, N)`` states (Kepler's equation)."""
-    kep = cartesian_to_keplerian(r_m, v_m_s)
-    a = kep[0]
-    from .constants import MU_EARTH_M3_S2
-    n = np.sqrt(MU_EARTH_M3_S2 / a ** 3)
-    kep_t = np.broadcast_to(kep[..., None], kep.shape + (dt_s.shape[-1],)).copy()
-    kep_t[5] = kep[5][..., None] + n[..., None] * dt_s
-    return keplerian_to_cartesian(kep_t)
-
-
-def force_model(mission: Mission):
-    """The nominal force model of the ephemerides: J2, and drag on each body with its own
-    B = c_D A / m in the mission's constant density, atmosphere not rotating (SPEC, nonlinear runs)."""
-    from .drag import ballistic_drag_coefficient
-    from .propagation import ForceModel
-
-    c, d = mission.carrier, mission.deployed
-    return ForceModel(zonal_degree=2, drag=mission.drag.enabled, rho_ref_kg_m3=mission.drag.density_kg_m3,
-                      b_carrier_m2_kg=ballistic_drag_coefficient(c.drag_coefficient, c.area_m2, c.mass_kg),
-                      b_deployed_m2_kg=ballistic_drag_coefficient(d.drag_coefficient, d.area_m2, d.mass_kg))
-
-
 def propagator(mission: Mission | None = None):
-    """``(propagate_release, forces, label)``: the nonlinear propagator (J2 and the mission's drag);
-    the two-body stand-in of the linear model where :mod:`safesep.propagation` is absent."""
-    try:
-        from . import propagation  # the "nonlinear" branch's module
-    except ImportError:
-        return two_body_release, None, ("ephemerides from the LINEAR model: two-body Kepler, no J2, no drag "
-                                        "(stand-in: safesep.propagation is absent)")
+    """``(propagate_release, forces, label)``: safesep's numerical propagator with the mission's force
+    model (:func:`safesep.propagation.force_model`: [dynamics] and [drag]) and a label for the files."""
+    from .propagation import force_model, propagate_release
+
     forces = force_model(default_mission() if mission is None else mission)
-    drag = (f"drag rho = {forces.rho_ref_kg_m3:g} kg/m^3 constant, atmosphere not rotating, B carrier = "
-            f"{forces.b_carrier_m2_kg:.6g} m^2/kg, B deployed = {forces.b_deployed_m2_kg:.6g} m^2/kg"
-            if forces.drag else "no drag")
-    return propagation.propagate_release, forces, f"ephemerides: safesep.propagation, point mass + J2, {drag}"
+    gravity = "point mass" if forces.zonal_degree == 0 else f"point mass + J2..J{forces.zonal_degree}".replace(
+        "J2..J2", "J2")
+    if not forces.drag:
+        drag = "no drag"
+    else:
+        density = (f"rho = {forces.rho_ref_kg_m3:g} kg/m^3 constant" if not forces.exponential else
+                   f"rho = {forces.rho_ref_kg_m3:g} kg/m^3 at {forces.h_ref_m:g} m, scale height "
+                   f"{forces.scale_height_m:g} m")
+        drag = (f"drag {density}, atmosphere {'rotating' if forces.rotating_atmosphere else 'not rotating'}, "
+                f"B carrier = {forces.b_carrier_m2_kg:.6g} m^2/kg, B deployed = {forces.b_deployed_m2_kg:.6g} m^2/kg")
+    return propagate_release, forces, f"ephemerides: safesep.propagation, {gravity}, {drag}, constant masses"
 
 
 @dataclass(frozen=True)
@@ -150,10 +104,11 @@ class ReleasePlan:
         return tai_s_to_utc_iso(self.release_tai_s + self.t_e24_s)
 
 
-#: What the plan does not model yet, said in every file (COMMENT lines) until the modules land.
-PENDING_NOTES = (
-    "initial state: the mission's MEAN elements used as OSCULATING ones (safesep.meanelements not landed)",
-    "burn 2 at t = k pi / n after release (timing by the mean argument of latitude u2 not landed)",
+#: How the plan is made, said in every file (COMMENT lines).
+MODEL_NOTES = (
+    "carrier elements of the mission are MEAN elements (first-order J2, safesep.meanelements); states are osculating",
+    "release: first time the carrier's mean argument of latitude reaches u1 after the epoch; burn 2 when it "
+    "reaches u2 = u1 + k pi (found on the numerical propagation)",
 )
 
 
@@ -161,27 +116,62 @@ def _microsecond(t_s):
     return round(t_s * 1e6) / 1e6
 
 
+def carrier_epoch_state(mission: Mission):
+    """The carrier's osculating ECI state ``(3,)``, ``(3,)`` [m, m/s] at the mission epoch, from its
+    mean elements there (mean argument of latitude ``u_epoch_deg``)."""
+    from .meanelements import cartesian_from_mean_elements
+    from .propagation import force_model
+
+    c = mission.carrier
+    orbit = carrier_orbit(mission)
+    argp = c.argp_deg * DEG_RAD
+    kep = np.array([orbit.a_m, c.eccentricity, orbit.inclination_rad, orbit.raan_rad, argp,
+                    (c.u_epoch_deg * DEG_RAD - argp) % (2 * math.pi)])
+    return cartesian_from_mean_elements(kep, _j2(force_model(mission)))
+
+
+def _j2(forces):
+    from .constants import J2_EARTH
+
+    return J2_EARTH if forces.zonal_degree >= 2 else 0.0
+
+
+def _time_of_u(r, v, du_rad, forces, what):
+    from .propagation import find_time_of_argument_of_latitude
+
+    t, st = find_time_of_argument_of_latitude(r[:, None], v[:, None], np.array([du_rad]), forces, kind="mean")
+    if st[0] != 0:
+        raise InputError(what, du_rad / DEG_RAD, "deg", "reached by the carrier's mean argument of latitude "
+                         "(the propagation failed)")
+    return float(t[0])
+
+
 def release_plan(mission: Mission | None = None, design: Design | None = None, notes=()) -> ReleasePlan:
     """Release epoch, carrier state at release, the two impulses and the epochs of burn 2 and E24.
 
-    The carrier's elements are mean elements; in the linear (two-body) model they equal the osculating
-    ones and the mean argument of latitude advances at n, so release is ((u1 - u_epoch) mod 2 pi) / n
-    after the epoch and burn 2 k pi / n after release. Epochs are rounded to the microsecond (the
-    files' resolution).
+    The carrier starts at the epoch from its mean elements; the release is the first time its mean
+    argument of latitude reaches u1 at or after the epoch, burn 2 the time it has advanced by k pi
+    more, both found on the numerical propagation (the mission's force model). Epochs are rounded to
+    the microsecond (the files' resolution).
     """
+    from .propagation import force_model, propagate_release
+
     mission = default_mission() if mission is None else mission
     design = design_separation(mission) if design is None else design
     c = mission.carrier
-    orbit = carrier_orbit(mission)
-    n = orbit.n_rad_s
+    forces = force_model(mission)
     epoch = utc_iso_to_tai_s(mission.epoch)
-    u0 = c.u_epoch_deg * DEG_RAD
-    u1 = design.u1_rad
-    release = _microsecond(epoch + ((u1 - u0) % (2.0 * math.pi)) / n)
-    argp = c.argp_deg * DEG_RAD
-    kep = np.array([orbit.a_m, c.eccentricity, orbit.inclination_rad, orbit.raan_rad, argp, (u1 - argp) % (2 * math.pi)])
-    r0, v0 = keplerian_to_cartesian(kep)
-    t2 = _microsecond(design.k * math.pi / n)
+    r_e, v_e = carrier_epoch_state(mission)
+    du1 = (design.u1_rad - c.u_epoch_deg * DEG_RAD) % (2.0 * math.pi)
+    if du1 > 0.0:
+        dt = _microsecond(_time_of_u(r_e, v_e, du1, forces, "deployer.u1_deg"))
+        rc, vc, _, _ = propagate_release(r_e[:, None], v_e[:, None], np.zeros((3, 1)), np.array([dt + 1e6]),
+                                         np.zeros((3, 1)), np.array([dt]), forces)
+        r0, v0 = rc[:, 0, 0], vc[:, 0, 0]
+    else:
+        dt, r0, v0 = 0.0, r_e, v_e
+    release = epoch + dt
+    t2 = _microsecond(_time_of_u(r0, v0, design.k * math.pi, forces, "aim.k"))
     t_e24 = t2 + mission.montecarlo.e24_hours * 3600.0
     # Burn 2 as commanded by the carrier: the negative of the relative-equivalent dv2, its tangential
     # component reduced in magnitude by |p| (Eq. 19 with the mission's p).
@@ -190,7 +180,7 @@ def release_plan(mission: Mission | None = None, design: Design | None = None, n
     dv2_c = -dv2_rel
     dm = None if c.isp_s is None else float(rocket_delta_mass_kg(c.mass_kg, np.linalg.norm(dv2_c), c.isp_s))
     return ReleasePlan(mission, design, epoch, release, t2, t_e24, r0, v0, np.array(design.dv1_rtn_m_s), dv2_c, dm,
-                       tuple(notes) + PENDING_NOTES)
+                       MODEL_NOTES + tuple(notes))
 
 
 def _grid(t0, t1, step):
@@ -232,12 +222,14 @@ def mission_sha256(path=None) -> str:
 def carrier_from_opm(mission: Mission, path) -> tuple[Mission, tuple]:
     """``mission`` with the carrier's elements and the epoch taken from the OPM at ``path``.
 
-    The OPM state is osculating; until the osculating -> mean conversion (``safesep.meanelements``)
-    lands, its osculating elements are used as the mean ones (exact in the two-body model, tens of
-    metres in a under J2), and the returned notes say so.
+    The OPM state is osculating: its mean elements (first-order J2 map of :mod:`safesep.meanelements`,
+    J2 = 0 for a point-mass force model) become the mission's carrier elements at the OPM's epoch.
     """
+    from .meanelements import mean_elements_from_cartesian
+    from .propagation import force_model
+
     state = ccsds.read_opm(path)
-    kep = cartesian_to_keplerian(state.r_m, state.v_m_s)
+    kep = mean_elements_from_cartesian(state.r_m, state.v_m_s, _j2(force_model(mission)))
     a, e, inc, raan, argp, m = (float(x) for x in kep)
     u = (argp + m) % (2 * math.pi)
     data = {"altitude_m": a - R_EARTH_M, "eccentricity": e, "inclination_deg": inc / DEG_RAD,
@@ -251,8 +243,8 @@ def carrier_from_opm(mission: Mission, path) -> tuple[Mission, tuple]:
     except InputError as exc:
         text = str(exc).removeprefix("mission: ")
         raise ccsds.OpmError(f"{path}: the OPM's carrier orbit is outside the model: {text}") from None
-    note = (f"carrier from OPM {Path(path).name} (epoch {tai_s_to_utc_iso(state.epoch_tai_s)} UTC): osculating "
-            "elements used as mean elements (safesep.meanelements has not landed)")
+    note = (f"carrier from OPM {Path(path).name} (epoch {tai_s_to_utc_iso(state.epoch_tai_s)} UTC): its osculating "
+            "state converted to mean elements (safesep.meanelements)")
     return out, (note,)
 
 
