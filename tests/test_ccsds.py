@@ -186,21 +186,30 @@ def test_xml_equal_in_content_to_kvn(out_dir, stem):
     assert np.array_equal(np.concatenate(_pv(pair[0])), np.concatenate(_pv(pair[1])))
 
 
-def test_oem_interpolation_error_below_one_centimetre(out_dir, plan):
-    """Orekit's Hermite interpolation (degree 7) of the OEM between its samples, against safesep's
-    propagator at those instants: below 1 cm (the OEM step's purpose), and not trivially zero."""
-    oem = parse(out_dir / "nominal.oem", "oem")
-    step = default_mission().ccsds.oem_step_s
-    t = np.arange(0.5, plan.t_e24_s / step - 1, 7.0) * step  # midpoints between samples, spread over the span
+def _worst_interpolation_error_m(oem_path, plan, step_s, every=7):
+    """Largest distance between Orekit's interpolation of the OEM (its Hermite method, degree 7) at
+    midpoints between samples and safesep's propagator at those instants."""
+    oem = parse(oem_path, "oem")
+    t = np.arange(0.5, plan.t_e24_s / step_s - 1, every) * step_s
     states = _propagate(plan, t, force_model(default_mission()))
+    frame = oem.getSegments().get(0).getMetadata().getFrame()
     worst = 0.0
     for name, r_ref in (("CARRIER", states[0][:, 0]), ("DEPLOYED", states[2][:, 0])):
         ephemeris = oem.getSatellites().get(name).getPropagator()
-        frame = oem.getSegments().get(0).getMetadata().getFrame()
         for j, tj in enumerate(t):
             pos = _vec(ephemeris.propagate(from_seconds_tai(plan.release_tai_s + tj)).getPosition(frame))
             worst = max(worst, float(np.linalg.norm(pos - r_ref[:, j])))
-    assert 0.0 < worst < one_centimetre
+    return worst
+
+
+def test_oem_interpolation_error_below_one_centimetre(out_dir, plan, tmp_path):
+    """At the mission's OEM step (60 s) the interpolation error is below 1 cm (measured: 0.03 mm, the
+    floor of the epochs' float representation); at a 600 s step the same measure exceeds 1 cm."""
+    assert default_mission().ccsds.oem_step_s == 60.0
+    assert 0.0 < _worst_interpolation_error_m(out_dir / "nominal.oem", plan, 60.0) < one_centimetre
+    coarse = default_mission().replace(ccsds={"oem_step_s": 600.0})
+    write_ccsds(coarse, tmp_path, creation_tai_s=CREATION_TAI_S)
+    assert _worst_interpolation_error_m(tmp_path / "nominal.oem", release_plan(coarse), 600.0, every=1) > one_centimetre
 
 
 def test_orekit_propagation_from_the_opms_matches_the_oem_at_e24(out_dir, plan):

@@ -298,9 +298,11 @@ def ccsds_texts(plan: ReleasePlan, sha256: str, xml=False, creation_tai_s=None, 
     comments = _comments(plan, sha256, label)
     t0 = plan.release_tai_s
     carrier = m.carrier
-    burn = ccsds.Maneuver(t0 + plan.t2_s, tuple(plan.dv2_carrier_rtn_m_s), 0.0, plan.burn2_delta_mass_kg,
-                          ("burn 2, commanded by the carrier: -(relative dv2 of Eq. 17) with |p| = "
-                           f"{m.montecarlo.p_m_s:g} m/s (Eq. 19)",))
+    burn_notes = ("burn 2, commanded by the carrier: -(relative dv2 of Eq. 17) with |p| = "
+                  f"{m.montecarlo.p_m_s:g} m/s (Eq. 19)",)
+    if plan.burn2_delta_mass_kg is None:
+        burn_notes += ("MAN_DELTA_MASS 0: the mission gives no Isp (carrier.isp_s)",)
+    burn = ccsds.Maneuver(t0 + plan.t2_s, tuple(plan.dv2_carrier_rtn_m_s), 0.0, plan.burn2_delta_mass_kg, burn_notes)
     c_state = ccsds.OpmState(carrier.name, carrier.object_id, t0, plan.r0_carrier_m, plan.v0_carrier_m_s,
                              mass_kg=carrier.mass_kg, drag_area_m2=carrier.area_m2,
                              drag_coeff=carrier.drag_coefficient, maneuvers=(burn,),
