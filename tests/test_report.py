@@ -244,10 +244,10 @@ def test_run_writes_into_an_empty_folder_and_force_replaces_a_full_one(capsys, t
     out = tmp_path / "report"
     out.mkdir()
     assert main(["run", "-o", str(out), "--samples", "2000"]) == 0
-    assert [p.name for p in out.iterdir()] == ["report.html"]
+    assert sorted(p.name for p in out.iterdir()) == ["ccsds", "report.html"]  # ccsds/: issue 11
     (out / "old.txt").write_text("old", encoding="utf-8")
     assert main(["run", "-o", str(out), "--samples", "2000", "--force"]) == 0
-    assert [p.name for p in out.iterdir()] == ["report.html"]  # the old content is gone
+    assert sorted(p.name for p in out.iterdir()) == ["ccsds", "report.html"]  # the old content is gone
     assert _leftovers(tmp_path, "report") == []
     capsys.readouterr()
 

@@ -43,6 +43,7 @@ def double_impulse_args(rng, shape):
 
 # name: (make (args, kwargs) for trailing shape S, expected output structure for S)
 CASES = {
+    "tai_minus_utc_s": (lambda g, s: ((g.uniform(-8.5e8, 8.5e8, s),), {}), lambda s: s),
     "keplerian_to_cartesian": (lambda g, s: ((kep(g, s),), {}), lambda s: ((3,) + s, (3,) + s)),
     "cartesian_to_keplerian": (lambda g, s: (api.keplerian_to_cartesian(kep(g, s)), {}), lambda s: (6,) + s),
     "solve_kepler": (lambda g, s: ((g.uniform(0, 7, s), g.uniform(0, 0.5, s)), {}), lambda s: s),
@@ -82,6 +83,9 @@ NOT_ARRAY_FUNCTIONS = {
     # Numerical propagation: single, 1-D and 2-D batches are tested in test_propagation.py
     # (a million 33 h releases would take minutes).
     "ForceModel", "ReleaseStates", "propagate_release",
+    # CCSDS exchange: epochs as text, messages and one release plan (tests/test_ccsds.py).
+    "utc_iso_to_tai_s", "tai_s_to_utc_iso", "Maneuver", "OpmState", "OemSegmentData", "OpmError", "read_opm",
+    "ReleasePlan", "release_plan", "write_ccsds", "resolve_carrier",
 }
 
 

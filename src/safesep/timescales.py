@@ -91,12 +91,18 @@ def _check_table_covers(mjd_utc, text):
 
 
 def tai_minus_utc_s(tai_s):
-    """TAI - UTC [s] at the instant ``tai_s`` (seconds of TAI since 2000-01-01T00:00:00 TAI)."""
+    """TAI - UTC [s] at the instants ``tai_s`` (seconds of TAI since 2000-01-01T00:00:00 TAI), any
+    shape; a float for a scalar. Before 1972 (outside the table) the 1972 value is returned.
+
+    >>> tai_minus_utc_s([0.0, 6e8])
+    array([32., 37.])
+    """
     table = leap_seconds()
     # Start of each step in TAI seconds since J2000 TAI: midnight UTC of its day plus the new offset.
     starts = (table.mjd - _MJD_J2000_DAY) * 86400.0 + table.tai_minus_utc_s
-    i = int(np.searchsorted(starts, float(tai_s), side="right")) - 1
-    return float(table.tai_minus_utc_s[max(i, 0)])
+    i = np.searchsorted(starts, np.asarray(tai_s, dtype=float), side="right") - 1
+    out = table.tai_minus_utc_s[np.maximum(i, 0)]
+    return float(out) if out.ndim == 0 else out
 
 
 def _split_iso(text):
