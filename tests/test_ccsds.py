@@ -6,10 +6,6 @@ Orekit (orekit-jpype, offline; UTC from the astropy-iers-data leap seconds, see
 """
 
 import math
-import shutil
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -21,7 +17,7 @@ from safesep.design import design_separation
 from safesep.errors import InputError
 from safesep.export import (MODEL_NOTES, carrier_epoch_state, ccsds_texts, mission_sha256, nominal_segments,
                             propagator, release_plan, resolve_carrier, rocket_delta_mass_kg, write_ccsds)
-from safesep.kepler import cartesian_to_keplerian, wrap_pi
+from safesep.kepler import wrap_pi
 from safesep.mission import default_mission
 from safesep.meanelements import mean_argument_of_latitude
 from safesep.propagation import force_model
