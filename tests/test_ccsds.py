@@ -204,8 +204,8 @@ def test_oem_interpolation_error_below_one_centimetre(out_dir, plan, tmp_path):
     assert default_mission().ccsds.oem_step_s == 60.0
     assert 0.0 < _worst_interpolation_error_m(out_dir / "nominal.oem", plan, 60.0) < one_centimetre
     coarse = default_mission().replace(ccsds={"oem_step_s": 600.0})
-    write_ccsds(coarse, tmp_path, creation_tai_s=CREATION_TAI_S)
-    assert _worst_interpolation_error_m(tmp_path / "nominal.oem", release_plan(coarse), 600.0, every=1) > one_centimetre
+    _, coarse_plan = write_ccsds(coarse, tmp_path, creation_tai_s=CREATION_TAI_S)
+    assert _worst_interpolation_error_m(tmp_path / "nominal.oem", coarse_plan, 600.0, every=1) > one_centimetre
 
 
 def test_orekit_propagation_from_the_opms_matches_the_oem_at_e24(out_dir, plan):
@@ -373,8 +373,10 @@ def test_truncated_xml(tmp_path, out_dir):
     text = (out_dir / "carrier.opm.xml").read_text()
     cut = text[:text.index("<Z_DOT")]
     line = cut.count("\n") + 1
-    message = _bad(tmp_path, cut, "bad.opm.xml")
-    assert message.startswith(f"bad.opm.xml: line {line}: not well-formed XML, expected a complete <opm> document (")
+    assert line == 31  # the file cut in the state vector, after Y_DOT
+    assert _bad(tmp_path, cut, "bad.opm.xml") == (
+        "bad.opm.xml: line 31: not well-formed XML, expected a complete <opm> document "
+        "(Premature end of data in tag stateVector line 24, line 31, column 11)")  # lxml 6.2.1's text
 
 
 def test_cli_design_with_a_bad_opm_exits_2(tmp_path, capsys):
@@ -400,6 +402,10 @@ def test_cli_design_with_an_opm(tmp_path, capsys):
 def test_cli_export_writes_refuses_to_overwrite_and_forces(tmp_path, capsys):
     out = tmp_path / "plan"
     assert main(["export", "-o", str(out)]) == 0
+    plan = release_plan(default_mission())
+    assert capsys.readouterr().out.splitlines()[:4] == [
+        f"release {plan.release_epoch_utc} UTC, burn 2 {plan.burn2_epoch_utc} UTC, E24 {plan.e24_epoch_utc} UTC",
+        f"written {out / 'carrier.opm'}", f"written {out / 'deployed.opm'}", f"written {out / 'nominal.oem'}"]
     assert sorted(p.name for p in out.iterdir()) == ["carrier.opm", "deployed.opm", "nominal.oem"]
     first = (out / "carrier.opm").read_text()
     assert main(["export", "-o", str(out)]) == 2

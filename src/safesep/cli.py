@@ -182,8 +182,9 @@ def cmd_export(args):
     from .export import mission_sha256, write_ccsds
 
     mission, notes = _carrier_resolved(load_mission(args.mission), args)
-    paths = write_ccsds(mission, args.output, xml=args.xml, force=args.force,
-                        sha256=mission_sha256(args.mission), notes=notes)
+    paths, plan = write_ccsds(mission, args.output, xml=args.xml, force=args.force,
+                              sha256=mission_sha256(args.mission), notes=notes)
+    print(f"release {plan.release_epoch_utc} UTC, burn 2 {plan.burn2_epoch_utc} UTC, E24 {plan.e24_epoch_utc} UTC")
     print("\n".join(f"written {p}" for p in paths))
     return 0
 

@@ -337,7 +337,7 @@ def _now_tai_s():
 def write_ccsds(mission: Mission, out_dir, *, xml=False, force=False, sha256=None, notes=(), creation_tai_s=None):
     """Write ``carrier.opm``, ``deployed.opm``, ``nominal.oem`` (and with ``xml`` the ``.xml`` versions)
     into ``out_dir`` (made if missing), each atomically; an existing file is replaced only with ``force``.
-    Returns the paths written."""
+    Returns ``(paths written, the ReleasePlan)``."""
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
         raise InputError("--output", str(out), "-", "a folder (a file of that name exists)")
@@ -364,4 +364,4 @@ def write_ccsds(mission: Mission, out_dir, *, xml=False, force=False, sha256=Non
             _atomic_write(p, texts[p.name], force=True)
         except OSError as exc:
             raise InputError("--output", str(p), "-", f"a writable file ({exc.strerror})") from None
-    return paths
+    return paths, plan
