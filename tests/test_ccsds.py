@@ -440,3 +440,22 @@ def test_segments_cover_release_to_e24(plan):
     assert (segs[0][1][0], segs[0][1][-1], segs[1][1][0], segs[1][1][-1]) == (0.0, plan.t2_s, plan.t2_s, plan.t_e24_s)
     for _, t, r, v in segs:
         assert r.shape == v.shape == (3, t.size) and np.all(np.diff(t) > 0)
+
+
+def test_opm_in_tai_and_in_xml_read_the_same(tmp_path, out_dir):
+    utc = ccsds.read_opm_text(GOOD_KVN)
+    tai = ccsds.read_opm_text(GOOD_KVN.replace("TIME_SYSTEM = UTC", "TIME_SYSTEM = TAI")
+                              .replace("EPOCH = 2026-12-14T01:00:00.000", "EPOCH = 2026-12-14T01:00:37.000"))
+    assert tai.epoch_tai_s == utc.epoch_tai_s  # TAI - UTC = 37 s in 2026 (IERS Bulletin C)
+    k, x = ccsds.read_opm(out_dir / "carrier.opm"), ccsds.read_opm(out_dir / "carrier.opm.xml")
+    assert (k.epoch_tai_s, k.r_m.tolist(), k.v_m_s.tolist(), k.maneuvers) == \
+        (x.epoch_tai_s, x.r_m.tolist(), x.v_m_s.tolist(), x.maneuvers)
+
+
+def test_opm_orbit_outside_the_model(tmp_path):
+    path = tmp_path / "eccentric.opm"
+    path.write_text(GOOD_KVN.replace("Z_DOT = 7.54 [km/s]", "Z_DOT = 7.8 [km/s]"))
+    with pytest.raises(ccsds.OpmError) as e:
+        resolve_carrier(default_mission(), carrier_opm=path)
+    assert str(e.value).startswith(f"{path}: the OPM's carrier orbit is outside the model: carrier.eccentricity = ")
+    assert str(e.value).endswith(": must be in [0, 0.01)")

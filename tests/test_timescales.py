@@ -93,3 +93,17 @@ def test_mission_epoch_is_checked():
         mission_from_dict({"epoch": "2026-13-01T00:00:00"}, source="m.toml")
     assert str(e.value) == ("m.toml: epoch = '2026-13-01T00:00:00' UTC: must be an ISO 8601 date and time, "
                             "e.g. 2026-12-14T06:00:00.000")
+
+
+@pytest.mark.parametrize("utc", ["2016-12-31T23:59:59.5", "2016-12-31T23:59:60.25", "2017-01-01T00:00:00",
+                                 "2026-12-14T06:00:00.123456", "1999-06-30T12:00:00"])
+def test_orekit_utc_agrees(utc):
+    """Orekit's own UTC arithmetic (its UTCScale, fed only the dates and offsets of the same table)."""
+    pytest.importorskip("orekit_jpype")
+    from orekit_ccsds import context, to_seconds_tai
+
+    utc_scale = context().getTimeScales().getUTC()  # starts the JVM
+    from org.orekit.time import AbsoluteDate
+
+    date = AbsoluteDate(utc, utc_scale)
+    assert utc_iso_to_tai_s(utc) == pytest.approx(to_seconds_tai(date), abs=one_microsecond)

@@ -33,7 +33,6 @@ from .constants import R_EARTH_M, DEG_RAD, STANDARD_GRAVITY_M_S2
 from .design import Design, design_separation, carrier_orbit
 from .errors import InputError
 from .mission import Mission, default_mission, DEFAULT_MISSION_TOML
-from .roe import rtn_basis
 from .timescales import utc_iso_to_tai_s, tai_s_to_utc_iso
 from . import ccsds
 
@@ -307,8 +306,9 @@ def ccsds_texts(plan: ReleasePlan, sha256: str, xml=False, creation_tai_s=None, 
                              mass_kg=carrier.mass_kg, drag_area_m2=carrier.area_m2,
                              drag_coeff=carrier.drag_coefficient, maneuvers=(burn,),
                              comments=("carrier at release (the deployer impulse at this epoch)",))
-    rb = rtn_basis(plan.r0_carrier_m, plan.v0_carrier_m_s)
-    v_dep = plan.v0_carrier_m_s + sum(b * plan.dv1_rtn_m_s[i] for i, b in enumerate(rb))
+    from .propagation import rtn_to_inertial
+
+    v_dep = plan.v0_carrier_m_s + rtn_to_inertial(plan.dv1_rtn_m_s, plan.r0_carrier_m, plan.v0_carrier_m_s)
     dep = m.deployed
     impulse = ccsds.Maneuver(t0, tuple(plan.dv1_rtn_m_s), 0.0, 0.0,
                              ("deployer impulse dv1 of Eq. (17), ALREADY INCLUDED in the state vector above",))
