@@ -210,7 +210,7 @@ def nominal_segments(plan: ReleasePlan, step_s: float | None = None, propagate=N
 
 
 def mission_sha256(path=None) -> str:
-    """SHA-256 (hex) of the mission file's bytes (the built-in TOML when ``path`` is None)."""
+    """SHA-256 (hex) of a file's bytes: the mission file (the built-in TOML when ``path`` is None) or an OPM."""
     if path is None:
         data = resources.files("safesep").joinpath("data", DEFAULT_MISSION_TOML).read_bytes()
     else:
@@ -242,8 +242,9 @@ def carrier_from_opm(mission: Mission, path) -> tuple[Mission, tuple]:
     except InputError as exc:
         text = str(exc).removeprefix("mission: ")
         raise ccsds.OpmError(f"{path}: the OPM's carrier orbit is outside the model: {text}") from None
-    note = (f"carrier from OPM {Path(path).name} (epoch {tai_s_to_utc_iso(state.epoch_tai_s)} UTC): its osculating "
-            "state converted to mean elements (safesep.meanelements)")
+    note = (f"carrier from OPM {Path(path).name} (SHA-256 {mission_sha256(path)}, epoch "
+            f"{tai_s_to_utc_iso(state.epoch_tai_s)} UTC): its osculating state converted to mean elements "
+            "(safesep.meanelements)")
     return out, (note,)
 
 
