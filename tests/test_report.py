@@ -92,8 +92,9 @@ def test_run_writes_the_whole_report(example_run):
     assert r["stderr"] == ""  # no progress bar when stderr is not a terminal
     assert r["stdout"] == f"report written to {r['out'] / 'report.html'} (numbers in {r['out'] / 'summary.json'})\n"
     out = r["out"]
-    expected = {"report.html", "summary.json", "figures"} | ({"samples.parquet"} if r["parquet"] else set())
+    expected = {"report.html", "summary.json", "figures", "ccsds"} | ({"samples.parquet"} if r["parquet"] else set())
     assert {p.name for p in out.iterdir()} == expected
+    assert {p.name for p in (out / "ccsds").iterdir()} == {"carrier.opm", "deployed.opm", "nominal.oem"}  # issue 11
     assert {p.name for p in (out / "figures").iterdir()} == {f"{s}.{e}" for s in FIGURES for e in ("png", "svg")}
     for stem in FIGURES:
         w, h = png_size((out / "figures" / f"{stem}.png").read_bytes())
@@ -262,10 +263,10 @@ def test_run_writes_into_an_empty_folder_and_force_replaces_a_full_one(capsys, t
     out = tmp_path / "report"
     out.mkdir()
     assert main(["run", "-o", str(out), "--samples", "2000"]) == 0
-    assert [p.name for p in out.iterdir()] == ["report.html"]
+    assert sorted(p.name for p in out.iterdir()) == ["ccsds", "report.html"]  # ccsds/: issue 11
     (out / "old.txt").write_text("old", encoding="utf-8")
     assert main(["run", "-o", str(out), "--samples", "2000", "--force"]) == 0
-    assert [p.name for p in out.iterdir()] == ["report.html"]  # the old content is gone
+    assert sorted(p.name for p in out.iterdir()) == ["ccsds", "report.html"]  # the old content is gone
     assert _leftovers(tmp_path, "report") == []
     capsys.readouterr()
 

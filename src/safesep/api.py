@@ -31,6 +31,9 @@ from .execution import reduced_tangential_m_s, executed_impulse
 from .transitions import Propagation, keplerian_propagation
 from .rng import draw_dispersions
 from .model import Model
+from .timescales import utc_iso_to_tai_s, tai_s_to_utc_iso, tai_minus_utc_s
+from .ccsds import Maneuver, OpmState, OemSegmentData, OpmError, read_opm
+from .export import ReleasePlan, release_plan, write_ccsds, resolve_carrier
 from . import status
 
 __all__ = [
@@ -57,6 +60,9 @@ __all__ = [
     "NonlinearModel", "NonlinearResult", "run_nonlinear", "Validation", "run_validation", "fidelity_summary",
     "reduced_tangential_m_s", "executed_impulse", "Propagation", "keplerian_propagation", "draw_dispersions",
     "Model",
+    "utc_iso_to_tai_s", "tai_s_to_utc_iso", "tai_minus_utc_s",
+    "Maneuver", "OpmState", "OemSegmentData", "OpmError", "read_opm",
+    "ReleasePlan", "release_plan", "write_ccsds", "resolve_carrier",
     "status",
 ]
 

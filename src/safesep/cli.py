@@ -30,6 +30,9 @@ EXAMPLES = {
     "run": "examples:\n  safesep run                       # default mission into ./safesep-report\n"
            "  safesep run examples/cubesat_sso.toml -o cubesat-report --samples 200000",
     "schema": "examples:\n  safesep schema > mission.schema.json",
+    "export": "examples:\n  safesep export -o plan/                      # carrier.opm, deployed.opm, nominal.oem\n"
+              "  safesep export examples/cubesat_sso.toml -o plan/ --xml --force\n"
+              "  safesep export -o plan/ --carrier-opm carrier_state.opm",
 }
 
 
@@ -81,6 +84,8 @@ def build_parser():
                        epilog=EXAMPLES["design"], formatter_class=argparse.RawDescriptionHelpFormatter)
     d.add_argument("--j2-design", action="store_true",
                    help="also search u1 and the e/i phase for the longest safety horizon under J2 (slow)")
+    d.add_argument("--carrier-opm", default=None, metavar="FILE",
+                   help="CCSDS OPM (KVN or XML) of the carrier's state; replaces the mission's carrier elements and epoch")
     d.set_defaults(func=cmd_design)
 
     def runner_options(p, samples_default_text):
@@ -128,6 +133,14 @@ def build_parser():
     r.set_defaults(func=cmd_run)
 
     _add_validate_parser(sub, runner_options)
+    x = sub.add_parser("export", parents=[_mission_parent()],
+                       help="CCSDS files of the release plan: carrier.opm, deployed.opm, nominal.oem",
+                       epilog=EXAMPLES["export"], formatter_class=argparse.RawDescriptionHelpFormatter)
+    x.add_argument("-o", "--output", required=True, metavar="DIR", help="folder of the files (made if missing)")
+    x.add_argument("--xml", action="store_true", help="also write the XML versions (*.opm.xml, *.oem.xml)")
+    x.add_argument("--force", action="store_true", help="replace files of the same names")
+    x.add_argument("--carrier-opm", default=None, metavar="FILE", help="CCSDS OPM of the carrier's state")
+    x.set_defaults(func=cmd_export)
 
     sc = sub.add_parser("schema", help="print the JSON Schema of mission files", epilog=EXAMPLES["schema"],
                         formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -135,8 +148,29 @@ def build_parser():
     return parser
 
 
+def _carrier_resolved(mission, args):
+    """The mission with its carrier from an OPM (--carrier-opm or the carrier_opm key); notes to stderr."""
+    from .export import resolve_carrier
+
+    mission, notes = resolve_carrier(mission, getattr(args, "mission", None), getattr(args, "carrier_opm", None))
+    for note in notes:
+        print(f"safesep: note: {note}", file=sys.stderr)
+    return mission, notes
+
+
+def cmd_export(args):
+    from .export import mission_sha256, write_ccsds
+
+    mission, notes = _carrier_resolved(load_mission(args.mission), args)
+    paths, plan = write_ccsds(mission, args.output, xml=args.xml, force=args.force,
+                              sha256=mission_sha256(args.mission), notes=notes)
+    print(f"release {plan.release_epoch_utc} UTC, burn 2 {plan.burn2_epoch_utc} UTC, E24 {plan.e24_epoch_utc} UTC")
+    print("\n".join(f"written {p}" for p in paths))
+    return 0
+
+
 def cmd_design(args):
-    mission = _with_dynamics(load_mission(args.mission), args)
+    mission, _ = _carrier_resolved(_with_dynamics(load_mission(args.mission), args), args)
     d = design_separation(mission)
     from .horizon import DESIGN_SAMPLES, safety_horizon  # the J2 safety horizon (issue 10)
     h = safety_horizon(mission, samples=DESIGN_SAMPLES, design=d)
@@ -184,7 +218,7 @@ def _check_overrides(args, mission):
 
 
 def _mission_for_run(args):
-    mission = _with_dynamics(load_mission(args.mission), args)
+    mission, _ = _carrier_resolved(_with_dynamics(load_mission(args.mission), args), args)
     _check_overrides(args, mission)
     if getattr(args, "no_drag", False):
         mission = mission.replace(drag={"enabled": False})
@@ -279,7 +313,7 @@ def cmd_run(args):
     from . import report
     from .outdir import ReportFolder
 
-    mission = _with_dynamics(load_mission(args.mission), args)
+    mission, ccsds_notes = _carrier_resolved(_with_dynamics(load_mission(args.mission), args), args)
     _check_overrides(args, mission)
     if args.parquet:
         report.require_parquet()
@@ -290,6 +324,10 @@ def cmd_run(args):
              f"({args.samples or mission.montecarlo.samples} samples each) ...")
         report.run_and_write(mission, folder.partial, samples=args.samples, seed=args.seed, workers=args.workers,
                              scheduler=args.scheduler, parquet=args.parquet, progress=True, say=_say)
+        from .export import mission_sha256, write_ccsds  # CCSDS files of the plan (issue 11)
+
+        _say("writing the CCSDS files of the release plan (ccsds/) ...")
+        write_ccsds(mission, folder.partial / "ccsds", sha256=mission_sha256(args.mission), notes=ccsds_notes)
         folder.commit()
     if folder.replaced:
         print(f"safesep: replaced the previous contents of {folder.out} (--force)", file=sys.stderr)

@@ -41,3 +41,7 @@ J_ZONAL = (0.0, 0.0, J2_EARTH, J3_EARTH, J4_EARTH, J5_EARTH, J6_EARTH)
 
 #: Earth's nominal mean angular velocity [rad/s]. IERS Conventions (2010), Table 1.1 (also WGS-84).
 OMEGA_EARTH_RAD_S = 7.292115e-5
+
+#: Standard acceleration of gravity g0 [m/s^2], exact by definition (3rd CGPM, 1901); the g0 of
+#: the specific impulse (Isp [s] = exhaust speed / g0).
+STANDARD_GRAVITY_M_S2 = 9.80665

@@ -53,6 +53,14 @@ class Carrier(_Section):
     mass_kg: float = Field(140.0, ge=1e-3, le=1e6, description="mass", json_schema_extra={"unit": "kg"})
     area_m2: float = Field(0.48, ge=1e-6, le=1e3, description="drag cross-section (0.8 m x 0.6 m)", json_schema_extra={"unit": "m^2"})
     drag_coefficient: float = Field(2.3, gt=0.0, le=10.0, description="drag coefficient c_D", json_schema_extra={"unit": "-"})
+    # CCSDS exchange (issue 11): the carrier's place on its orbit at the mission epoch, its ID, its engine.
+    argp_deg: float = Field(0.0, ge=0.0, lt=360.0, description="argument of perigee (mean)", json_schema_extra={"unit": "deg"})
+    u_epoch_deg: float = Field(0.0, ge=0.0, lt=360.0, description="mean argument of latitude at the mission epoch",
+                               json_schema_extra={"unit": "deg"})
+    object_id: str = Field("CARRIER", min_length=1, max_length=64, description="CCSDS OBJECT_ID "
+                           "(e.g. the international designator)", json_schema_extra={"unit": "-"})
+    isp_s: Optional[float] = Field(None, gt=0.0, le=1e5, description="specific impulse of the carrier's "
+                                   "thruster (gives MAN_DELTA_MASS); omit if unknown", json_schema_extra={"unit": "s"})
 
 
 class Deployed(_Section):
@@ -63,6 +71,8 @@ class Deployed(_Section):
     mass_kg: float = Field(1.0, ge=1e-3, le=1e4, description="mass", json_schema_extra={"unit": "kg"})
     area_m2: float = Field(0.01, ge=1e-6, le=1e2, description="drag cross-section (0.1 m x 0.1 m)", json_schema_extra={"unit": "m^2"})
     drag_coefficient: float = Field(2.3, gt=0.0, le=10.0, description="drag coefficient c_D", json_schema_extra={"unit": "-"})
+    object_id: str = Field("DEPLOYED", min_length=1, max_length=64, description="CCSDS OBJECT_ID "
+                           "(e.g. the international designator)", json_schema_extra={"unit": "-"})
 
 
 class Deployer(_Section):
@@ -231,6 +241,22 @@ class HardBody(_Section):
         return rc, rd, rc + rd
 
 
+class Ccsds(_Section):
+    """CCSDS exchange files (OPM, OEM; CCSDS 502.0-B-3)."""
+
+    originator: str = Field("SAFESEP", min_length=1, max_length=64, description="CCSDS ORIGINATOR",
+                            json_schema_extra={"unit": "-"})
+    oem_step_s: float = Field(60.0, gt=0.0, le=600.0, description="OEM step (interpolation error "
+                              "below 1 cm at 60 s in LEO)", json_schema_extra={"unit": "s"})
+
+
+def _check_epoch(text):
+    from .timescales import utc_iso_to_tai_s
+
+    utc_iso_to_tai_s(text)  # InputError (a ValueError) with a one-line message
+    return text
+
+
 class Mission(_Section):
     """A whole mission description (all sections optional: defaults are BIROS/AVANTI)."""
 
@@ -248,6 +274,12 @@ class Mission(_Section):
     acceptance: Acceptance = Acceptance()
     fast_model: FastModel = FastModel()
     hard_body: HardBody = HardBody()
+    epoch: str = Field("2026-01-01T00:00:00.000", description="mission epoch, UTC, ISO 8601",
+                       json_schema_extra={"unit": "UTC"})
+    carrier_opm: Optional[str] = Field(None, description="CCSDS OPM (KVN or XML) of the carrier's state, "
+                                       "replacing the carrier's elements and the epoch",
+                                       json_schema_extra={"unit": "-"})
+    ccsds: Ccsds = Ccsds()
 
     @model_validator(mode="after")
     def _hard_body_below_min_rn(self):
@@ -260,6 +292,11 @@ class Mission(_Section):
         if total > lim:
             raise ValueError(f"hard_body: combined radius {total:g} m (carrier {rc:g} + deployed {rd:g}): must be "
                              f"<= constraints.min_rn_distance_m = {lim:g} m")
+        return self
+
+    @model_validator(mode="after")
+    def _epoch_utc(self):
+        _check_epoch(self.epoch)
         return self
 
     def replace(self, **sections):
