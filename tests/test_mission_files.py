@@ -81,7 +81,7 @@ def test_a_following_example_exists_and_is_feasible():
 # --- bad mission files: the exact messages -------------------------------------------------------
 
 CARRIER_KEYS = "name, altitude_m, inclination_deg, eccentricity, raan_deg, mass_kg, area_m2, drag_coefficient"
-TOP_KEYS = "name, carrier, deployed, deployer, constraints, aim, errors, drag, montecarlo"
+TOP_KEYS = "name, carrier, deployed, deployer, constraints, aim, errors, drag, montecarlo, optimize"
 
 BAD_FILES = [
     ("wrong_type_number", '[carrier]\naltitude_m = "high"\n',

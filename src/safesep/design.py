@@ -26,7 +26,7 @@ from .execution import reduced_tangential_m_s
 from .safety import min_rn_distance
 
 __all__ = ["Design", "Check", "design_separation", "table2_bounds", "baseline_impulses", "admissible_k", "p_range",
-           "release_tn_crossing_m", "carrier_orbit", "delta_b_m2_kg", "k_max_search"]
+           "release_tn_crossing_m", "carrier_orbit", "delta_b_m2_kg", "k_max_search", "design_checks"]
 
 #: Largest odd k searched for Eq. (15).
 k_max_search = 999
@@ -117,10 +117,11 @@ def delta_b_m2_kg(mission: Mission) -> float:
             - ballistic_drag_coefficient(c.drag_coefficient, c.area_m2, c.mass_kg))
 
 
-def table2_bounds(mission: Mission, n_rad_s):
+def table2_bounds(mission: Mission, n_rad_s, check_aim=True):
     """Eq. (11), safety #5 and #7, Eq. (12): the Table 2 bounds [m] of a de and a di, with
     the deployer error e~ [m/s], a de_min [m] and the cross-track margin e~/n [m].
-    Raises :class:`InfeasibleDesignError` where a range is empty or the aim lies outside."""
+    Raises :class:`InfeasibleDesignError` where a range is empty or (``check_aim``) the aim
+    lies outside."""
     dep, con, aim = mission.deployer, mission.constraints, mission.aim
     e_tilde = dep.error_fraction * dep.dv_m_s
     ade_min = 4.0 * e_tilde / n_rad_s
@@ -142,6 +143,8 @@ def table2_bounds(mission: Mission, n_rad_s):
             "Table 2 (a di)", f"minimum a di {adi_lo:.2f} m (min R-N distance + margin) exceeds the camera "
             f"limit {adi_hi:.2f} m (Eq. 12) by {adi_lo - adi_hi:.2f} m", adi_lo - adi_hi, "m")
     for name, val, lo, hi in (("aim.ade_m", aim.ade_m, ade_lo, ade_hi), ("aim.adi_m", aim.adi_m, adi_lo, adi_hi)):
+        if not check_aim:
+            break
         if val < lo:
             raise InfeasibleDesignError(f"Table 2 ({name})", f"{name} = {val:g} m is below the minimum "
                                         f"{lo:.2f} m by {lo - val:.2f} m", lo - val, "m")
@@ -247,7 +250,7 @@ def design_separation(mission: Mission | None = None) -> Design:
         drag_scale_m=c_drag, nearest_tn_crossing_m=release_tn_crossing_m(dv1, n, u2 - u1),
         nearest_tn_crossing_3sigma_m=release_tn_crossing_m(tuple(low * x for x in dv1), n, u2 - u1),
     )
-    object.__setattr__(design, "checks", _checks(design, mission))
+    object.__setattr__(design, "checks", design_checks(design, mission))
     return design
 
 
@@ -260,11 +263,12 @@ def _check(identifier, description, value, limit, kind, unit):
     return Check(identifier, description, bool(margin >= 0.0), float(value), float(limit), float(margin), unit)
 
 
-def _checks(d: Design, mission: Mission):
-    """Table 1 constraints of the nominal design (p = mission.montecarlo.p_m_s)."""
+def design_checks(d: Design, mission: Mission, p_m_s=None):
+    """Table 1 constraints of the nominal design at drift reduction ``p_m_s`` [m/s]
+    (default: mission.montecarlo.p_m_s), as :class:`Check` s."""
     con = mission.constraints
     adl = abs(d.adlambda_f_m[d.k])
-    p = mission.montecarlo.p_m_s
+    p = mission.montecarlo.p_m_s if p_m_s is None else float(p_m_s)
     final = d.aroe_final_m(p)
     ade_star = 2.0 * abs(d.dv1_rtn_m_s[1] - reduced_tangential_m_s(d.dv2_relative_rtn_m_s[1], p)) / d.n_rad_s
     drag_sign = math.copysign(1.0, d.delta_b_m2_kg) * (1.0 if d.configuration == "leading" else -1.0)

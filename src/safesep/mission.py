@@ -125,6 +125,32 @@ class MonteCarlo(_Section):
     evaporation_weight: float = Field(1.0, ge=0.0, le=1e6, description="weight of evaporation in the risk sum [-]")
 
 
+class Optimize(_Section):
+    """Design search (``safesep optimize``, :mod:`safesep.optimize`): the weight of each
+    Monte Carlo event in the risk, whether u1 is free, and the search budget."""
+
+    approach_e2_weight: float = Field(1.0, ge=0.0, le=1e6, description="weight of approach (E2) [-]")
+    evaporation_e24_weight: float = Field(1.0, ge=0.0, le=1e6, description="weight of evaporation (E24) [-]")
+    radar_lost_e24_weight: float = Field(0.0, ge=0.0, le=1e6, description="weight of radar separability lost (E24) [-]")
+    overtaken_e24_weight: float = Field(0.0, ge=0.0, le=1e6, description="weight of overtaken (E24) [-]")
+    rn_distance_below_min_e2_weight: float = Field(0.0, ge=0.0, le=1e6,
+                                                   description="weight of min R-N distance violations (E2) [-]")
+    visibility_e2_weight: float = Field(0.0, ge=0.0, le=1e6, description="weight of visibility violations (E2) [-]")
+    tn_crossing_below_min_weight: float = Field(0.0, ge=0.0, le=1e6,
+                                                description="weight of a near T-N crossing (Figure 9) [-]")
+    u1_free: bool = False
+    u1_min_deg: float = Field(0.0, ge=0.0, le=360.0, description="lowest u1 searched when free [deg]")
+    u1_max_deg: float = Field(360.0, ge=0.0, le=360.0, description="highest u1 searched when free [deg]")
+    candidates: int = Field(240, ge=10, le=100_000, description="aimed orbits the optimizer evaluates [-]")
+
+    @model_validator(mode="after")
+    def _u1_range(self):
+        if self.u1_max_deg <= self.u1_min_deg:
+            raise ValueError(f"optimize.u1_max_deg = {self.u1_max_deg:g} deg: must be greater than "
+                             f"optimize.u1_min_deg = {self.u1_min_deg:g} deg")
+        return self
+
+
 class Mission(_Section):
     """A whole mission description (all sections optional: defaults are BIROS/AVANTI)."""
 
@@ -137,6 +163,7 @@ class Mission(_Section):
     errors: Errors = Errors()
     drag: Drag = Drag()
     montecarlo: MonteCarlo = MonteCarlo()
+    optimize: Optimize = Optimize()
 
     def replace(self, **sections):
         """Copy with some values changed: ``m.replace(montecarlo={"p_m_s": 0.0})``."""
