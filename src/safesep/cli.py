@@ -27,6 +27,10 @@ EXAMPLES = {
     "run": "examples:\n  safesep run                       # default mission into ./safesep-report\n"
            "  safesep run examples/cubesat_sso.toml -o cubesat-report --samples 200000",
     "schema": "examples:\n  safesep schema > mission.schema.json",
+    "optimize": "examples:\n  safesep optimize --samples 100000 --json\n"
+                "  safesep optimize examples/cubesat_sso.toml --objective approach_e2=1,overtaken_e24=10",
+    "trade": "examples:\n  safesep trade --vary deployer.dv_m_s=0.3:2.0:18\n"
+             "  safesep trade --vary deployer.dv_m_s=0.8:1.6:5 --vary constraints.camera_half_fov_r_deg=5:9:5 --json",
 }
 
 
@@ -103,10 +107,50 @@ def build_parser():
     r.add_argument("--parquet", action="store_true", help="also write every sample's outcomes as samples.parquet")
     r.set_defaults(func=cmd_run)
 
+    add_optimize_parsers(sub, _mission_parent(), _json_parent())
+
     sc = sub.add_parser("schema", help="print the JSON Schema of mission files", epilog=EXAMPLES["schema"],
                         formatter_class=argparse.RawDescriptionHelpFormatter)
     sc.set_defaults(func=cmd_schema)
     return parser
+
+
+def add_optimize_parsers(sub, mission_parent, json_parent):
+    """The ``optimize`` and ``trade`` subcommands (:mod:`safesep.optimize`, :mod:`safesep.trade`)."""
+    for name, help_text in (("optimize", "search the safest aimed orbit, k, p (and u1 if free) on common samples"),
+                            ("trade", "feasibility and optimized risk over a grid of one or two mission fields")):
+        p = sub.add_parser(name, parents=[mission_parent, json_parent], help=help_text, epilog=EXAMPLES[name],
+                           formatter_class=argparse.RawDescriptionHelpFormatter)
+        p.add_argument("--samples", type=int, default=None, metavar="N",
+                       help="common samples per design (default: the mission's; trade: 20000)")
+        p.add_argument("--seed", type=int, default=None, metavar="S", help="random seed (default: the mission's)")
+        p.add_argument("--objective", default=None, metavar="EVENT=W[,...]",
+                       help="event weights of the risk (default: the mission's [optimize] section)")
+        p.add_argument("--candidates", type=int, default=None, metavar="C",
+                       help="aimed orbits evaluated per optimization (default: the mission's; trade: 60)")
+        if name == "trade":
+            p.add_argument("--vary", action="append", required=True, metavar="FIELD=START:STOP:COUNT",
+                           help="mission field and its grid (once or twice)")
+            p.add_argument("--figure", default=None, metavar="FILE.png", help="also save the trade figure")
+        p.set_defaults(func=cmd_optimize if name == "optimize" else cmd_trade)
+
+
+def cmd_optimize(args):
+    from .optimize import optimize_design, optimize_text
+
+    r = optimize_design(load_mission(args.mission), samples=args.samples, seed=args.seed,
+                        objective=args.objective, candidates=args.candidates)
+    print(dumps(r.to_dict(), indent=2) if args.json else optimize_text(r))
+    return 0
+
+
+def cmd_trade(args):
+    from .trade import run_trade, trade_text
+
+    t = run_trade(load_mission(args.mission), args.vary, samples=args.samples, seed=args.seed,
+                  objective=args.objective, candidates=args.candidates, figure_path=_new_file(args.figure, "--figure"))
+    print(dumps(t.to_dict(), indent=2) if args.json else trade_text(t))
+    return 0
 
 
 def _fmt_vec(v, digits=6):
@@ -186,13 +230,13 @@ def cmd_montecarlo(args):
     return 0
 
 
-def _new_file(path):
+def _new_file(path, option="--samples-out"):
     """A path for a new output file: refuses to overwrite what a user produced."""
     if path is None:
         return None
     import os
     if os.path.exists(path):
-        raise InputError("--samples-out", path, "-", "a file that does not exist yet (refusing to overwrite)")
+        raise InputError(option, path, "-", "a file that does not exist yet (refusing to overwrite)")
     return path
 
 

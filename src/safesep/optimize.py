@@ -1,0 +1,451 @@
+"""Design search: the aimed a de_F, a di_F (inside Table 2), the admissible odd k, p and,
+when the mission frees it, u1 that minimise the weighted Monte Carlo risk under every
+Table 1 constraint.
+
+Common random numbers: the dispersions are drawn once (:func:`safesep.rng.draw_dispersions`)
+and every candidate design re-evaluates the compiled per-sample model
+(:func:`safesep.kernel.simulate_rows`) on the *same* draws, so differences between designs
+are not sampling noise. For each aimed orbit and k the exact p sweep
+(:func:`safesep.sweep.sweep_counts`) gives the risk at every p of the mission's grid at
+once; events outside the sweep (:data:`NON_SWEEP`), when weighted, are evaluated exactly at
+the :data:`P_CANDIDATES` best p of the sweep part. The continuous part (a de_F, a di_F[, u1])
+is searched by :func:`scipy.optimize.differential_evolution` (seeded, deterministic); an
+infeasible candidate scores 1 + its normalised violation, so the search moves towards the
+feasible region.
+
+>>> from safesep.mission import default_mission
+>>> r = optimize_design(default_mission().replace(optimize={"candidates": 12}), samples=2000, seed=1)
+>>> r.best.feasible, r.best.risk_estimate <= r.baseline.risk_estimate
+(True, True)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+import math
+
+import numpy as np
+from scipy import optimize as _sopt
+from scipy import stats as _sps
+
+from .constants import DEG_RAD
+from .design import design_checks, design_separation, table2_bounds, carrier_orbit
+from .errors import InfeasibleDesignError, InputError
+from .kernel import simulate_rows
+from .mission import Mission, default_mission
+from .model import Model
+from .outcomes import EVENTS, SWEEP_EVENTS, event_flags
+from .reference import rows_dict
+from .rng import draw_dispersions
+from .stats import wilson_interval
+from .sweep import mission_p_grid, sweep_counts
+
+__all__ = ["OptimizeResult", "Candidate", "CrnEvaluator", "optimize_design", "mission_weights", "parse_objective",
+           "mcnemar_exact", "pareto_front", "ACTIVE_FRACTION", "NON_SWEEP", "P_CANDIDATES", "WEIGHTED_EVENTS"]
+
+#: A constraint is *active* when its margin is within this fraction of its limit (or value).
+ACTIVE_FRACTION = 0.01
+#: Events whose probability is not affine-swept in p (evaluated at a few p only).
+NON_SWEEP = tuple(e for e in EVENTS if e not in SWEEP_EVENTS)
+#: p values (best of the sweep part) at which weighted non-sweep events are evaluated.
+P_CANDIDATES = 8
+#: Events that may carry a weight in the risk (the mission's [optimize] section).
+WEIGHTED_EVENTS = tuple(EVENTS)
+
+
+def mission_weights(mission: Mission, objective=None):
+    """event -> weight [-] of the risk: the mission's ``[optimize]`` weights, overridden by
+    ``objective`` (a mapping, or text ``EVENT=W,EVENT=W``, :func:`parse_objective`)."""
+    opt = mission.optimize
+    w = {e: float(getattr(opt, f"{e}_weight")) for e in WEIGHTED_EVENTS}
+    if objective:
+        w.update(parse_objective(objective) if isinstance(objective, str) else objective)
+    if not any(v > 0.0 for v in w.values()):
+        raise InputError("--objective", objective or "all zero", "-", "at least one positive weight")
+    return w
+
+
+def parse_objective(text):
+    """``approach_e2=1,evaporation_e24=2`` -> {event: weight}; errors list the events.
+
+    >>> parse_objective("approach_e2=1, overtaken_e24=0.5")
+    {'approach_e2': 1.0, 'overtaken_e24': 0.5}
+    >>> parse_objective("crash=1")
+    Traceback (most recent call last):
+    ...
+    safesep.errors.InputError: --objective = 'crash=1': must be EVENT=WEIGHT[,...] with EVENT one of approach_e2, evaporation_e24, radar_lost_e24, overtaken_e24, visibility_e2, rn_distance_below_min_e2, tn_crossing_below_min and WEIGHT in [0, 1e6]
+    """
+    out = {}
+    allowed = f"EVENT=WEIGHT[,...] with EVENT one of {', '.join(WEIGHTED_EVENTS)} and WEIGHT in [0, 1e6]"
+    for part in str(text).split(","):
+        name, _, val = part.strip().partition("=")
+        try:
+            w = float(val)
+        except ValueError:
+            raise InputError("--objective", text, "-", allowed) from None
+        if name not in WEIGHTED_EVENTS or not 0.0 <= w <= 1e6:
+            raise InputError("--objective", text, "-", allowed)
+        out[name] = w
+    return out
+
+
+@dataclass
+class Candidate:
+    """One evaluated design on the common samples; lengths in metres, impulses in m/s."""
+
+    ade_m: float
+    adi_m: float
+    k: int | None
+    p_m_s: float | None
+    u1_deg: float
+    feasible: bool
+    samples: int
+    counts: dict = field(default_factory=dict)  # event -> samples with the event at p_m_s
+    weights: dict = field(default_factory=dict)
+    checks: list = field(default_factory=list)  # safesep.design.Check at p_m_s
+    carrier_dv_m_s: float | None = None  # |commanded carrier burn| of the second maneuver
+    violation: float = 0.0  # normalised sum of violated margins (0 when feasible)
+    reason: str | None = None  # why infeasible (an InfeasibleDesignError, or failed checks)
+
+    @property
+    def risk_estimate(self):
+        """Weighted risk sum_e w_e count_e / N (1 + violation when infeasible, for the search)."""
+        if not self.feasible:
+            return math.nan
+        return sum(self.weights[e] * self.counts.get(e, 0) for e in self.weights) / self.samples
+
+    def margins(self):
+        """Constraint identifier -> the smallest margin of its checks (positive = satisfied)."""
+        out = {}
+        for c in self.checks:
+            out[c.identifier] = min(out.get(c.identifier, math.inf), c.margin)
+        return out
+
+    def binding(self):
+        """Identifiers of the violated or active checks (margin within ACTIVE_FRACTION)."""
+        out = []
+        for c in self.checks:
+            scale = max(abs(c.limit), abs(c.value) if math.isfinite(c.value) else 0.0)
+            if (not c.passed or c.margin <= ACTIVE_FRACTION * scale) and c.identifier not in out:
+                out.append(c.identifier)
+        if self.reason and not self.checks:
+            out.append(self.reason.split(":")[0])
+        return out
+
+
+def _risk_interval(weights, flags, samples):
+    """95 % interval of the weighted risk from per-sample event flags: the Wilson interval of
+    the samples with any weighted event, times the weight, when every positive weight is equal
+    and no sample has two weighted events; else the weighted sum of the events' Wilson bounds."""
+    pos = {e: w for e, w in weights.items() if w > 0.0}
+    hit = np.zeros(samples, dtype=np.int64)
+    for e in pos:
+        hit += flags[e]
+    ws = set(pos.values())
+    if len(ws) == 1 and int(hit.max(initial=0)) <= 1:
+        w = ws.pop()
+        lo, hi = wilson_interval(int(np.count_nonzero(hit)), samples)
+        return [w * lo, w * hi], "Wilson score, 95 %, of the samples with a weighted event"
+    lo = sum(w * wilson_interval(int(flags[e].sum()), samples)[0] for e, w in pos.items())
+    hi = sum(w * wilson_interval(int(flags[e].sum()), samples)[1] for e, w in pos.items())
+    return [lo, hi], "weighted sum of the events' Wilson score 95 % bounds"
+
+
+def mcnemar_exact(a, b):
+    """Exact McNemar test of paired binary outcomes ``a``, ``b`` (bool arrays of the same
+    samples): (only a, only b, two-sided p-value from the binomial on the discordant pairs).
+
+    >>> mcnemar_exact(np.array([1, 1, 0, 0], bool), np.array([0, 0, 0, 1], bool))
+    (2, 1, 1.0)
+    """
+    only_a = int(np.count_nonzero(a & ~b))
+    only_b = int(np.count_nonzero(b & ~a))
+    n = only_a + only_b
+    pval = 1.0 if n == 0 else float(_sps.binomtest(only_a, n, 0.5).pvalue)
+    return only_a, only_b, pval
+
+
+def pareto_front(cands):
+    """The feasible candidates not dominated in (risk, carrier dv) [-, m/s], by carrier dv."""
+    pts = sorted((c for c in cands if c.feasible), key=lambda c: (c.carrier_dv_m_s, c.risk_estimate))
+    front, best = [], math.inf
+    for c in pts:
+        if c.risk_estimate < best:
+            front.append(c)
+            best = c.risk_estimate
+    return front
+
+
+class CrnEvaluator:
+    """Risk of any design of ``mission`` on one fixed set of drawn samples (common random
+    numbers); every evaluated design is kept in :attr:`history`."""
+
+    def __init__(self, mission: Mission, samples, seed, weights=None):
+        self.mission = mission
+        self.samples = int(samples)
+        self.seed = int(seed)
+        self.weights = mission_weights(mission) if weights is None else dict(weights)
+        self.disp = None  # drawn with the first model built: the draws do not depend on the design
+        self.grid = mission_p_grid(mission)
+        self.n_rad_s = carrier_orbit(mission).n_rad_s
+        self.history = []
+        self._non_sweep = [e for e in NON_SWEEP if self.weights.get(e, 0.0) > 0.0]
+
+    def bounds(self):
+        """Table 2 bounds {"ade": [lo, hi], "adi": [lo, hi]} [m] (raises if empty)."""
+        return table2_bounds(self.mission, self.n_rad_s, check_aim=False)[3]
+
+    def mission_for(self, ade_m, adi_m, k=None, u1_deg=None):
+        dep = {} if u1_deg is None else {"u1_deg": float(u1_deg)}
+        return self.mission.replace(aim={"ade_m": float(ade_m), "adi_m": float(adi_m), "k": k}, deployer=dep)
+
+    def _rows(self, design, mission, p):
+        model = Model.from_mission(mission, design)
+        if self.disp is None:
+            self.disp = draw_dispersions(model, self.seed, 0, self.samples)
+        return model, rows_dict(simulate_rows(model, self.disp, p))
+
+    def flags(self, design, mission, p):
+        """event -> per-sample bool flags of ``design`` at |p| = ``p`` [m/s]."""
+        model, rows = self._rows(design, mission, p)
+        return dict(zip(EVENTS, event_flags(rows, model.thresholds())))
+
+    def at(self, ade_m, adi_m, k, p_m_s, u1_deg=None):
+        """The candidate of one fixed design (k and p given), e.g. the mission's own."""
+        u1 = self.mission.deployer.u1_deg if u1_deg is None else float(u1_deg)
+        try:
+            mission = self.mission_for(ade_m, adi_m, k, u1)
+            design = design_separation(mission)
+        except InfeasibleDesignError as exc:
+            return self._infeasible(ade_m, adi_m, u1, exc)
+        fl = self.flags(design, mission, p_m_s)
+        return self._candidate(design, mission, p_m_s, {e: int(v.sum()) for e, v in fl.items()})
+
+    def evaluate(self, ade_m, adi_m, u1_deg=None):
+        """The best candidate over the admissible k and the p grid of one aimed orbit."""
+        u1 = self.mission.deployer.u1_deg if u1_deg is None else float(u1_deg)
+        try:
+            ks = design_separation(self.mission_for(ade_m, adi_m, None, u1)).k_admissible
+        except InfeasibleDesignError as exc:
+            c = self._infeasible(ade_m, adi_m, u1, exc)
+            self.history.append(c)
+            return c
+        best = None
+        for k in ks:
+            mission = self.mission_for(ade_m, adi_m, k, u1)
+            c = self._best_p(design_separation(mission), mission)
+            self.history.append(c)
+            if best is None or _score(c) < _score(best):
+                best = c
+        return best
+
+    def _best_p(self, design, mission):
+        p0 = float(self.grid[0])
+        model, rows = self._rows(design, mission, p0)
+        sw = sweep_counts(rows, p0, model.thresholds(), self.grid)
+        part = sum(self.weights.get(e, 0.0) * sw[e] for e in SWEEP_EVENTS)
+        order = np.argsort(part, kind="stable")
+        tried, least = 0, None
+        best = None
+        for j in order:
+            p = float(self.grid[j])
+            checks = design_checks(design, mission, p)
+            if not all(c.passed for c in checks):
+                if least is None:
+                    least = (p, checks)
+                continue
+            counts = {e: int(sw[e][j]) for e in SWEEP_EVENTS}
+            if self._non_sweep:
+                fl = self.flags(design, mission, p)
+                counts.update({e: int(fl[e].sum()) for e in NON_SWEEP})
+            c = self._candidate(design, mission, p, counts, checks)
+            if best is None or _score(c) < _score(best):
+                best = c
+            tried += 1
+            if not self._non_sweep or tried >= P_CANDIDATES:
+                break
+        if best is not None:
+            return best
+        p, checks = least
+        return self._candidate(design, mission, p, {}, checks)
+
+    def _candidate(self, design, mission, p, counts, checks=None):
+        checks = design_checks(design, mission, p) if checks is None else checks
+        model = Model.from_mission(mission, design)
+        dv2 = float(np.linalg.norm(model.commanded_dv2_m_s(p)))
+        bad = [c for c in checks if not c.passed]
+        violation = sum(-c.margin / max(abs(c.limit), 1e-9) for c in bad if math.isfinite(c.margin))
+        return Candidate(design.ade_f_m, design.adi_f_m, design.k, p, design.u1_rad / DEG_RAD, not bad,
+                         self.samples, counts if not bad else {}, self.weights, checks, dv2, violation,
+                         None if not bad else "; ".join(f"{c.identifier}: {c.description}" for c in bad))
+
+    def _infeasible(self, ade_m, adi_m, u1, exc):
+        short = exc.shortfall if exc.shortfall is not None else 1.0
+        scale = self.mission.deployer.dv_m_s if exc.unit == "m/s" else self.mission.constraints.adlambda_min_m
+        return Candidate(float(ade_m), float(adi_m), None, None, float(u1), False, self.samples,
+                         weights=self.weights, violation=1.0 + min(1.0, abs(short) / scale),
+                         reason=f"{exc.constraint}: {exc}")
+
+
+def _score(c: Candidate):
+    """Search objective: the risk, ties broken by a smaller carrier dv (below one sample's
+    worth of risk); 1 + violation when infeasible."""
+    if not c.feasible:
+        return 1.0 + c.violation
+    return c.risk_estimate + 0.1 / c.samples * min(1.0, c.carrier_dv_m_s / 10.0)
+
+
+@dataclass
+class OptimizeResult:
+    """Outcome of :func:`optimize_design`; ``best`` is None when nothing is feasible."""
+
+    mission_name: str
+    samples: int
+    seed: int
+    weights: dict
+    bounds_m: dict
+    best: Candidate | None
+    baseline: Candidate
+    candidates: list
+    evaluations: int
+    paired: dict | None
+    binding: list
+    infeasible: str | None = None
+
+    def pareto(self):
+        front = pareto_front(self.candidates + [self.baseline])
+        return front
+
+    def to_dict(self):
+        front = self.pareto()
+        d = {"mission": self.mission_name, "samples": self.samples, "seed": self.seed,
+             "objective": {"weights": self.weights,
+                           "definition": " + ".join(f"{w:g} P({e})" for e, w in self.weights.items() if w > 0)},
+             "search_domain_m": self.bounds_m, "evaluations": self.evaluations,
+             "candidate_designs": len(self.candidates),
+             "best": None if self.best is None else design_dict(self.best),
+             "baseline": design_dict(self.baseline),
+             "pareto": [dict(design_dict(c), paper_design=c is self.baseline) for c in front],
+             "baseline_on_pareto_front": any(c is self.baseline for c in front),
+             "binding": self.binding, "paired_best_vs_baseline": self.paired,
+             "active_fraction": ACTIVE_FRACTION, "infeasible": self.infeasible}
+        return d
+
+
+def design_dict(c: Candidate, flags=None):
+    """Plain-JSON dict of a candidate: the design, its risk with interval, its margins."""
+    d = {"ade_m": c.ade_m, "adi_m": c.adi_m, "k": c.k, "p_m_s": c.p_m_s, "u1_deg": c.u1_deg,
+         "feasible": c.feasible, "carrier_dv_m_s": c.carrier_dv_m_s,
+         "risk": {"estimate": c.risk_estimate if c.feasible else None,
+                  "ci95": getattr(c, "ci95", None), "interval": getattr(c, "interval", None),
+                  "counts": c.counts, "samples": c.samples},
+         "margins": c.margins(), "binding": c.binding()}
+    if c.reason:
+        d["reason"] = c.reason
+    return d
+
+
+def _attach_interval(ev: CrnEvaluator, c: Candidate):
+    """Per-sample flags of a feasible candidate, with its risk interval attached."""
+    mission = ev.mission_for(c.ade_m, c.adi_m, c.k, c.u1_deg)
+    fl = ev.flags(design_separation(mission), mission, c.p_m_s)
+    c.ci95, c.interval = _risk_interval(ev.weights, fl, ev.samples)
+    return fl
+
+
+def _any_event(weights, flags):
+    out = np.zeros(next(iter(flags.values())).shape, dtype=bool)
+    for e, w in weights.items():
+        if w > 0.0:
+            out |= flags[e]
+    return out
+
+
+def optimize_design(mission: Mission | None = None, *, samples=None, seed=None, objective=None,
+                    candidates=None) -> OptimizeResult:
+    """Search the safest design of ``mission`` on ``samples`` common draws of run ``seed``
+    (defaults: the mission's); ``objective`` overrides the weights; ``candidates`` the
+    number of aimed orbits evaluated (default: the mission's ``optimize.candidates``)."""
+    mission = default_mission() if mission is None else mission
+    mc, opt = mission.montecarlo, mission.optimize
+    samples = int(mc.samples if samples is None else samples)
+    seed = int(mc.seed if seed is None else seed)
+    if not 100 <= samples <= 10_000_000:
+        raise InputError("--samples", samples, "-", "in [100, 1e+07] for optimize (all drawn at once)")
+    if seed < 0:
+        raise InputError("--seed", seed, "-", ">= 0")
+    budget = int(opt.candidates if candidates is None else candidates)
+    if not 10 <= budget <= 100_000:
+        raise InputError("--candidates", budget, "-", "in [10, 100000]")
+    ev = CrnEvaluator(mission, samples, seed, mission_weights(mission, objective))
+    baseline = ev.at(mission.aim.ade_m, mission.aim.adi_m, mission.aim.k, mc.p_m_s)
+    try:
+        bounds = ev.bounds()
+    except InfeasibleDesignError as exc:
+        return OptimizeResult(mission.name, samples, seed, ev.weights, {}, None, baseline, [], 0, None,
+                              [exc.constraint], infeasible=str(exc))
+    box = [tuple(bounds["ade"]), tuple(bounds["adi"])]
+    if opt.u1_free:
+        box.append((opt.u1_min_deg, opt.u1_max_deg))
+    box = [(lo, hi if hi > lo else lo + 1e-9) for lo, hi in box]
+    u1_default = mission.deployer.u1_deg
+
+    def f(x):
+        return _score(ev.evaluate(x[0], x[1], x[2] if opt.u1_free else u1_default))
+
+    dims = len(box)
+    popsize = 10
+    maxiter = max(0, budget // (popsize * dims) - 1)
+    x0 = [min(max(v, lo), hi) for v, (lo, hi) in zip((mission.aim.ade_m, mission.aim.adi_m, u1_default), box)]
+    _sopt.differential_evolution(f, box, seed=seed, popsize=popsize, maxiter=maxiter, tol=0.0, polish=False,
+                                 init="latinhypercube", x0=x0, updating="deferred")
+    cands = list(ev.history)
+    feas = [c for c in cands if c.feasible]
+    paired = None
+    if not feas:
+        least = min(cands, key=lambda c: c.violation)
+        return OptimizeResult(mission.name, samples, seed, ev.weights, bounds, None, baseline, cands, len(cands),
+                              None, least.binding(), infeasible=f"no feasible design found; closest: {least.reason}")
+    best = min(feas + ([baseline] if baseline.feasible else []), key=_score)
+    fb = _attach_interval(ev, best)
+    if baseline.feasible:
+        fa = _attach_interval(ev, baseline) if baseline is not best else fb
+        only_best, only_base, pval = mcnemar_exact(_any_event(ev.weights, fb), _any_event(ev.weights, fa))
+        paired = {"test": "exact McNemar on the samples where exactly one design has a weighted event",
+                  "only_best": only_best, "only_baseline": only_base, "p_value": pval,
+                  "risk_difference": best.risk_estimate - baseline.risk_estimate}
+    return OptimizeResult(mission.name, samples, seed, ev.weights, bounds, best, baseline, cands, len(cands),
+                          paired, best.binding())
+
+
+def optimize_text(r: OptimizeResult) -> str:
+    """Plain-text summary of an :class:`OptimizeResult`."""
+    def line(name, c):
+        if not c.feasible:
+            return f"{name:<9} infeasible: {c.reason}"
+        ci = getattr(c, "ci95", None) or [math.nan, math.nan]
+        return (f"{name:<9} a de_F {c.ade_m:7.1f} m  a di_F {c.adi_m:7.1f} m  k {c.k}  |p| {c.p_m_s:.4f} m/s  "
+                f"u1 {c.u1_deg:6.2f} deg  risk {100 * c.risk_estimate:.4f} % [{100 * ci[0]:.4f}, {100 * ci[1]:.4f}]"
+                f"  carrier dv {c.carrier_dv_m_s:.4f} m/s")
+
+    d = r.to_dict()
+    out = [f"mission: {r.mission_name}", f"samples: {r.samples} (common to every design), seed: {r.seed}",
+           f"risk: {d['objective']['definition']}", f"designs evaluated: {len(r.candidates)}", ""]
+    if r.best is None:
+        out.append(f"infeasible: {r.infeasible}")
+        out.append(f"binding: {', '.join(r.binding)}")
+        return "\n".join(out)
+    out += [line("best", r.best), line("baseline", r.baseline), ""]
+    out.append("margins of the best design: " + ", ".join(f"{k} {v:.4g}" for k, v in r.best.margins().items()))
+    out.append(f"binding (violated or within {100 * ACTIVE_FRACTION:g} % of the limit): "
+               f"{', '.join(r.binding) or 'none'}")
+    if r.paired:
+        out.append(f"paired on the same samples: {r.paired['only_best']} samples fail only with the best design, "
+                   f"{r.paired['only_baseline']} only with the baseline (exact McNemar p = {r.paired['p_value']:.3g})")
+    out.append("")
+    out.append("Pareto front (risk vs carrier dv):")
+    for c in r.pareto():
+        mark = "  <- the mission's design" if c is r.baseline else ""
+        out.append(f"  carrier dv {c.carrier_dv_m_s:.4f} m/s  risk {100 * c.risk_estimate:.4f} %  a de_F {c.ade_m:.1f} m"
+                   f"  a di_F {c.adi_m:.1f} m  k {c.k}  |p| {c.p_m_s:.4f} m/s{mark}")
+    return "\n".join(out)
