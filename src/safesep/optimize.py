@@ -396,7 +396,8 @@ def optimize_design(mission: Mission | None = None, *, samples=None, seed=None, 
     dims = len(box)
     popsize = 10
     maxiter = max(0, budget // (popsize * dims) - 1)
-    x0 = [min(max(v, lo), hi) for v, (lo, hi) in zip((mission.aim.ade_m, mission.aim.adi_m, u1_default), box)]
+    x0 = [lo + (hi - lo) * min(max((v - lo) / (hi - lo), 0.0), 1.0 - 1e-12)  # the mission's aim, inside the box
+          for v, (lo, hi) in zip((mission.aim.ade_m, mission.aim.adi_m, u1_default), box)]
     _sopt.differential_evolution(f, box, seed=seed, popsize=popsize, maxiter=maxiter, tol=0.0, polish=False,
                                  init="latinhypercube", x0=x0, updating="deferred")
     cands = list(ev.history)

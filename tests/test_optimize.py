@@ -1,0 +1,142 @@
+"""Design search (issue 14): the optimizer on common random numbers, against the mission's
+own design on the same samples and against independent Monte Carlo runs."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from safesep.cli import main
+from safesep.design import design_separation
+from safesep.errors import InputError
+from safesep.mission import default_mission
+from safesep.montecarlo import run_montecarlo
+from safesep.optimize import CrnEvaluator, mcnemar_exact, optimize_design, pareto_front, parse_objective
+
+SAMPLES = 20_000  # small: every test here runs in a few seconds
+CANDIDATES = 40
+
+
+@pytest.fixture(scope="module")
+def result():
+    return optimize_design(default_mission(), samples=SAMPLES, seed=2015, candidates=CANDIDATES)
+
+
+def _overlap(a, b):
+    return a[0] <= b[1] and b[0] <= a[1]
+
+
+def test_best_is_no_riskier_than_the_papers_design_on_the_same_samples(result):
+    best, base = result.best, result.baseline
+    assert (base.ade_m, base.adi_m, base.k, base.p_m_s) == (590.0, 400.0, 3, 0.055)  # the paper's design
+    assert best.risk_estimate <= base.risk_estimate
+    assert best.ci95[0] <= best.risk_estimate <= best.ci95[1]
+    assert best.ci95[0] <= base.ci95[1]
+    p = result.paired
+    assert p["only_best"] <= p["only_baseline"]
+    assert 0.0 <= p["p_value"] <= 1.0
+
+
+def test_crn_risks_equal_independent_monte_carlo_runs(result):
+    """The CRN re-evaluation gives exactly the counts of a plain run of that design (same seed)."""
+    for c in (result.best, result.baseline):
+        mission = default_mission().replace(aim={"ade_m": c.ade_m, "adi_m": c.adi_m, "k": c.k})
+        r = run_montecarlo(mission, samples=SAMPLES, seed=2015, p_m_s=c.p_m_s, workers=1)
+        for event, count in c.counts.items():
+            assert r.probabilities[event].count == count, event
+
+
+def test_best_satisfies_every_constraint_inside_table_2(result):
+    best = result.best
+    mission = default_mission().replace(aim={"ade_m": best.ade_m, "adi_m": best.adi_m, "k": best.k})
+    d = design_separation(mission)
+    assert best.k in d.k_admissible and best.k % 2 == 1
+    assert d.bounds_m["ade"][0] <= best.ade_m <= d.bounds_m["ade"][1]
+    assert d.bounds_m["adi"][0] <= best.adi_m <= d.bounds_m["adi"][1]
+    assert all(c.passed for c in best.checks)
+    assert min(best.margins().values()) >= 0.0
+    assert best.p_m_s <= d.p_range_m_s[1]
+
+
+def test_optimum_is_stable_to_the_seed(result):
+    other = optimize_design(default_mission(), samples=SAMPLES, seed=7, candidates=CANDIDATES)
+    assert other.best.feasible
+    assert _overlap(result.best.ci95, other.best.ci95)
+
+
+def test_json_has_the_documented_keys(capsys):
+    code = main(["optimize", "--samples", "3000", "--candidates", "20", "--json"])
+    assert code == 0
+    d = json.loads(capsys.readouterr().out)
+    for key in ("best", "baseline"):
+        for k in ("ade_m", "adi_m", "k", "p_m_s", "u1_deg", "risk", "margins"):
+            assert k in d[key], (key, k)
+        assert set(d[key]["risk"]) >= {"estimate", "ci95"}
+    assert d["pareto"] and all("carrier_dv_m_s" in c for c in d["pareto"])
+    dvs = [c["carrier_dv_m_s"] for c in d["pareto"]]
+    assert dvs == sorted(dvs)
+    assert isinstance(d["binding"], list)
+    assert "p_value" in d["paired_best_vs_baseline"]
+
+
+def test_infeasible_mission_names_the_binding_constraint(capsys):
+    # Camera half FOV 4 deg: tan(4 deg) 5 km = 350 m < a de_min = 511 m (Eq. 11): Table 2 is empty.
+    m = default_mission().replace(constraints={"camera_half_fov_r_deg": 4.0})
+    r = optimize_design(m, samples=1000, candidates=10)
+    assert r.best is None
+    assert r.binding == ["Table 2 (a de)"]
+    assert "exceeds the camera limit" in r.infeasible
+
+
+def test_active_constraint_is_named():
+    # Camera half FOV R 5.88 deg: a de_F limited to [511.25, 514.97] m, so the optimum sits
+    # within 1 % of both the camera limit (visibility 2) and Eq. (11) (safety 6).
+    m = default_mission().replace(constraints={"camera_half_fov_r_deg": 5.88})
+    r = optimize_design(m, samples=3000, candidates=20)
+    assert r.best is not None
+    assert {"visibility 2", "safety 6"} <= set(r.binding)
+    margins = r.best.margins()
+    assert 0.0 <= margins["visibility 2"] <= 0.01 * 515.0
+
+
+def test_free_u1_is_searched():
+    m = default_mission().replace(optimize={"u1_free": True, "u1_min_deg": 40.0, "u1_max_deg": 140.0})
+    r = optimize_design(m, samples=2000, candidates=30)
+    u1s = {round(c.u1_deg, 6) for c in r.candidates}
+    assert len(u1s) > 5 and min(u1s) >= 40.0 and max(u1s) <= 140.0
+    assert r.best.feasible
+
+
+def test_weighted_non_sweep_event_counted_at_its_p():
+    m = default_mission()
+    ev = CrnEvaluator(m, 2000, 3, {"approach_e2": 1.0, "evaporation_e24": 1.0, "visibility_e2": 1.0})
+    c = ev.evaluate(590.0, 400.0)
+    mission = m.replace(aim={"ade_m": 590.0, "adi_m": 400.0, "k": c.k})
+    flags = ev.flags(design_separation(mission), mission, c.p_m_s)
+    assert c.counts == {e: int(v.sum()) for e, v in flags.items()}
+    assert c.counts["visibility_e2"] > 0  # SPEC: the model violates visibility more than the paper says
+
+
+def test_mcnemar_matches_the_binomial_test():
+    from scipy.stats import binomtest
+    rng = np.random.default_rng(1)
+    a, b = rng.random(500) < 0.1, rng.random(500) < 0.05
+    only_a, only_b, p = mcnemar_exact(a, b)
+    assert only_a == int(np.sum(a & ~b)) and only_b == int(np.sum(b & ~a))
+    assert math.isclose(p, binomtest(only_a, only_a + only_b, 0.5).pvalue)
+
+
+def test_pareto_front_is_non_dominated(result):
+    front = pareto_front(result.candidates)
+    feas = [c for c in result.candidates if c.feasible]
+    for c in front:
+        assert not any(o.risk_estimate < c.risk_estimate and o.carrier_dv_m_s <= c.carrier_dv_m_s for o in feas)
+
+
+def test_bad_objective_is_one_line_exit_2(capsys):
+    with pytest.raises(InputError, match="--objective = 'crash=1': must be EVENT=WEIGHT"):
+        parse_objective("crash=1")
+    assert main(["optimize", "--objective", "approach_e2=-1", "--samples", "1000"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--objective" in err
