@@ -26,7 +26,8 @@ from .execution import reduced_tangential_m_s
 from .safety import min_rn_distance
 
 __all__ = ["Design", "Check", "design_separation", "table2_bounds", "baseline_impulses", "admissible_k", "p_range",
-           "release_tn_crossing_m", "carrier_orbit", "delta_b_m2_kg", "k_max_search", "design_checks"]
+           "release_tn_crossing_m", "carrier_orbit", "delta_b_m2_kg", "k_max_search", "design_checks",
+           "final_adlambda_m"]
 
 #: Largest odd k searched for Eq. (15).
 k_max_search = 999
@@ -175,6 +176,12 @@ def baseline_impulses(mission: Mission, n_rad_s):
     return dv1, dv2, -4.0 * dv_r1 / n_rad_s, 2.0 * dv_t1 / n_rad_s  # first of Eq. (10); a da1
 
 
+def final_adlambda_m(k, ada1_m, adlambda_star_m):
+    """Eq. (14): a dlambda_F [m] after the second maneuver at u1 + k pi (k odd), from a da1
+    and a dlambda* [m]; numpy arrays broadcast."""
+    return -1.5 * k * math.pi * ada1_m + adlambda_star_m
+
+
 def admissible_k(mission: Mission, ada1_m, adlambda_star_m):
     """Eqs. (14)-(15): the odd k whose a dlambda_F(k) = -1.5 k pi a da1 + a dlambda* lies
     in the along-track window, the k used (the mission's, else the largest), and
@@ -184,7 +191,7 @@ def admissible_k(mission: Mission, ada1_m, adlambda_star_m):
     want = 1.0 if con.configuration == "leading" else -1.0
 
     def adl_f(k):
-        return -1.5 * k * math.pi * ada1_m + adlambda_star_m
+        return final_adlambda_m(k, ada1_m, adlambda_star_m)
 
     def gap(k):
         return min(abs(want * adl_f(k) - lo), abs(want * adl_f(k) - hi))

@@ -221,11 +221,14 @@ class CrnEvaluator:
         fl = self.flags(design, mission, p_m_s)
         return self._candidate(design, mission, p_m_s, {e: int(v.sum()) for e, v in fl.items()})
 
-    def evaluate(self, ade_m, adi_m, u1_deg=None):
-        """The best candidate over the admissible k and the p grid of one aimed orbit."""
+    def evaluate(self, ade_m, adi_m, u1_deg=None, k=None):
+        """The best candidate over the admissible k (or the given ``k``) and the p grid of
+        one aimed orbit."""
         u1 = self.mission.deployer.u1_deg if u1_deg is None else float(u1_deg)
         try:
             ks = design_separation(self.mission_for(ade_m, adi_m, None, u1)).k_admissible
+            if k is not None:
+                ks = [k] if k in ks else design_separation(self.mission_for(ade_m, adi_m, k, u1)).k_admissible
         except InfeasibleDesignError as exc:
             c = self._infeasible(ade_m, adi_m, u1, exc)
             self.history.append(c)

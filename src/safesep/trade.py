@@ -139,7 +139,8 @@ def figure_trade(t: TradeResult):
     coloured by risk."""
     from .figures import _figure
 
-    fig, ax = _figure(7.0, 4.2)
+    fig = _figure(7.0, 4.2)
+    ax = fig.add_subplot()
     if len(t.fields) == 1:
         x = np.array(t.axes[0])
         risk = np.array([pt["risk"]["estimate"] if pt["feasible"] else np.nan for pt in t.points])

@@ -1,0 +1,31 @@
+"""Regenerate docs/design_chart.png and docs/trade_deployer_dv.png (README, issue 14).
+
+Run: PYTHONPATH=src python docs/make_optimize_figures.py  (about two minutes on 2 cores)
+"""
+
+from pathlib import Path
+
+from safesep.designchart import design_chart_data, figure_design_chart
+from safesep.mission import default_mission
+from safesep.optimize import optimize_design, optimize_text
+from safesep.trade import run_trade, figure_trade, trade_text
+
+HERE = Path(__file__).parent
+SAMPLES, SEED = 50_000, 2015
+
+
+def main():
+    m = default_mission()
+    r = optimize_design(m, samples=SAMPLES, seed=SEED)
+    print(optimize_text(r))
+    panels = [design_chart_data(m, r, size=30)]
+    if r.best.k != m.aim.k:  # the paper's k beside the optimized one
+        panels.append(design_chart_data(m, r, size=30, k=m.aim.k, p_m_s=m.montecarlo.p_m_s))
+    figure_design_chart(panels, m.name).savefig(HERE / "design_chart.png", dpi=110, metadata={"Software": None})
+    t = run_trade(m, "deployer.dv_m_s=0.3:2.0:18", samples=20_000, seed=SEED, candidates=60)
+    print(trade_text(t))
+    figure_trade(t).savefig(HERE / "trade_deployer_dv.png", dpi=110, metadata={"Software": None})
+
+
+if __name__ == "__main__":
+    main()
