@@ -1,0 +1,74 @@
+"""Design-search benchmark (issue 14) on the default (BIROS/AVANTI) mission, one process.
+
+Prints, all measured in this run:
+- the time of ``optimize_design`` over at least 200 candidate designs (aimed orbit x k,
+  each with its exact p sweep) on 10^5 common samples (target: <= 60 s on 2 cores);
+- the profile of one plain run that motivates common random numbers: the draws against the
+  per-sample model and the p sweep;
+- the naive search: the same candidates design by design, each an independent
+  ``run_montecarlo`` with the p grid (its own draws). Only a few are timed; the total is
+  extrapolated to the number of candidate designs of the search (printed as such).
+
+Run: ``PYTHONPATH=src .venv/bin/python benchmarks/bench_optimize.py [--quick]``.
+"""
+
+import argparse
+import time
+
+from safesep.kernel import simulate_rows
+from safesep.mission import default_mission
+from safesep.model import Model
+from safesep.montecarlo import run_montecarlo
+from safesep.optimize import optimize_design
+from safesep.reference import rows_dict
+from safesep.rng import draw_dispersions
+from safesep.sweep import mission_p_grid, sweep_counts
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--quick", action="store_true", help="2e4 samples, 60 aimed orbits (a smoke run)")
+    args = ap.parse_args()
+    samples, orbits = (20_000, 60) if args.quick else (100_000, 240)
+    mission = default_mission()
+    grid = mission_p_grid(mission)
+
+    # Warm the compiled kernel and the sweep (numba caches) so neither side pays for it.
+    optimize_design(mission, samples=2000, seed=1, candidates=10)
+    run_montecarlo(mission, samples=2000, seed=1, p_grid=grid, workers=1)
+
+    model = Model.from_mission(mission)
+    t0 = time.perf_counter()
+    disp = draw_dispersions(model, 2015, 0, samples)
+    t1 = time.perf_counter()
+    rows = rows_dict(simulate_rows(model, disp, 0.0))
+    t2 = time.perf_counter()
+    sweep_counts(rows, 0.0, model.thresholds(), grid)
+    t3 = time.perf_counter()
+    print(f"profile of one design, {samples} samples: draws {t1 - t0:.3f} s, per-sample model {t2 - t1:.3f} s, "
+          f"p sweep ({grid.size} values) {t3 - t2:.3f} s")
+
+    t = time.perf_counter()
+    r = optimize_design(mission, samples=samples, seed=2015, candidates=orbits)
+    t_opt = time.perf_counter() - t
+    n_designs = len(r.candidates)
+    print(f"optimize: {r.evaluations} candidate designs (aimed orbit x admissible k, every p of the grid) "
+          f"on {samples} common samples: {t_opt:.1f} s ({1e3 * t_opt / n_designs:.1f} ms per design)")
+
+    feas = [c for c in r.candidates if c.feasible][:4]
+    t = time.perf_counter()
+    for c in feas:
+        m = mission.replace(aim={"ade_m": c.ade_m, "adi_m": c.adi_m, "k": c.k})
+        run_montecarlo(m, samples=samples, seed=2015, p_grid=grid, workers=1)
+    per = (time.perf_counter() - t) / len(feas)
+    naive = per * n_designs
+    print(f"naive: independent run_montecarlo per design with the same p grid: {per:.3f} s per design "
+          f"(timed {len(feas)}), extrapolated to {n_designs} designs: {naive:.1f} s")
+    print(f"ratio naive / CRN optimize: {naive / t_opt:.2f}")
+    print(f"best: a de_F {r.best.ade_m:.1f} m, a di_F {r.best.adi_m:.1f} m, k {r.best.k}, |p| {r.best.p_m_s:.4f} m/s, "
+          f"risk {100 * r.best.risk_estimate:.4f} %; the paper's design on the same samples: "
+          f"{100 * r.baseline.risk_estimate:.4f} %")
+
+
+if __name__ == "__main__":
+    main()
