@@ -140,3 +140,39 @@ def test_bad_objective_is_one_line_exit_2(capsys):
     assert main(["optimize", "--objective", "approach_e2=-1", "--samples", "1000"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "--objective" in err
+
+
+def test_design_chart_marks_the_active_constraint_and_the_designs():
+    from safesep.designchart import design_chart_data, design_chart_section, figure_design_chart
+    m = default_mission().replace(constraints={"camera_half_fov_r_deg": 5.88})
+    r = optimize_design(m, samples=1000, candidates=10)
+    c = design_chart_data(m, r, size=6)
+    assert c.risk.shape == c.feasible.shape == c.eq13_ok.shape == (6, 6)
+    assert {"visibility 2", "safety 6"} <= set(c.binding)
+    assert c.lines["visibility 2 (Eq. 12)"] == ("v", r.bounds_m["ade"][1])
+    assert c.best[:2] == (r.best.ade_m, r.best.adi_m) and c.baseline == (590.0, 400.0)
+    # Feasible grid points lie inside Table 2 (the shading is the optimizer's own feasibility).
+    xs, ys = np.meshgrid(c.ade_m, c.adi_m)
+    inside = ((xs >= r.bounds_m["ade"][0]) & (xs <= r.bounds_m["ade"][1])
+              & (ys >= r.bounds_m["adi"][0]) & (ys <= r.bounds_m["adi"][1]))
+    assert not np.any((c.feasible > 0) & ~inside)
+    fig = figure_design_chart(c)
+    assert "visibility 2" in fig.axes[0].get_title()
+    sec = design_chart_section(r)
+    assert sec["binding"] == r.binding and sec["rows"][1]["design"] == "optimized"
+
+
+def test_final_adlambda_is_eq_14_and_broadcasts(design):
+    from safesep.design import final_adlambda_m
+    for k, value in design.adlambda_f_m.items():
+        assert final_adlambda_m(k, design.ada1_m, design.adlambda_star_m) == value
+    # a da1 = -295 m, a dlambda* = 4819.73 m (README's design output): k = 3 -> 8990.2 m
+    assert abs(final_adlambda_m(3, -295.0, 4819.73) - 8990.2) < 0.1
+    assert final_adlambda_m(np.array([1, 3, 5]), np.full((2, 1), -295.0), 4819.73).shape == (2, 3)
+
+
+def test_design_chart_html_lists_margins_of_both_designs(result):
+    from safesep.designchart import design_chart_html, design_chart_section
+    html = design_chart_html(design_chart_section(result))
+    assert html.count("<tr>") == 2 + 2 + len(result.baseline.margins())  # 2 headers, 2 designs, margins
+    assert "visibility 3" in html and "McNemar" in html

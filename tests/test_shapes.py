@@ -83,6 +83,8 @@ NOT_ARRAY_FUNCTIONS = {
     "Mission", "default_mission", "load_mission", "mission_from_dict",
     "Design", "Check", "design_separation", "carrier_orbit", "delta_b_m2_kg", "status",
     "Propagation", "keplerian_propagation", "draw_dispersions", "Model",
+    "optimize_design", "OptimizeResult", "run_trade", "TradeResult",  # design search (issue 14)
+    "design_chart_data", "figure_design_chart", "design_chart_section",
 }
 
 

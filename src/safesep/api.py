@@ -21,6 +21,9 @@ from .execution import reduced_tangential_m_s, executed_impulse
 from .transitions import Propagation, keplerian_propagation
 from .rng import draw_dispersions
 from .model import Model
+from .optimize import optimize_design, OptimizeResult
+from .trade import run_trade, TradeResult
+from .designchart import design_chart_data, figure_design_chart, design_chart_section
 from . import status
 
 __all__ = [
@@ -38,5 +41,7 @@ __all__ = [
     "min_rn_distance", "nearest_tn_crossing", "within_camera_fov", "radar_separable",
     "reduced_tangential_m_s", "executed_impulse", "Propagation", "keplerian_propagation", "draw_dispersions",
     "Model",
+    "optimize_design", "OptimizeResult", "run_trade", "TradeResult",
+    "design_chart_data", "figure_design_chart", "design_chart_section",
     "status",
 ]

@@ -316,8 +316,13 @@ class OptimizeResult:
     infeasible: str | None = None
 
     def pareto(self):
-        front = pareto_front(self.candidates + [self.baseline])
-        return front
+        """The front of risk against carrier dv over every evaluated design and the baseline."""
+        return pareto_front(self.candidates + [self.baseline])
+
+    def pareto_by_k(self):
+        """k -> the front among the designs of that k (the mission's design with its k)."""
+        ks = sorted({c.k for c in self.candidates if c.feasible})
+        return {k: pareto_front([c for c in self.candidates + [self.baseline] if c.k == k]) for k in ks}
 
     def to_dict(self):
         front = self.pareto()
@@ -330,6 +335,8 @@ class OptimizeResult:
              "baseline": design_dict(self.baseline),
              "pareto": [dict(design_dict(c), paper_design=c is self.baseline) for c in front],
              "baseline_on_pareto_front": any(c is self.baseline for c in front),
+             "pareto_by_k": {str(k): [dict(design_dict(c), paper_design=c is self.baseline) for c in f]
+                             for k, f in self.pareto_by_k().items()},
              "binding": self.binding, "paired_best_vs_baseline": self.paired,
              "active_fraction": ACTIVE_FRACTION, "infeasible": self.infeasible}
         return d
@@ -446,10 +453,12 @@ def optimize_text(r: OptimizeResult) -> str:
     if r.paired:
         out.append(f"paired on the same samples: {r.paired['only_best']} samples fail only with the best design, "
                    f"{r.paired['only_baseline']} only with the baseline (exact McNemar p = {r.paired['p_value']:.3g})")
-    out.append("")
-    out.append("Pareto front (risk vs carrier dv):")
-    for c in r.pareto():
-        mark = "  <- the mission's design" if c is r.baseline else ""
-        out.append(f"  carrier dv {c.carrier_dv_m_s:.4f} m/s  risk {100 * c.risk_estimate:.4f} %  a de_F {c.ade_m:.1f} m"
-                   f"  a di_F {c.adi_m:.1f} m  k {c.k}  |p| {c.p_m_s:.4f} m/s{mark}")
+    fronts = [("every k", r.pareto())] + [(f"k = {k}", f) for k, f in r.pareto_by_k().items()]
+    for name, front in fronts:
+        out.append("")
+        out.append(f"Pareto front, risk vs carrier dv ({name}):")
+        for c in front:
+            mark = "  <- the mission's design" if c is r.baseline else ""
+            out.append(f"  carrier dv {c.carrier_dv_m_s:.4f} m/s  risk {100 * c.risk_estimate:.4f} %  "
+                       f"a de_F {c.ade_m:.1f} m  a di_F {c.adi_m:.1f} m  k {c.k}  |p| {c.p_m_s:.4f} m/s{mark}")
     return "\n".join(out)
