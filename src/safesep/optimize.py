@@ -8,7 +8,8 @@ and every candidate design re-evaluates the compiled per-sample model
 are not sampling noise. For each aimed orbit and k the exact p sweep
 (:func:`safesep.sweep.sweep_counts`) gives the risk at every p of the mission's grid at
 once; events outside the sweep (:data:`NON_SWEEP`), when weighted, are evaluated exactly at
-the :data:`P_CANDIDATES` best p of the sweep part. The continuous part (a de_F, a di_F[, u1])
+the :data:`P_CANDIDATES` best p of the sweep part (the per-sample T-N crossing search, whose
+cost grows with k, runs only when its event is weighted, and for the reported designs). The continuous part (a de_F, a di_F[, u1])
 is searched by :func:`scipy.optimize.differential_evolution` (seeded, deterministic); an
 infeasible candidate scores 1 + its normalised violation, so the search moves towards the
 feasible region.
@@ -31,7 +32,7 @@ from scipy import stats as _sps
 from .constants import DEG_RAD
 from .design import design_checks, design_separation, table2_bounds, carrier_orbit
 from .errors import InfeasibleDesignError, InputError
-from .kernel import simulate_rows
+from .kernel import N_FIELDS, mc_kernel, simulate_rows
 from .mission import Mission, default_mission
 from .model import Model
 from .outcomes import EVENTS, SWEEP_EVENTS, event_flags
@@ -199,14 +200,22 @@ class CrnEvaluator:
         dep = {} if u1_deg is None else {"u1_deg": float(u1_deg)}
         return self.mission.replace(aim={"ade_m": float(ade_m), "adi_m": float(adi_m), "k": k}, deployer=dep)
 
-    def _rows(self, design, mission, p):
+    def _rows(self, design, mission, p, crossing=True):
+        """The kernel's rows on the common draws; ``crossing=False`` skips each sample's T-N
+        crossing search (its row is NaN: no event), whose cost grows with k."""
         model = Model.from_mission(mission, design)
         if self.disp is None:
             self.disp = draw_dispersions(model, self.seed, 0, self.samples)
-        return model, rows_dict(simulate_rows(model, self.disp, p))
+        if crossing:
+            return model, rows_dict(simulate_rows(model, self.disp, p))
+        prm = model.kernel_params(abs(float(p)))._replace(span_rad=0.0)
+        out = np.empty((N_FIELDS, self.samples))
+        d = self.disp
+        mc_kernel(d.f1, d.f2, d.eps1_rad, d.eps2_rad, d.delta_b_m2_kg, prm, out)
+        return model, rows_dict(out)
 
     def flags(self, design, mission, p):
-        """event -> per-sample bool flags of ``design`` at |p| = ``p`` [m/s]."""
+        """event -> per-sample bool flags of ``design`` at |p| = ``p`` [m/s] (every event)."""
         model, rows = self._rows(design, mission, p)
         return dict(zip(EVENTS, event_flags(rows, model.thresholds())))
 
@@ -244,7 +253,7 @@ class CrnEvaluator:
 
     def _best_p(self, design, mission):
         p0 = float(self.grid[0])
-        model, rows = self._rows(design, mission, p0)
+        model, rows = self._rows(design, mission, p0, crossing=self.weights.get("tn_crossing_below_min", 0.0) > 0.0)
         sw = sweep_counts(rows, p0, model.thresholds(), self.grid)
         part = sum(self.weights.get(e, 0.0) * sw[e] for e in SWEEP_EVENTS)
         order = np.argsort(part, kind="stable")
