@@ -22,7 +22,7 @@ def main():
     if r.best.k != m.aim.k:  # the paper's k beside the optimized one
         panels.append(design_chart_data(m, r, size=30, k=m.aim.k, p_m_s=m.montecarlo.p_m_s))
     figure_design_chart(panels, m.name).savefig(HERE / "design_chart.png", dpi=110, metadata={"Software": None})
-    t = run_trade(m, "deployer.dv_m_s=0.3:2.0:18", samples=20_000, seed=SEED, candidates=60)
+    t = run_trade(m, "deployer.dv_m_s=0.3:2.0:18", samples=SAMPLES, seed=SEED, candidates=60)
     print(trade_text(t))
     figure_trade(t).savefig(HERE / "trade_deployer_dv.png", dpi=110, metadata={"Software": None})
 

@@ -105,6 +105,8 @@ def run_trade(mission: Mission | None, vary, *, samples=None, seed=None, objecti
             d = r.to_dict()
             pt["feasible"] = r.best is not None
             pt["binding"] = r.binding
+            pt["bounds_m"] = r.bounds_m
+            pt["baseline"] = d["baseline"]
             if r.best is None:
                 pt["reason"] = r.infeasible
             else:
@@ -139,10 +141,13 @@ def figure_trade(t: TradeResult):
     coloured by risk."""
     from .figures import _figure
 
-    fig = _figure(7.0, 4.2)
-    ax = fig.add_subplot()
     if len(t.fields) == 1:
+        fig = _figure(7.0, 6.4)
+        ax, ax2 = fig.subplots(2, 1, sharex=True, height_ratios=[3, 2])
         x = np.array(t.axes[0])
+        base = np.array([pt["baseline"]["risk"]["estimate"] if pt.get("baseline", {}).get("feasible") else np.nan
+                         for pt in t.points], dtype=float)
+        ax.plot(x, 100 * base, "s--", color="0.4", ms=4, label="the mission's aim, k and p")
         risk = np.array([pt["risk"]["estimate"] if pt["feasible"] else np.nan for pt in t.points])
         lo = np.array([pt["risk"]["ci95"][0] if pt["feasible"] else np.nan for pt in t.points])
         hi = np.array([pt["risk"]["ci95"][1] if pt["feasible"] else np.nan for pt in t.points])
@@ -156,11 +161,25 @@ def figure_trade(t: TradeResult):
                 ax.axvspan(xi - half, xi + half, color="tab:red", alpha=0.15, lw=0,
                            label=None if name in labelled else f"infeasible: {name}")
                 labelled.add(name)
-        ax.set_xlabel(t.fields[0])
         ax.set_ylabel("risk [%]")
         ax.legend(fontsize=8)
-        ax.set_title(f"trade of {t.fields[0]} ({t.samples} common samples per design)", fontsize=9)
+        ax.set_title(f"trade of {t.fields[0]} ({t.samples} common samples per design; risk: "
+                     f"optimized over a de_F, a di_F, k, p)", fontsize=9)
+        for key, colour, name in (("ade", "tab:red", "a de"), ("adi", "tab:green", "a di")):
+            lo = np.array([pt["bounds_m"][key][0] if pt.get("bounds_m") else np.nan for pt in t.points])
+            hi = np.array([pt["bounds_m"][key][1] if pt.get("bounds_m") else np.nan for pt in t.points])
+            best = np.array([pt["best"][f"{key}_m"] if pt["feasible"] else np.nan for pt in t.points])
+            ax2.fill_between(x, lo, hi, color=colour, alpha=0.15, label=f"Table 2 range of {name}_F")
+            ax2.plot(x, best, "o", color=colour, ms=3, label=f"optimized {name}_F")
+        for xi, pt in zip(x, t.points):
+            if not pt["feasible"]:
+                ax2.axvspan(xi - half, xi + half, color="tab:red", alpha=0.15, lw=0)
+        ax2.set_xlabel(t.fields[0])
+        ax2.set_ylabel("aimed orbit [m]")
+        ax2.legend(fontsize=7, ncols=2)
     else:
+        fig = _figure(7.0, 4.2)
+        ax = fig.add_subplot()
         xs, ys = np.array(t.axes[0]), np.array(t.axes[1])
         z = np.array([pt["risk"]["estimate"] * 100 if pt["feasible"] else np.nan for pt in t.points]).reshape(xs.size, ys.size)
         mesh = ax.pcolormesh(xs, ys, z.T, shading="nearest", cmap="viridis")
