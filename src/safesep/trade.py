@@ -163,8 +163,8 @@ def figure_trade(t: TradeResult):
                 labelled.add(name)
         ax.set_ylabel("risk [%]")
         ax.legend(fontsize=8)
-        ax.set_title(f"trade of {t.fields[0]} ({t.samples} common samples per design; risk: "
-                     f"optimized over a de_F, a di_F, k, p)", fontsize=9)
+        ax.set_title(f"trade of {t.fields[0]}, {t.samples} common samples per design\n"
+                     f"risk optimized over a de_F, a di_F, k and p; shaded red: infeasible", fontsize=9)
         for key, colour, name in (("ade", "tab:red", "a de"), ("adi", "tab:green", "a di")):
             lo = np.array([pt["bounds_m"][key][0] if pt.get("bounds_m") else np.nan for pt in t.points])
             hi = np.array([pt["bounds_m"][key][1] if pt.get("bounds_m") else np.nan for pt in t.points])
