@@ -19,7 +19,8 @@ from safesep.kernel import simulate_rows
 from safesep.mission import default_mission
 from safesep.model import Model
 from safesep.montecarlo import run_montecarlo
-from safesep.optimize import optimize_design
+from safesep.design import design_separation
+from safesep.optimize import CrnEvaluator, optimize_design
 from safesep.reference import rows_dict
 from safesep.rng import draw_dispersions
 from safesep.sweep import mission_p_grid, sweep_counts
@@ -45,7 +46,15 @@ def main():
     t2 = time.perf_counter()
     sweep_counts(rows, 0.0, model.thresholds(), grid)
     t3 = time.perf_counter()
-    print(f"profile of one design, {samples} samples: draws {t1 - t0:.3f} s, per-sample model {t2 - t1:.3f} s, "
+    ev = CrnEvaluator(mission, samples, 2015)
+    ev.disp = disp
+    design = design_separation(mission)
+    ev._rows(design, mission, 0.0, crossing=False)  # first call of this signature: numba dispatch
+    t4 = time.perf_counter()
+    ev._rows(design, mission, 0.0, crossing=False)
+    t5 = time.perf_counter()
+    print(f"profile of one design, {samples} samples: draws {t1 - t0:.3f} s, per-sample model {t2 - t1:.3f} s "
+          f"({t5 - t4:.3f} s without the per-sample T-N crossing search, as the search runs it), "
           f"p sweep ({grid.size} values) {t3 - t2:.3f} s")
 
     t = time.perf_counter()
