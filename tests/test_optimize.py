@@ -176,3 +176,19 @@ def test_design_chart_html_lists_margins_of_both_designs(result):
     html = design_chart_html(design_chart_section(result))
     assert html.count("<tr>") == 2 + 2 + len(result.baseline.margins())  # 2 headers, 2 designs, margins
     assert "visibility 3" in html and "McNemar" in html
+
+
+def test_same_seed_same_numbers(capsys):
+    args = ["optimize", "--samples", "1000", "--candidates", "10", "--seed", "5", "--json"]
+    assert main(args) == 0
+    first = capsys.readouterr().out
+    assert main(args) == 0
+    assert capsys.readouterr().out == first
+
+
+def test_text_output_of_an_infeasible_mission_names_the_constraint(tmp_path, capsys):
+    path = tmp_path / "narrow.toml"
+    path.write_text("[constraints]\ncamera_half_fov_r_deg = 4.0\n", encoding="utf-8")
+    assert main(["optimize", str(path), "--samples", "500", "--candidates", "10"]) == 0
+    out = capsys.readouterr().out
+    assert "infeasible: infeasible design, Table 2 (a de)" in out and "binding: Table 2 (a de)" in out

@@ -48,3 +48,14 @@ def test_two_fields_give_the_product_grid():
 
 def test_parse_vary_grid():
     assert parse_vary("carrier.altitude_m=500000:600000:3") == ("carrier.altitude_m", [500000.0, 550000.0, 600000.0])
+
+
+def test_figure_option_writes_a_png_and_refuses_to_overwrite(tmp_path, capsys):
+    out = tmp_path / "trade.png"
+    args = ["trade", "--vary", "deployer.dv_m_s=1.41:2.0:2", "--samples", "500", "--candidates", "10",
+            "--figure", str(out)]
+    assert main(args) == 0
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    capsys.readouterr()
+    assert main(args) == 2
+    assert "--figure" in capsys.readouterr().err
