@@ -110,7 +110,7 @@ class Candidate:
 
     @property
     def risk_estimate(self):
-        """Weighted risk sum_e w_e count_e / N (1 + violation when infeasible, for the search)."""
+        """Weighted risk sum_e w_e count_e / N [-]; NaN when infeasible."""
         if not self.feasible:
             return math.nan
         return sum(self.weights[e] * self.counts.get(e, 0) for e in self.weights) / self.samples
