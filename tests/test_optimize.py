@@ -34,7 +34,10 @@ def test_best_is_no_riskier_than_the_papers_design_on_the_same_samples(result):
     assert best.ci95[0] <= best.risk_estimate <= best.ci95[1]
     assert best.ci95[0] <= base.ci95[1]
     p = result.paired
-    assert p["only_best"] <= p["only_baseline"]
+    # The search finds a better design than the paper's, not the paper's itself: on these
+    # samples the paper's design has events that the optimized one does not.
+    assert (best.ade_m, best.adi_m, best.k) != (base.ade_m, base.adi_m, base.k)
+    assert p["only_best"] < p["only_baseline"]
     assert 0.0 <= p["p_value"] <= 1.0
 
 
