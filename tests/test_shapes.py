@@ -119,6 +119,8 @@ NOT_ARRAY_FUNCTIONS = {
     # CCSDS exchange: epochs as text, messages and one release plan (tests/test_ccsds.py).
     "utc_iso_to_tai_s", "tai_s_to_utc_iso", "Maneuver", "OpmState", "OemSegmentData", "OpmError", "read_opm",
     "ReleasePlan", "release_plan", "write_ccsds", "resolve_carrier",
+    "optimize_design", "OptimizeResult", "run_trade", "TradeResult",  # design search (issue 14)
+    "design_chart_data", "figure_design_chart", "design_chart_section",
 }
 
 

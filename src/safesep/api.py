@@ -34,6 +34,9 @@ from .model import Model
 from .timescales import utc_iso_to_tai_s, tai_s_to_utc_iso, tai_minus_utc_s
 from .ccsds import Maneuver, OpmState, OemSegmentData, OpmError, read_opm
 from .export import ReleasePlan, release_plan, write_ccsds, resolve_carrier
+from .optimize import optimize_design, OptimizeResult
+from .trade import run_trade, TradeResult
+from .designchart import design_chart_data, figure_design_chart, design_chart_section
 from . import status
 
 __all__ = [
@@ -63,6 +66,8 @@ __all__ = [
     "utc_iso_to_tai_s", "tai_s_to_utc_iso", "tai_minus_utc_s",
     "Maneuver", "OpmState", "OemSegmentData", "OpmError", "read_opm",
     "ReleasePlan", "release_plan", "write_ccsds", "resolve_carrier",
+    "optimize_design", "OptimizeResult", "run_trade", "TradeResult",
+    "design_chart_data", "figure_design_chart", "design_chart_section",
     "status",
 ]
 
