@@ -19,7 +19,7 @@ from safesep.export import (MODEL_NOTES, carrier_epoch_state, ccsds_texts, missi
                             propagator, release_plan, resolve_carrier, rocket_delta_mass_kg, write_ccsds)
 from safesep.kepler import wrap_pi
 from safesep.mission import default_mission
-from safesep.meanelements import mean_argument_of_latitude
+from safesep.propagation import argument_of_latitude as mean_argument_of_latitude  # kind="mean" by default
 from safesep.propagation import force_model
 from safesep.timescales import utc_iso_to_tai_s
 
@@ -394,7 +394,7 @@ def test_cli_design_with_an_opm(tmp_path, capsys):
     assert main(["design", "--carrier-opm", str(path)]) == 0
     captured = capsys.readouterr()
     assert "osculating state converted to mean elements" in captured.err
-    assert "carrier orbit: a = " in captured.out and "Table 1 checks" in captured.out
+    assert "carrier orbit: a = " in captured.out and "Table 1 and Eq. (22) checks" in captured.out
 
 
 # --- safesep export ----------------------------------------------------------------------------------------
