@@ -293,21 +293,14 @@ def test_per_sample_output_matches_the_subsample(mission, tmp_path):
 
 
 def test_probabilities_carry_counts_and_wilson_intervals(paper_run):
-    from safesep.stats import clopper_pearson_interval
+    from safesep.stats import wilson_interval
 
     for event, prob in paper_run.probabilities.items():
         assert prob.samples == PAPER_SAMPLES
         assert prob.estimate == prob.count / PAPER_SAMPLES
         lo, hi = prob.ci95
         assert lo <= prob.estimate <= hi
-        cp = clopper_pearson_interval(prob.count, prob.samples)
-        # Wilson is not always inside the exact (Clopper-Pearson) interval (at k = 0 its
-        # upper end is above: 3.84e-5 against 3.69e-5 for 1e5 samples), but both ends are
-        # within a tenth of the exact interval's width of it.
-        tenth_of_the_width = 0.1 * (cp[1] - cp[0])
-        assert abs(lo - cp[0]) <= tenth_of_the_width and abs(hi - cp[1]) <= tenth_of_the_width, event
-        if prob.count == 0:
-            assert lo == cp[0] == 0.0 and hi > cp[1]
+        assert prob.ci95 == wilson_interval(prob.count, prob.samples)  # the intervals themselves: tests/test_stats.py
 
 
 @pytest.mark.parametrize("kwargs, message", [

@@ -11,6 +11,7 @@ from html.parser import HTMLParser
 from pathlib import Path
 
 import numpy as np
+import markupsafe
 import pytest
 from matplotlib.figure import Figure
 
@@ -112,9 +113,23 @@ def test_summary_holds_the_libraries_numbers(example_run):
                 "delta_b_m2_kg", "nearest_tn_crossing_m", "nearest_tn_crossing_3sigma_m"):
         assert s["design"][key] == lib[key], key
     assert s["mission"] == json.loads(json.dumps(r["mission"].model_dump()))
-    assert [(c["identifier"], c["passed"]) for c in s["checks"]] == [(c.identifier, c.passed) for c in design.checks]
-    assert [c["margin"] for c in s["checks"]] == [c.margin if math.isfinite(c.margin) else None for c in design.checks]
-    assert s["checks_passed"] == sum(c.passed for c in design.checks)
+    # Table 1 and the upper bound of Eq. (22) from the design, in its order; beside them the
+    # R-N distance along the trajectory and the lower bound of Eq. (22).
+    from_design = {(c.identifier, c.description) for c in design.checks}
+    ours = [c for c in s["checks"] if (c["identifier"], c["description"]) in from_design]
+    assert [(c["identifier"], c["passed"]) for c in ours] == [(c.identifier, c.passed) for c in design.checks]
+    assert [c["margin"] for c in ours] == [c.margin if math.isfinite(c.margin) else None for c in design.checks]
+    extra = [c for c in s["checks"] if (c["identifier"], c["description"]) not in from_design]
+    assert [c["identifier"] for c in extra] == ["safety 5", "Eq. (22)"]
+    lower = extra[-1]
+    assert lower["limit"] == design.p_range_m_s[0]
+    assert lower["margin"] == pytest.approx(r["mission"].montecarlo.p_m_s - design.p_range_m_s[0], abs=1e-15)
+    # The trajectory's R-N distance: at most Eq. (26)'s (which leaves out the residual a da).
+    eq26 = next(c for c in ours if "Eq. 26" in c["description"])
+    assert extra[0]["value"] <= eq26["value"] + sampling_metre
+    assert s["checks_passed"] == sum(c["status"] == "PASS" for c in s["checks"])
+    for c in s["checks"]:
+        assert c["status"] == ("PASS" if c["passed"] else "WAIVED" if c["waiver"] else "FAIL")
     for name, run in bundle.runs.items():
         got = s["runs"][name]
         assert got["samples"] == SAMPLES and got["seed"] == r["mission"].montecarlo.seed
@@ -129,6 +144,7 @@ def test_summary_holds_the_libraries_numbers(example_run):
     assert [row["approach"]["count"] for row in t3["rows"]] == [int(c) for c in sw.counts["approach_e2"]]
     assert [row["evaporation"]["count"] for row in t3["rows"]] == [int(c) for c in sw.counts["evaporation_e24"]]
     assert [row["risk"]["estimate"] for row in t3["rows"]] == pytest.approx(list(sw.risk), abs=1e-15)
+    assert all(row["risk"]["ci95"] is None for row in t3["rows"])  # a sum of two probabilities: no binomial interval
     assert t3["best_p_m_s"] == sw.best_p_m_s
     assert t3["risk_definition"] == sw.to_dict()["risk_definition"]
     assert s["choice"]["configured"]["p_m_s"] == r["mission"].montecarlo.p_m_s
@@ -157,7 +173,7 @@ def test_the_html_shows_the_numbers_and_is_self_contained(example_run):
     design, nominal = r["design"], r["bundle"].runs["nominal"]
     page = re.sub(r"<[^>]+>", " ", text)  # visible text
     page = re.sub(r"\s+", " ", page)
-    assert r["mission"].name.replace("'", "&#x27;") in text
+    assert str(markupsafe.escape(r["mission"].name)) in text
     for x in design.dv1_rtn_m_s + design.dv2_relative_rtn_m_s + design.dv2_carrier_burn_rtn_m_s:
         assert fmt_num(x) in page
     app = nominal.probabilities["approach_e2"]
@@ -165,13 +181,16 @@ def test_the_html_shows_the_numbers_and_is_self_contained(example_run):
     assert fmt_ci(s["choice"]["configured"]["approach"]) in page
     assert fmt_pct(s["table3"]["best_risk"]["estimate"], SAMPLES) in page
     assert f"|p| = {fmt_num(s['table3']['best_p_m_s'])} m/s" in page
-    assert s["table3"]["risk_definition"] in page
-    assert text.count('<span class="badge pass">PASS</span>') == sum(c.passed for c in design.checks)
-    assert text.count('<span class="badge fail">FAIL</span>') == sum(not c.passed for c in design.checks) + (
-        0 if all(c.passed for c in design.checks) else 1)  # and one in the summary box
+    assert s["table3"]["risk_text"] in page
+    statuses = re.findall(r'<tr class="check" data-status="(\w+)"', text)
+    assert statuses == [c["status"] for c in s["checks"]]
+    for c in s["checks"]:
+        if c["waiver"]:
+            assert str(markupsafe.escape(c["waiver"])) in text
     vis = nominal.probabilities["visibility_e2"]
     assert f"This model gives {vis.count} of {vis.samples}" in page
-    assert "did not survive in the manuscript text" in page
+    for internal in ("SPEC", "manuscript", "approach_e2", "min_rn_e2_near_zero_ada", "a dlambda", "e~"):
+        assert internal not in page, internal  # identifiers only in summary.json, one notation
     parser = _Images()
     parser.feed(text)
     assert parser.scripts == 0
@@ -207,7 +226,7 @@ def test_parquet_holds_every_sample(example_run):
 
 # --- the output folder's life cycle --------------------------------------------------------------
 
-def _fake_report(bundle, out_dir, parquet=False):
+def _fake_report(mission, out_dir, **kwargs):
     (Path(out_dir) / "report.html").write_text("<!DOCTYPE html><title>fake</title>", encoding="utf-8")
     return {}
 
@@ -239,7 +258,7 @@ def test_run_refuses_a_file_in_the_way(capsys, tmp_path):
 
 
 def test_run_writes_into_an_empty_folder_and_force_replaces_a_full_one(capsys, tmp_path, monkeypatch):
-    monkeypatch.setattr(safesep.report, "write_report", _fake_report)
+    monkeypatch.setattr(safesep.report, "run_and_write", _fake_report)
     out = tmp_path / "report"
     out.mkdir()
     assert main(["run", "-o", str(out), "--samples", "2000"]) == 0
@@ -253,11 +272,11 @@ def test_run_writes_into_an_empty_folder_and_force_replaces_a_full_one(capsys, t
 
 @pytest.mark.parametrize("force", [False, True])
 def test_a_failed_run_leaves_nothing_behind(tmp_path, monkeypatch, force):
-    def broken(bundle, out_dir, parquet=False):
+    def broken(mission, out_dir, **kwargs):
         (Path(out_dir) / "report.html").write_text("half", encoding="utf-8")
         raise RuntimeError("disk full")
 
-    monkeypatch.setattr(safesep.report, "write_report", broken)
+    monkeypatch.setattr(safesep.report, "run_and_write", broken)
     out = tmp_path / "report"
     if force:  # an existing report survives a failed replacement
         out.mkdir()
@@ -273,11 +292,11 @@ def test_a_failed_run_leaves_nothing_behind(tmp_path, monkeypatch, force):
 
 
 def test_an_interrupted_run_leaves_nothing_behind(capsys, tmp_path, monkeypatch):
-    def interrupted(bundle, out_dir, parquet=False):
+    def interrupted(mission, out_dir, **kwargs):
         (Path(out_dir) / "figures").mkdir()
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(safesep.report, "write_report", interrupted)
+    monkeypatch.setattr(safesep.report, "run_and_write", interrupted)
     out = tmp_path / "report"
     assert main(["run", "-o", str(out), "--samples", "2000"]) == 130
     _, err = capsys.readouterr()
@@ -365,7 +384,7 @@ def test_scatter_figures_say_which_samples_they_show(mission, design):
         f"every 100th of {100 * figures.DENSITY_FROM} samples ({figures.DENSITY_FROM} shown), hexbin density (log count)")
     assert dense.axes[0].collections and dense.axes[0].collections[0].get_array() is not None  # the hexbin
     sparse = figures.figure_min_rn(_FakeResult(few, 50, 1), mission)
-    assert sparse.axes[0].get_title().endswith("every 1st of 50 samples (50 shown), points")
+    assert sparse.axes[0].get_title().endswith("all 50 samples, points")
     crossing = figures.figure_tn_crossing(_FakeResult(many, figures.DENSITY_FROM, 1), design, mission)
     assert "small translucent points" in crossing.axes[0].get_title()
 
@@ -380,7 +399,7 @@ def test_figures_survive_degenerate_samples(mission, design):
         assert isinstance(fig, Figure)
         fig.canvas.draw()
     texts = [t.get_text() for t in figures.figure_tn_crossing(result, design, mission).axes[0].texts]
-    assert "no crossing of the T-N plane before the 2nd maneuver" in texts
+    assert "no crossing of the T–N plane before the 2nd maneuver" in texts
 
 
 def test_saved_figures_are_png_and_svg(tmp_path, mission, design):
@@ -388,5 +407,68 @@ def test_saved_figures_are_png_and_svg(tmp_path, mission, design):
     data = figures.save_figure(fig, str(tmp_path / "f"))
     assert (tmp_path / "f.png").read_bytes() == data
     w, h = png_size(data)
-    assert (w, h) == (round(12.5 * 120), round(4.6 * 120))
+    assert w == round(figures.FIG_WIDTH_IN * 120)
     assert ET.parse(tmp_path / "f.svg").getroot().tag.endswith("svg")
+
+
+def test_parquet_comes_from_the_reports_own_run(tmp_path, monkeypatch):
+    """samples.parquet is converted from the per-sample file of the nominal run that made the
+    report: the runs are the three cases and the paired run at the best p, no fifth one."""
+    import safesep.montecarlo
+    import safesep.pipeline
+    import pyarrow.parquet as pq
+
+    calls = []
+    real = safesep.montecarlo.run_montecarlo
+
+    def spy(mission=None, **kwargs):
+        calls.append((kwargs.get("p_m_s"), kwargs.get("samples_path")))
+        return real(mission, **kwargs)
+    monkeypatch.setattr(safesep.montecarlo, "run_montecarlo", spy)
+    monkeypatch.setattr(safesep.pipeline, "run_montecarlo", spy)
+    mission = default_mission()
+    out = tmp_path / "rep"
+    out.mkdir()
+    summary = safesep.report.run_and_write(mission, out, samples=3000, parquet=True)
+    with_samples = [p for p, path in calls if path is not None]
+    assert len(calls) == 4 and with_samples == [mission.montecarlo.p_m_s, summary["table3"]["best_p_m_s"]]
+    table = pq.read_table(out / "samples.parquet")
+    any_event = (table.column("ada_e2").to_numpy() > 0) | (
+        table.column("adlambda_e24").to_numpy() > mission.constraints.evaporation_m)
+    assert summary["choice"]["configured"]["risk"]["any_event"]["count"] == int(np.count_nonzero(any_event))
+    assert sorted(p.name for p in out.iterdir()) == ["figures", "report.html", "samples.parquet", "summary.json"]
+
+
+def test_every_mission_field_has_one_unit_and_the_inputs_table_shows_it():
+    from safesep.mission import Mission, SECTIONS, unit_of
+
+    for section in SECTIONS:
+        model = Mission.model_fields[section].annotation
+        for key, info in model.model_fields.items():
+            assert isinstance(info.json_schema_extra, dict) and "unit" in info.json_schema_extra, (section, key)
+            assert "[" not in (info.description or ""), (section, key)  # no unit hidden in the text
+    assert unit_of(("drag", "density_kg_m3")) == "kg/m^3" and unit_of(("montecarlo", "e24_hours")) == "h"
+    schema = Mission.model_json_schema()
+    assert schema["$defs"]["Deployer"]["properties"]["dv_m_s"]["unit"] == "m/s"  # in `safesep schema` too
+
+
+def test_the_dispersed_release_continues_the_runs_samples(mission, design):
+    """Figure 10's sample trajectories continue each sample's own state at E2 and reach, at
+    E24, the a da and a dlambda the Monte Carlo computed for it (Eqs. 2, 24-25 applied
+    independently here); the design case with f1 = 1 is released at the carrier."""
+    from safesep.montecarlo import run_montecarlo
+
+    r = run_montecarlo(mission, samples=2000, seed=4, design=design)
+    rows = r.subsample
+    ue = design.u2_rad + design.n_rad_s * mission.montecarlo.e24_hours * 3600.0
+    picked = figures.worst_samples(rows)
+    assert len(picked) == 3
+    for label, i in picked.items():
+        roe = figures.sample_roe_after_e2(rows, i, design, mission, np.array([design.u2_rad, ue]))
+        assert roe[0, 0] == pytest.approx(rows["ada_e2"][i], abs=a_micrometre)
+        assert roe[0, 1] == pytest.approx(rows["ada_e24"][i], abs=a_micrometre), label
+        assert roe[1, 1] == pytest.approx(rows["adlambda_e24"][i], abs=1e-3), label
+    t, _, pos = figures.release_trajectory(design, mission)
+    assert t[0] == 0.0 and np.max(np.abs(pos[:, 0])) <= a_micrometre
+    fig = figures.figure_dispersed(r, design, mission)
+    assert isinstance(fig, Figure) and len(fig.axes) == 2
