@@ -2,23 +2,49 @@
 
 Every command takes an optional MISSION file (TOML; the built-in BIROS/AVANTI mission when
 omitted). Bad input gives one line on stderr and exit status 2. The text each command prints
-is in :mod:`safesep.textout`. To add a command: a ``cmd_NAME(args)`` function returning the
-exit status, its parser in :func:`build_parser` (with ``set_defaults(func=cmd_NAME)``) and its
-examples in :data:`EXAMPLES`.
+is in :mod:`safesep.textout`.
+
+Start-up is kept light: this module imports only the standard library and
+:mod:`safesep.errors` at the top, and each subcommand's machinery (numba, matplotlib,
+scipy, the Monte Carlo engine) is imported only when that subcommand runs. To add a
+command:
+
+1. its handler ``f(args) -> exit status`` in the module that owns the machinery (or a
+   ``cmd_NAME`` here), importing anything heavy inside the function or in its own module;
+2. an entry ``"NAME": "module:function"`` in :data:`HANDLERS` (resolved with importlib only
+   when NAME runs);
+3. its parser in :func:`build_parser` (argparse puts the subcommand's name in
+   ``args.command``, the key of :data:`HANDLERS`) and its examples in :data:`EXAMPLES`.
+
+``tests/test_cli_startup.py`` checks that ``design``, ``schema``, ``--help`` and
+``--version`` import none of numba, matplotlib, scipy.stats and the Monte Carlo modules.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib
 import sys
 
-from .design import design_separation
 from .errors import SafesepError, InputError, InfeasibleDesignError
-from .mission import load_mission
-from .jsonout import dumps
-from .textout import design_text, montecarlo_text, sweep_text
 
-__all__ = ["main"]
+__all__ = ["main", "HANDLERS"]
+
+#: Subcommand -> "module:function" of its handler ``f(args) -> exit status``, imported only
+#: when that subcommand runs.
+HANDLERS = {
+    "design": "safesep.cli:cmd_design",
+    "montecarlo": "safesep.cli:cmd_montecarlo",
+    "sweep": "safesep.cli:cmd_sweep",
+    "run": "safesep.cli:cmd_run",
+    "schema": "safesep.cli:cmd_schema",
+}
+
+
+def resolve_handler(command):
+    """The handler function of ``command`` from :data:`HANDLERS` (imports its module)."""
+    module, _, name = HANDLERS[command].partition(":")
+    return getattr(importlib.import_module(module), name)
 
 EXAMPLES = {
     "design": "examples:\n  safesep design\n  safesep design examples/cubesat_sso.toml --json",
@@ -61,11 +87,10 @@ def build_parser():
                      formatter_class=argparse.RawDescriptionHelpFormatter)
     from . import __version__
     parser.add_argument("--version", action="version", version=f"safesep {__version__}")
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)  # HANDLERS[command] runs
     d = sub.add_parser("design", parents=[_mission_parent(), _json_parent()],
                        help="the separation design: bounds, impulses, k, p range, checks",
                        epilog=EXAMPLES["design"], formatter_class=argparse.RawDescriptionHelpFormatter)
-    d.set_defaults(func=cmd_design)
 
     def runner_options(p, samples_default_text):
         p.add_argument("--samples", type=int, default=None, metavar="N",
@@ -86,7 +111,6 @@ def build_parser():
     m.add_argument("--checkpoint", default=None, metavar="DIR", help="keep finished chunks in DIR; a rerun resumes")
     m.add_argument("--samples-out", default=None, metavar="FILE.npy",
                    help="write every sample's outcomes to FILE.npy (structured array)")
-    m.set_defaults(func=cmd_montecarlo)
 
     s = sub.add_parser("sweep", parents=[_mission_parent(), _json_parent()],
                        help="exact risk curves over a grid of p (Table 3) and the p minimising the risk",
@@ -94,7 +118,6 @@ def build_parser():
     runner_options(s, "the mission's")
     s.add_argument("--p-grid", default=None, metavar="START:STOP:COUNT", help="grid of |p| [m/s] (default: the mission's)")
     s.add_argument("--no-drag", action="store_true", help="switch differential drag off")
-    s.set_defaults(func=cmd_sweep)
 
     r = sub.add_parser("run", parents=[_mission_parent()],
                        help="design, Monte Carlo, p sweep and the report (HTML + summary.json) in one go",
@@ -104,15 +127,18 @@ def build_parser():
                    help="report folder (default: ./safesep-report); must be new or empty")
     r.add_argument("--force", action="store_true", help="replace a non-empty report folder")
     r.add_argument("--parquet", action="store_true", help="also write every sample's outcomes as samples.parquet")
-    r.set_defaults(func=cmd_run)
 
     sc = sub.add_parser("schema", help="print the JSON Schema of mission files", epilog=EXAMPLES["schema"],
                         formatter_class=argparse.RawDescriptionHelpFormatter)
-    sc.set_defaults(func=cmd_schema)
     return parser
 
 
 def cmd_design(args):
+    from .design import design_separation
+    from .jsonout import dumps
+    from .mission import load_mission
+    from .textout import design_text
+
     mission = load_mission(args.mission)
     d = design_separation(mission)
     if args.json:
@@ -152,6 +178,8 @@ def _check_overrides(args, mission):
 
 
 def _mission_for_run(args):
+    from .mission import load_mission
+
     mission = load_mission(args.mission)
     _check_overrides(args, mission)
     if getattr(args, "no_drag", False):
@@ -160,7 +188,9 @@ def _mission_for_run(args):
 
 
 def cmd_montecarlo(args):
+    from .jsonout import dumps
     from .montecarlo import run_montecarlo
+    from .textout import montecarlo_text
 
     mission = _mission_for_run(args)
     result = run_montecarlo(mission, samples=args.samples, seed=args.seed, p_m_s=args.p,
@@ -191,8 +221,10 @@ def _new_file(path):
 
 
 def cmd_sweep(args):
+    from .jsonout import dumps
     from .montecarlo import parse_p_grid, run_montecarlo
     from .sweep import mission_p_grid
+    from .textout import sweep_text
 
     mission = _mission_for_run(args)
     grid = parse_p_grid(args.p_grid) if args.p_grid is not None else mission_p_grid(mission)
@@ -207,6 +239,7 @@ def cmd_sweep(args):
 
 
 def cmd_schema(args):
+    from .jsonout import dumps
     from .mission import Mission
 
     print(dumps(Mission.model_json_schema(), indent=2))
@@ -221,6 +254,8 @@ def _say(text):
 
 def cmd_run(args):
     from . import report
+    from .design import design_separation
+    from .mission import load_mission
     from .outdir import ReportFolder
 
     mission = load_mission(args.mission)
@@ -246,7 +281,7 @@ def main(argv=None):
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        return args.func(args)
+        return resolve_handler(args.command)(args)
     except (InputError, SafesepError) as exc:
         where = getattr(args, "mission", None)
         prefix = f"{where}: " if isinstance(exc, InfeasibleDesignError) and where else ""

@@ -18,6 +18,11 @@ whole interval is scanned for sign changes of r_R (:func:`crossing_scan`). The r
 its vectorised transcription, step for step (same candidates, same bound, same scan
 fallback); the formulas both use are the plain functions below, compiled for the first.
 
+numba is imported, and the compiled functions made, only when :func:`crossing` or
+:func:`crossing_scan` is first looked up (``from safesep.crossing import crossing``, as
+:mod:`safesep.kernel` does): the design path (:func:`crossing_numpy`) stays light.
+
+>>> from safesep.crossing import crossing
 >>> n = 1.103173e-3
 >>> round(float(crossing(-1.32925 / n, 2 * -0.162718 / n, 0.0, 0.441269 / n, 3 * np.pi)), 1)
 2780.3
@@ -28,7 +33,6 @@ fallback); the formulas both use are the plain functions below, compiled for the
 import math
 
 import numpy as np
-from numba import njit
 
 __all__ = ["crossing", "crossing_scan", "crossing_numpy", "crossing_scan_numpy", "NEWTON_FROM", "SCAN_FROM",
            "SCAN_STEP"]
@@ -77,14 +81,11 @@ def skip_bound(b, da, c, sb, cb, lo_w, hi_w):
     return slope, shift, low, margin
 
 
-_radial = njit(cache=True, nogil=True, inline="always")(radial_m)
-_along = njit(cache=True, nogil=True, inline="always")(along_track_m)
-_series = njit(cache=True, nogil=True, inline="always")(series_sin_cos)
-_bound = njit(cache=True, nogil=True, inline="always")(skip_bound)
+# --- The compiled scalar solver (made by _compile on first use) -----------------------------
+# Written as plain functions under _py_ names; _compile binds the names their bodies call
+# (_radial, _candidate, crossing_scan, ...) to numba dispatchers in this module's globals.
 
-
-@njit(cache=True, nogil=True, inline="always")
-def _candidate(b, da, c, nn, w0, s0, c0):
+def _py_candidate(b, da, c, nn, w0, s0, c0):
     """Crossing near the drag-free root w0 (sin s0, cos c0): (w, r_T, r_N, reliable)."""
     r0 = da * (1.0 - c0) + b * s0 - c * w0
     r1 = da * s0 + b * c0 - c
@@ -113,8 +114,7 @@ def _candidate(b, da, c, nn, w0, s0, c0):
     return w, _along(b, da, c, w, s, co), nn * s, True
 
 
-@njit(cache=True, nogil=True)
-def crossing_scan(b, da, c, nn, span):
+def _py_crossing_scan(b, da, c, nn, span):
     """Nearest T-N crossing by scanning r_R(w) for sign changes on (0, span] in steps of
     SCAN_STEP and bisecting each; slow, used where the local expansion is not trusted."""
     steps = max(1, int(math.ceil(span / SCAN_STEP)))
@@ -150,8 +150,7 @@ def crossing_scan(b, da, c, nn, span):
     return best
 
 
-@njit(cache=True, nogil=True, inline="always")
-def _nearer(w, rt, rn, span, best_d, best):
+def _py_nearer(w, rt, rn, span, best_d, best):
     """(distance, |r_T|) of the nearer of the best crossing so far and the one at w."""
     if w > MIN_W_RAD and w <= span:
         dist = math.sqrt(rt * rt + rn * rn)
@@ -160,8 +159,7 @@ def _nearer(w, rt, rn, span, best_d, best):
     return best_d, best
 
 
-@njit(cache=True, nogil=True)
-def crossing(b, da, c, nn, span):
+def _py_crossing(b, da, c, nn, span):
     """Along-track distance |r_T| [m] at the nearest crossing of the T-N plane in (0, span]
     (module text); NaN if none."""
     h = b * b + da * da
@@ -193,6 +191,29 @@ def crossing(b, da, c, nn, span):
             return crossing_scan(b, da, c, nn, span)
         best_d, best = _nearer(w, rt, rn, span, best_d, best)
     return best
+
+
+#: Compiled name -> (plain function, inlined into its callers).
+_COMPILED = {"_radial": ("radial_m", True), "_along": ("along_track_m", True), "_series": ("series_sin_cos", True),
+             "_bound": ("skip_bound", True), "_candidate": ("_py_candidate", True), "_nearer": ("_py_nearer", True),
+             "crossing_scan": ("_py_crossing_scan", False), "crossing": ("_py_crossing", False)}
+
+
+def _compile():
+    """Bind the compiled functions (numba, nogil, on-disk cache) in this module."""
+    from numba import njit
+
+    g = globals()
+    for name, (plain, inline) in _COMPILED.items():
+        if name not in g:
+            g[name] = njit(cache=True, nogil=True, inline="always" if inline else "never")(g[plain])
+
+
+def __getattr__(name):  # PEP 562: the compiled functions on first look-up
+    if name in _COMPILED:
+        _compile()
+        return globals()[name]
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 # --- The numpy transcription -------------------------------------------------------------

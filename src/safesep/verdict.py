@@ -85,7 +85,7 @@ def trajectory_min_rn_m(design, p_m_s, revolutions=1.0, points_per_rev=3600):
     """Smallest R–N distance sqrt(r_R² + r_N²) [m] along the nominal trajectory over
     ``revolutions`` after the second maneuver, with |p|: the residual aδa of Eq. (19) offsets
     the R–N ellipse, which Eq. (26) (exact for aδa = 0) leaves out."""
-    from .figures import nominal_trajectory
+    from .trajectory import nominal_trajectory
 
     r = nominal_trajectory(design, p_m_s=p_m_s, revolutions_after=revolutions, points_per_rev=points_per_rev)["r_after"]
     return float(np.min(np.hypot(r[0], r[2])))

@@ -1,0 +1,57 @@
+"""The light CLI path: the quick subcommands import none of the heavy machinery, and every
+subcommand has a handler that resolves (issue 13)."""
+
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+from safesep.cli import HANDLERS, build_parser, resolve_handler
+
+HEAVY = ("numba", "llvmlite", "matplotlib", "scipy.stats", "jinja2", "distributed", "dask",
+         "safesep.montecarlo", "safesep.kernel", "safesep.chunks", "safesep.executors", "safesep.figures",
+         "safesep.report")
+
+PROBE = """
+import contextlib, io, json, sys
+from safesep.cli import main
+out = io.StringIO()
+try:
+    with contextlib.redirect_stdout(out):
+        status = main(sys.argv[1:])
+except SystemExit as exc:
+    status = exc.code
+print(json.dumps({"status": status, "out": out.getvalue()[:200],
+                  "heavy": [m for m in %r if m in sys.modules]}))
+""" % (HEAVY,)
+
+
+def _probe(*argv):
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in sys.path if p)}
+    proc = subprocess.run([sys.executable, "-c", PROBE, *argv], capture_output=True, text=True, env=env, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+@pytest.mark.parametrize("argv", [("design", "--json"), ("design",), ("schema",), ("--help",), ("--version",),
+                                  ("montecarlo", "--help")])
+def test_quick_commands_import_no_heavy_module(argv):
+    got = _probe(*argv)
+    assert got["status"] == 0
+    assert got["heavy"] == [], f"safesep {' '.join(argv)} imported {got['heavy']}"
+
+
+def test_the_probe_sees_heavy_imports():
+    # The same probe on a command that needs the engine reports it: the check above can fail.
+    got = _probe("montecarlo", "--samples", "1024", "--json")
+    assert got["status"] == 0 and "numba" in got["heavy"] and "safesep.kernel" in got["heavy"]
+
+
+def test_every_subcommand_has_a_handler_that_resolves():
+    parser = build_parser()
+    sub = next(a for a in parser._actions if a.dest == "command")
+    assert set(sub.choices) == set(HANDLERS)
+    for name in HANDLERS:
+        assert callable(resolve_handler(name))
