@@ -10,8 +10,12 @@ $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 
+# The install step also compiles the numba kernel into its on-disk cache and checks, in a
+# fresh process, that a run then loads it without compiling (no first-run compile later).
 $(STAMP): $(BIN)/python pyproject.toml
 	$(BIN)/python -m pip install --quiet -e '.[test]'
+	$(BIN)/python -m safesep.warmup
+	$(BIN)/python -m safesep.warmup --check
 	touch $(STAMP)
 
 # The demo's own report folder is replaced on each run (--force says so on stderr).
@@ -23,6 +27,7 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_montecarlo.py
+	$(BIN)/python benchmarks/bench_speed.py
 
 clean:
 	rm -rf $(VENV) build src/*.egg-info

@@ -28,6 +28,15 @@ def test_wilson_is_the_score_interval(k, n):
     assert hi == pytest.approx(min(1.0, want[1]), abs=float_rounding)
 
 
+@pytest.mark.parametrize("k, n", [(0, 100000), (1, 100000), (32, 100000), (3081, 100000), (41624, 100000),
+                                  (50, 100), (100, 100), (3, 7)])
+@pytest.mark.parametrize("level", [0.95, 0.99])
+def test_wilson_agrees_with_scipy(k, n, level):
+    """safesep's closed form against scipy.stats.binomtest's Wilson interval (independent code)."""
+    ci = sps.binomtest(k, n).proportion_ci(confidence_level=level, method="wilson")
+    assert wilson_interval(k, n, level) == pytest.approx([ci.low, ci.high], abs=float_rounding)
+
+
 @pytest.mark.parametrize("k, n", [(0, 100000), (1, 100000), (32, 100000), (50, 100), (100, 100)])
 def test_clopper_pearson_is_the_beta_quantile_interval(k, n):
     """Clopper and Pearson, Biometrika 26 (1934) 404: beta quantiles of k and n - k + 1."""

@@ -12,15 +12,16 @@ from __future__ import annotations
 from dataclasses import dataclass
 import math
 
+from statistics import NormalDist
+
 import numpy as np
-from scipy import stats as _sps
 
 __all__ = ["Probability", "wilson_interval", "clopper_pearson_interval", "mcnemar_exact", "Summary", "PERCENTILES"]
 
-_Z95 = float(_sps.norm.ppf(0.975))
-
 
 def _interval(count, samples, level, method):
+    from scipy import stats as _sps  # here, not at import: scipy.stats alone takes ~0.5 s to import
+
     count, samples = int(count), int(samples)
     if samples <= 0 or not 0 <= count <= samples:
         return [float("nan"), float("nan")]
@@ -30,14 +31,24 @@ def _interval(count, samples, level, method):
 
 
 def wilson_interval(count, samples, level=0.95):
-    """Wilson score interval [lo, hi] of a binomial proportion (default 95 %), by
-    ``scipy.stats.binomtest(...).proportion_ci(method="wilson")``; NaN where ``count`` is
-    not in [0, samples].
+    """Wilson score interval [lo, hi] of a binomial proportion (default 95 %; E. B. Wilson,
+    J. Am. Stat. Assoc. 22 (1927) 209), clipped to [0, 1]; NaN where ``count`` is not in
+    [0, samples]. The closed form, with z from :class:`statistics.NormalDist`, so that a Monte
+    Carlo run does not import scipy.stats; tests/test_stats.py checks it against
+    ``scipy.stats.binomtest(...).proportion_ci(method="wilson")``.
 
     >>> [round(x, 5) for x in wilson_interval(0, 100000)]
     [0.0, 4e-05]
     """
-    return _interval(count, samples, level, "wilson")
+    count, samples = int(count), int(samples)
+    if samples <= 0 or not 0 <= count <= samples:
+        return [float("nan"), float("nan")]
+    z = NormalDist().inv_cdf(0.5 + 0.5 * level)
+    phat = count / samples
+    zz_n = z * z / samples
+    centre = (phat + 0.5 * zz_n) / (1.0 + zz_n)
+    half = z / (1.0 + zz_n) * math.sqrt(phat * (1.0 - phat) / samples + zz_n / (4.0 * samples))
+    return [max(0.0, centre - half), min(1.0, centre + half)]
 
 
 def clopper_pearson_interval(count, samples, level=0.95):
@@ -58,6 +69,8 @@ def mcnemar_exact(only_a, only_b):
     >>> round(mcnemar_exact(18, 0), 6), mcnemar_exact(3, 3), mcnemar_exact(0, 0)
     (8e-06, 1.0, 1.0)
     """
+    from scipy import stats as _sps
+
     only_a, only_b = int(only_a), int(only_b)
     if only_a + only_b == 0:
         return 1.0
