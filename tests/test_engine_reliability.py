@@ -193,7 +193,7 @@ def test_chunk_size_below_the_schemas_minimum_is_refused_with_the_schemas_bound(
 # --- Workers -----------------------------------------------------------------------------
 
 _RUN = ("import sys; sys.path.insert(0, {src!r}); from safesep.cli import main; "
-        "sys.exit(main(['montecarlo', '--samples', '400000', '--chunk-size', '4096', '--workers', '2']))")
+        "sys.exit(main(['montecarlo', '--samples', '400000', '--chunk-size', '4096', '--workers', '2', '--executor', 'processes']))")
 
 
 def _children(pid):

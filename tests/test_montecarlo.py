@@ -224,8 +224,10 @@ def _as_json(result):
 def test_results_bit_identical_across_worker_counts(mission):
     kw = dict(samples=120_000, seed=21, chunk_size=20_000, p_grid=parse_p_grid("0:0.1:11"))
     one = run_montecarlo(mission, workers=1, **kw)
-    two = run_montecarlo(mission, workers=2, **kw)
+    two = run_montecarlo(mission, workers=2, **kw)  # threads, the default
     assert _as_json(one) == _as_json(two)
+    two_processes = run_montecarlo(mission, workers=2, executor="processes", **kw)
+    assert _as_json(one) == _as_json(two_processes)
 
 
 def test_results_bit_identical_on_a_dask_local_cluster(mission):

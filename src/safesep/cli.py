@@ -92,12 +92,16 @@ def build_parser():
                        help="the separation design: bounds, impulses, k, p range, checks",
                        epilog=EXAMPLES["design"], formatter_class=argparse.RawDescriptionHelpFormatter)
 
+    def executor_option(p):
+        p.add_argument("--executor", choices=("threads", "processes"), default="threads",
+                       help="what the local workers are (default: threads, which share the loaded kernel)")
+
     def runner_options(p, samples_default_text):
         p.add_argument("--samples", type=int, default=None, metavar="N",
                        help=f"number of samples (default: {samples_default_text})")
         p.add_argument("--seed", type=int, default=None, metavar="S", help="random seed (default: the mission's)")
         p.add_argument("--workers", type=int, default=None, metavar="W",
-                       help="local worker processes (default: one per core from 2e6 samples on, else 1)")
+                       help="local workers (default: one per core from 131072 samples on, else 1)")
         p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                        help="Dask scheduler address (needs the 'distributed' extra)")
 
@@ -105,6 +109,7 @@ def build_parser():
                        help="Monte Carlo dispersion run at one p: probabilities with 95 %% intervals",
                        epilog=EXAMPLES["montecarlo"], formatter_class=argparse.RawDescriptionHelpFormatter)
     runner_options(m, "the mission's")
+    executor_option(m)
     m.add_argument("--p", type=float, default=None, metavar="P", help="drift reduction |p| [m/s] (default: the mission's)")
     m.add_argument("--no-drag", action="store_true", help="switch differential drag off (as in the paper's Figure 4)")
     m.add_argument("--chunk-size", type=int, default=None, metavar="C", help="samples per chunk (default: the mission's)")
@@ -116,6 +121,7 @@ def build_parser():
                        help="exact risk curves over a grid of p (Table 3) and the p minimising the risk",
                        epilog=EXAMPLES["sweep"], formatter_class=argparse.RawDescriptionHelpFormatter)
     runner_options(s, "the mission's")
+    executor_option(s)
     s.add_argument("--p-grid", default=None, metavar="START:STOP:COUNT", help="grid of |p| [m/s] (default: the mission's)")
     s.add_argument("--no-drag", action="store_true", help="switch differential drag off")
 
@@ -194,7 +200,8 @@ def cmd_montecarlo(args):
 
     mission = _mission_for_run(args)
     result = run_montecarlo(mission, samples=args.samples, seed=args.seed, p_m_s=args.p,
-                            chunk_size=args.chunk_size, workers=args.workers, scheduler=args.scheduler,
+                            chunk_size=args.chunk_size, workers=args.workers, executor=args.executor,
+                            scheduler=args.scheduler,
                             checkpoint_dir=args.checkpoint, samples_path=_new_file(args.samples_out),
                             progress=True)
     if args.json:
@@ -229,7 +236,7 @@ def cmd_sweep(args):
     mission = _mission_for_run(args)
     grid = parse_p_grid(args.p_grid) if args.p_grid is not None else mission_p_grid(mission)
     result = run_montecarlo(mission, samples=args.samples, seed=args.seed, workers=args.workers,
-                            scheduler=args.scheduler, p_grid=grid, progress=True)
+                            executor=args.executor, scheduler=args.scheduler, p_grid=grid, progress=True)
     if args.json:
         print(dumps({"mission": result.mission_name, "samples": result.samples, "seed": result.seed,
                      **result.sweep.to_dict()}, indent=2))

@@ -1,5 +1,6 @@
-"""Where the chunks run: in this process, in local processes or threads, or on a Dask
-cluster, through one bounded-window submit loop (memory stays bounded: at most
+"""Where the chunks run: in this process, in local threads (the default: the compiled
+kernel, the random draws and the statistics release the GIL, and every thread shares the
+kernel already loaded), in local processes, or on a Dask cluster, through one bounded-window submit loop (memory stays bounded: at most
 ``window`` chunks are in flight or finished ahead of the merge).
 
 Local worker processes ignore Ctrl-C (the parent reports it once) and die with their
@@ -123,10 +124,10 @@ def _dask(scheduler, fn, tasks, finish):
             client.close()
 
 
-def run_tasks(fn, tasks, finish, workers=1, scheduler=None, executor="processes"):
+def run_tasks(fn, tasks, finish, workers=1, scheduler=None, executor="threads"):
     """Run ``fn(tasks[i])`` for every ``i`` and call ``finish(i, result)`` in this process
     as each completes. ``scheduler`` (a Dask address or client) wins over ``workers``;
-    ``executor`` is "processes" or "threads" for ``workers`` > 1."""
+    ``executor`` is "threads" or "processes" for ``workers`` > 1."""
     if scheduler is not None:
         return _dask(scheduler, fn, tasks, finish)
     if workers <= 1 or len(tasks) <= 1:
@@ -134,8 +135,14 @@ def run_tasks(fn, tasks, finish, workers=1, scheduler=None, executor="processes"
             finish(i, fn(t))
         return None
     if executor == "threads":
-        with cf.ThreadPoolExecutor(max_workers=workers) as pool:
-            return _local(pool, fn, tasks, finish, 2 * workers)
+        pool = cf.ThreadPoolExecutor(max_workers=workers, thread_name_prefix="safesep")
+        try:
+            _local(pool, fn, tasks, finish, 2 * workers)
+        except BaseException:  # Ctrl-C or an error: drop the queued chunks, let running ones end
+            pool.shutdown(wait=True, cancel_futures=True)
+            raise
+        pool.shutdown(wait=True)
+        return None
     return _processes(workers, fn, tasks, finish)
 
 

@@ -50,8 +50,12 @@ __all__ = [
     "SweepResult", "parse_p_grid", "ChunkStats", "schema_range",
 ]
 
-#: Runs of at least this many samples use one local process per core by default.
-AUTO_WORKERS_FROM = 2_000_000
+#: Runs of at least this many samples use one local thread per core by default (threads
+#: start in well under a millisecond and share the loaded kernel, so two chunks of the
+#: default size already pay off; see benchmarks/bench_speed.py).
+AUTO_WORKERS_FROM = 2 * RNG_BLOCK
+
+EXECUTORS = ("threads", "processes")
 
 #: Largest deterministic subsample kept for percentiles and figures.
 MAX_SUBSAMPLE = 200_000
@@ -226,12 +230,13 @@ def _space_error(field, path):
 def run_montecarlo(mission: Mission | None = None, *, samples=None, seed=None, p_m_s=None,
                    chunk_size=None, workers=None, scheduler=None, p_grid=None, checkpoint_dir=None,
                    samples_path=None, progress=False, design: Design | None = None,
-                   max_subsample=MAX_SUBSAMPLE, engine="compiled", executor="processes", model=None):
+                   max_subsample=MAX_SUBSAMPLE, engine="compiled", executor="threads", model=None):
     """Run the Monte Carlo of ``mission`` (default: BIROS/AVANTI); settings default to the
     mission's ``[montecarlo]`` section.
 
-    ``workers`` local processes (or threads, ``executor="threads"``; 1: in this process;
-    ``None``: one per core for runs of at least :data:`AUTO_WORKERS_FROM` samples), or a
+    ``workers`` local threads (or processes, ``executor="processes"``; 1: in this process;
+    ``None``: one per core, at most one per chunk, for runs of at least
+    :data:`AUTO_WORKERS_FROM` samples), or a
     Dask ``scheduler`` address or ``distributed.Client``. ``p_grid`` (ascending, m/s) adds
     the exact p sweep. ``checkpoint_dir`` keeps finished chunks so that a rerun resumes;
     ``samples_path`` (.npy) receives the per-sample outputs as a structured array. Every
@@ -247,7 +252,7 @@ def run_montecarlo(mission: Mission | None = None, *, samples=None, seed=None, p
     seed = _check("--seed", "seed", mc.seed if seed is None else int(seed))
     p = _check("--p", "p_m_s", mc.p_m_s if p_m_s is None else float(p_m_s), "m/s")
     chunk = _check("--chunk-size", "chunk_size", mc.chunk_size if chunk_size is None else int(chunk_size))
-    workers = _check_run_options(samples, workers, engine, executor)
+    workers = _check_run_options(samples, workers, engine, executor, -(-samples // chunk))
     grid = _check_grid(p_grid)
     _check_outputs(samples, samples_path, checkpoint_dir, scheduler)
     model = Model.from_mission(mission, design) if model is None else model
@@ -295,15 +300,21 @@ def run_montecarlo(mission: Mission | None = None, *, samples=None, seed=None, p
     return _result(mission, model, merger.finish(len(ranges)), seed, p, chunk, grid, stride)
 
 
-def _check_run_options(samples, workers, engine, executor):
+def default_workers(samples, chunks):
+    """The default number of local workers: one per core (at most one per chunk) from
+    :data:`AUTO_WORKERS_FROM` samples on, else 1 (this process)."""
+    return max(1, min(os.cpu_count() or 1, chunks)) if samples >= AUTO_WORKERS_FROM else 1
+
+
+def _check_run_options(samples, workers, engine, executor, chunks):
     if workers is None:
-        workers = (os.cpu_count() or 1) if samples >= AUTO_WORKERS_FROM else 1
+        workers = default_workers(samples, chunks)
     if not 1 <= int(workers) <= 256:
         raise InputError("--workers", workers, "-", "in [1, 256]")
     if engine not in ENGINES and not callable(engine):
         raise InputError("engine", engine, "-", "'compiled', 'numpy' or a function (model, dispersions, p) -> rows")
-    if executor not in ("processes", "threads"):
-        raise InputError("executor", executor, "-", "'processes' or 'threads'")
+    if executor not in EXECUTORS:
+        raise InputError("--executor", executor, "-", "'threads' or 'processes'")
     return int(workers)
 
 
