@@ -101,7 +101,7 @@ def build_parser():
                        help=f"number of samples (default: {samples_default_text})")
         p.add_argument("--seed", type=int, default=None, metavar="S", help="random seed (default: the mission's)")
         p.add_argument("--workers", type=int, default=None, metavar="W",
-                       help="local workers (default: one per core from 131072 samples on, else 1)")
+                       help="local workers (default: one per core, at most one per chunk)")
         p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                        help="Dask scheduler address (needs the 'distributed' extra)")
 

@@ -50,10 +50,10 @@ __all__ = [
     "SweepResult", "parse_p_grid", "ChunkStats", "schema_range",
 ]
 
-#: Runs of at least this many samples use one local thread per core by default (threads
-#: start in well under a millisecond and share the loaded kernel, so two chunks of the
-#: default size already pay off; see benchmarks/bench_speed.py).
-AUTO_WORKERS_FROM = 2 * RNG_BLOCK
+#: Runs of at least this many chunks use one local thread per core by default (threads
+#: start in well under a millisecond and share the loaded kernel, so a second chunk already
+#: pays off; see benchmarks/bench_speed.py).
+AUTO_WORKERS_FROM_CHUNKS = 2
 
 EXECUTORS = ("threads", "processes")
 
@@ -236,7 +236,7 @@ def run_montecarlo(mission: Mission | None = None, *, samples=None, seed=None, p
 
     ``workers`` local threads (or processes, ``executor="processes"``; 1: in this process;
     ``None``: one per core, at most one per chunk, for runs of at least
-    :data:`AUTO_WORKERS_FROM` samples), or a
+    :data:`AUTO_WORKERS_FROM_CHUNKS` chunks), or a
     Dask ``scheduler`` address or ``distributed.Client``. ``p_grid`` (ascending, m/s) adds
     the exact p sweep. ``checkpoint_dir`` keeps finished chunks so that a rerun resumes;
     ``samples_path`` (.npy) receives the per-sample outputs as a structured array. Every
@@ -252,7 +252,7 @@ def run_montecarlo(mission: Mission | None = None, *, samples=None, seed=None, p
     seed = _check("--seed", "seed", mc.seed if seed is None else int(seed))
     p = _check("--p", "p_m_s", mc.p_m_s if p_m_s is None else float(p_m_s), "m/s")
     chunk = _check("--chunk-size", "chunk_size", mc.chunk_size if chunk_size is None else int(chunk_size))
-    workers = _check_run_options(samples, workers, engine, executor, -(-samples // chunk))
+    workers = _check_run_options(workers, engine, executor, -(-samples // chunk))
     grid = _check_grid(p_grid)
     _check_outputs(samples, samples_path, checkpoint_dir, scheduler)
     model = Model.from_mission(mission, design) if model is None else model
@@ -300,15 +300,19 @@ def run_montecarlo(mission: Mission | None = None, *, samples=None, seed=None, p
     return _result(mission, model, merger.finish(len(ranges)), seed, p, chunk, grid, stride)
 
 
-def default_workers(samples, chunks):
-    """The default number of local workers: one per core (at most one per chunk) from
-    :data:`AUTO_WORKERS_FROM` samples on, else 1 (this process)."""
-    return max(1, min(os.cpu_count() or 1, chunks)) if samples >= AUTO_WORKERS_FROM else 1
+def default_workers(chunks):
+    """The default number of local workers: one per core, at most one per chunk, from
+    :data:`AUTO_WORKERS_FROM_CHUNKS` chunks on, else 1 (this process).
+
+    >>> default_workers(1)
+    1
+    """
+    return max(1, min(os.cpu_count() or 1, chunks)) if chunks >= AUTO_WORKERS_FROM_CHUNKS else 1
 
 
-def _check_run_options(samples, workers, engine, executor, chunks):
+def _check_run_options(workers, engine, executor, chunks):
     if workers is None:
-        workers = default_workers(samples, chunks)
+        workers = default_workers(chunks)
     if not 1 <= int(workers) <= 256:
         raise InputError("--workers", workers, "-", "in [1, 256]")
     if engine not in ENGINES and not callable(engine):

@@ -1,0 +1,182 @@
+"""Speed at every scale (issue 13): start-up, workers, the random-number floor, memory.
+
+Prints, every figure measured in this run against a baseline this script also runs:
+
+- ``safesep design --json`` wall time / ``python -c "import numpy"`` wall time (target <= 3x);
+- ``safesep montecarlo --samples 100000`` wall time / the same baseline (target <= 5x);
+- throughput of the whole ``safesep montecarlo --samples 10000000`` command with 2 workers
+  (threads, the default) / with 1 worker (target >= 1.7x), and with 2 worker processes;
+- the in-process engine time / the time numpy takes only to draw the same normals (9 per
+  sample) with each of its bit generators, the fastest one being the target's baseline
+  (target <= 1.3x); the engine draws Philox (its streams, :mod:`safesep.rng`); and the
+  candidate of drawing them inside a compiled loop (Philox4x32-10 + Box-Muller,
+  ``rng_candidates.py``);
+- the peak RSS of a 10^8-sample command (target < 1 GiB).
+
+The machine's load average (``os.getloadavg``) is printed before and after: on a shared
+machine every ratio of a loaded spell is pessimistic, the 2-worker one most of all.
+
+Run: ``make bench`` or ``python benchmarks/bench_speed.py [--quick] [--json]``. Commands are
+run as ``python -m safesep`` with this interpreter (so the same installation is measured).
+"""
+
+import argparse
+import json
+import os
+import resource
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+NORMALS_PER_SAMPLE = 9  # f1, f2, 3 + 3 attitude angles, dB
+BIT_GENERATORS = ("Philox", "SFC64", "PCG64DXSM", "PCG64", "MT19937")
+
+
+def wall(argv, repeats):
+    """Best wall time [s] of ``repeats`` runs of the command ``argv`` (output discarded)."""
+    best = float("inf")
+    for _ in range(repeats):
+        t = time.perf_counter()
+        subprocess.run(argv, check=True, stdout=subprocess.DEVNULL)
+        best = min(best, time.perf_counter() - t)
+    return best
+
+
+def safesep(*args):
+    return [sys.executable, "-m", "safesep", *args]
+
+
+def draw_floor(bit_generator, samples, chunk=65536):
+    """Time [s] numpy takes only to draw 9 standard normals per sample, in chunks."""
+    gen = np.random.Generator(getattr(np.random, bit_generator)(12345))
+    out = np.empty(NORMALS_PER_SAMPLE * chunk)
+    t = time.perf_counter()
+    left = samples
+    while left > 0:
+        m = min(chunk, left)
+        gen.standard_normal(out=out[:NORMALS_PER_SAMPLE * m])
+        left -= m
+    return time.perf_counter() - t
+
+
+def in_kernel_floor(samples, chunk=65536):
+    """Time [s] of the in-kernel candidate drawing the same normals, in chunks; and their
+    mean and standard deviation (a sanity check of the candidate)."""
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    from rng_candidates import philox_box_muller
+
+    out = np.empty(NORMALS_PER_SAMPLE * chunk)
+    philox_box_muller(7, 0, out[:16])  # compile
+    t = time.perf_counter()
+    left, ctr = samples, 0
+    while left > 0:
+        m = min(chunk, left)
+        philox_box_muller(7, ctr, out[:NORMALS_PER_SAMPLE * m])
+        ctr += (NORMALS_PER_SAMPLE * m + 1) // 2  # two normals per counter
+        left -= m
+    return time.perf_counter() - t, float(out.mean()), float(out.std())
+
+
+def peak_rss_mib(argv):
+    """(max RSS [MiB] of the command's process, wall time [s]); run in a fresh child."""
+    code = ("import resource, subprocess, sys; subprocess.run(sys.argv[1:], check=True, stdout=subprocess.DEVNULL); "
+            "print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)")
+    t = time.perf_counter()
+    out = subprocess.run([sys.executable, "-c", code, *argv], check=True, capture_output=True, text=True).stdout
+    return int(out.split()[-1]) / 1024.0, time.perf_counter() - t
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--workers-samples", type=int, default=10_000_000, help="samples of the 1- vs 2-worker commands")
+    ap.add_argument("--engine-samples", type=int, default=4_000_000, help="samples of the in-process engine run")
+    ap.add_argument("--memory-samples", type=int, default=100_000_000, help="samples of the memory run (0: skip)")
+    ap.add_argument("--repeats", type=int, default=5, help="repeats of the short commands (best of)")
+    ap.add_argument("--quick", action="store_true", help="small sizes (a smoke run, not a measurement)")
+    ap.add_argument("--json", action="store_true", help="also print the figures as one JSON line")
+    args = ap.parse_args()
+    if args.quick:
+        args.workers_samples, args.engine_samples, args.memory_samples, args.repeats = 400_000, 400_000, 0, 2
+    load_before = os.getloadavg()
+    subprocess.run([sys.executable, "-m", "safesep.warmup"], check=True, stdout=subprocess.DEVNULL)
+    r = args.repeats
+
+    # Start-up, interleaved so that a slow spell of the machine hits baseline and command alike.
+    t_numpy = t_design = t_mc = float("inf")
+    for _ in range(r):
+        t_numpy = min(t_numpy, wall([sys.executable, "-c", "import numpy"], 1))
+        t_design = min(t_design, wall(safesep("design", "--json"), 1))
+        t_mc = min(t_mc, wall(safesep("montecarlo", "--samples", "100000", "--json"), 1))
+
+    # Workers: the whole command, 1 worker against 2 (threads, the default; and processes).
+    n_w = str(args.workers_samples)
+    t_w1 = t_w2 = float("inf")
+    for _ in range(2):
+        t_w1 = min(t_w1, wall(safesep("montecarlo", "--samples", n_w, "--workers", "1", "--json"), 1))
+        t_w2 = min(t_w2, wall(safesep("montecarlo", "--samples", n_w, "--workers", "2", "--json"), 1))
+    t_w2p = wall(safesep("montecarlo", "--samples", n_w, "--workers", "2", "--executor", "processes", "--json"), 1)
+
+    # The floor: the in-process engine against numpy drawing only the normals.
+    from safesep.montecarlo import run_montecarlo
+
+    n_e = args.engine_samples
+    run_montecarlo(samples=70_000, workers=1)
+    t_engine = float("inf")
+    t_bg = dict.fromkeys(BIT_GENERATORS, float("inf"))
+    for _ in range(3):
+        t = time.perf_counter()
+        run_montecarlo(samples=n_e, workers=1)
+        t_engine = min(t_engine, time.perf_counter() - t)
+        for bg in BIT_GENERATORS:
+            t_bg[bg] = min(t_bg[bg], draw_floor(bg, n_e))
+    fastest = min(t_bg, key=t_bg.get)
+    t_kernel_rng, z_mean, z_std = min(in_kernel_floor(n_e) for _ in range(3))
+
+    mem = (None, None)
+    if args.memory_samples:
+        mem = peak_rss_mib(safesep("montecarlo", "--samples", str(args.memory_samples), "--json"))
+    load_after = os.getloadavg()
+
+    f = {
+        "load_average_before": load_before, "load_average_after": load_after, "cpu_count": os.cpu_count(),
+        "import_numpy_s": t_numpy, "design_json_s": t_design, "montecarlo_1e5_s": t_mc,
+        "design_over_numpy": t_design / t_numpy, "montecarlo_1e5_over_numpy": t_mc / t_numpy,
+        "workers_samples": args.workers_samples, "one_worker_s": t_w1, "two_threads_s": t_w2,
+        "two_processes_s": t_w2p, "two_threads_speedup": t_w1 / t_w2, "two_processes_speedup": t_w1 / t_w2p,
+        "engine_samples": n_e, "engine_s": t_engine, "engine_samples_per_s": n_e / t_engine,
+        "normals_s": t_bg, "fastest_bit_generator": fastest, "engine_over_fastest_floor": t_engine / t_bg[fastest],
+        "engine_over_philox_floor": t_engine / t_bg["Philox"],
+        "in_kernel_philox_box_muller_s": t_kernel_rng, "in_kernel_normals_mean_std": [z_mean, z_std],
+        "memory_samples": args.memory_samples, "memory_peak_rss_mib": mem[0], "memory_run_s": mem[1],
+    }
+    la = " ".join(f"{x:.2f}" for x in load_before)
+    print(f"safesep speed, {os.cpu_count()} cores, load average {la} before, "
+          f"{' '.join(f'{x:.2f}' for x in load_after)} after")
+    print(f"  python -c 'import numpy'               {t_numpy:7.3f} s   (baseline, best of {r})")
+    print(f"  safesep design --json                  {t_design:7.3f} s   {f['design_over_numpy']:5.2f} x   (target <= 3)")
+    print(f"  safesep montecarlo --samples 100000    {t_mc:7.3f} s   {f['montecarlo_1e5_over_numpy']:5.2f} x   "
+          f"(target <= 5)")
+    print(f"  montecarlo --samples {args.workers_samples:,}, whole command (best of 2):")
+    print(f"    1 worker                             {t_w1:7.2f} s")
+    print(f"    2 workers (threads, the default)     {t_w2:7.2f} s   {f['two_threads_speedup']:5.2f} x throughput   "
+          f"(target >= 1.7)")
+    print(f"    2 worker processes                   {t_w2p:7.2f} s   {f['two_processes_speedup']:5.2f} x throughput")
+    print(f"  in-process engine, {n_e:,} samples, one core: {t_engine:.3f} s "
+          f"({n_e / t_engine / 1e6:.2f} M samples/s; best of 3)")
+    for bg in BIT_GENERATORS:
+        print(f"    numpy {bg:<10} 9 normals/sample   {t_bg[bg]:7.3f} s   engine / it {t_engine / t_bg[bg]:5.2f} x"
+              + ("   (fastest: target <= 1.3)" if bg == fastest else "")
+              + ("   (the engine's streams)" if bg == "Philox" else ""))
+    print(f"    in-kernel Philox4x32-10 + Box-Muller {t_kernel_rng:7.3f} s   engine / it {t_engine / t_kernel_rng:5.2f} x"
+          f"   (candidate, not used; its normals: mean {z_mean:+.4f}, std {z_std:.4f})")
+    if mem[0] is not None:
+        print(f"  peak RSS, montecarlo --samples {args.memory_samples:,}: {mem[0]:.0f} MiB in {mem[1]:.1f} s   "
+              f"(target < 1024 MiB)")
+    if args.json:
+        print(json.dumps(f))
+
+
+if __name__ == "__main__":
+    main()
