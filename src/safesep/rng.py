@@ -80,6 +80,14 @@ def draw_dispersions(model_or_mission, seed, start, stop) -> Dispersions:
 
     model = model_or_mission if isinstance(model_or_mission, Model) else Model.from_mission(model_or_mission)
     z = raw_normals(model, seed, start, stop)
-    return Dispersions(1.0 + model.sigma_f1 * z["f1"][0], 1.0 + model.sigma_f2 * z["f2"][0],
-                       model.sigma_att_rad * z["attitude1"], model.sigma_att_rad * z["attitude2"],
-                       model.delta_b_nom_m2_kg * (1.0 + model.delta_b_sigma * z["delta_b"][0]))
+    # In place on the freshly drawn normals (no temporaries): the same IEEE operations in the
+    # same order as 1 + sigma z, sigma z and dB_nom (1 + sigma_dB z), hence the same bits.
+    f1, f2, db = z["f1"][0], z["f2"][0], z["delta_b"][0]
+    for x, sigma in ((f1, model.sigma_f1), (f2, model.sigma_f2), (db, model.delta_b_sigma)):
+        np.multiply(x, sigma, out=x)
+        np.add(x, 1.0, out=x)
+    np.multiply(db, model.delta_b_nom_m2_kg, out=db)
+    e1, e2 = z["attitude1"], z["attitude2"]
+    np.multiply(e1, model.sigma_att_rad, out=e1)
+    np.multiply(e2, model.sigma_att_rad, out=e2)
+    return Dispersions(f1, f2, e1, e2, db)
