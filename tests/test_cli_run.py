@@ -306,9 +306,10 @@ def test_options_get_the_schemas_bounds_and_whole_numbers(capsys, argv, message)
 
 
 @pytest.mark.parametrize("target, message", [
-    ("", "--samples-out = '': must be a file name (it is empty)"),
-    ("nodir/x.npy", "--samples-out = 'nodir/x.npy': must be a file in an existing folder ('nodir' is not a folder)"),
-    ("afile/x.npy", "--samples-out = 'afile/x.npy': must be a file in an existing folder ('afile' is not a folder)"),
+    # The messages of the engine's one check of new files (samplesout.check_new_file).
+    ("", "--samples-out = '': must be a file name (e.g. samples.npy)"),
+    ("nodir/x.npy", "--samples-out = 'nodir/x.npy': must be a file in an existing folder (no folder nodir)"),
+    ("afile/x.npy", "--samples-out = 'afile/x.npy': must be a file in an existing folder (no folder afile)"),
     ("afile", "--samples-out = 'afile': must be a file that does not exist yet (refusing to overwrite)"),
 ])
 def test_samples_out_is_checked_before_computing(capsys, tmp_path, monkeypatch, target, message):

@@ -212,18 +212,18 @@ def cmd_montecarlo(args):
 
 
 def _new_file(path):
-    """A path for a new output file: not empty, in an existing folder, and not a file a user
-    made (refusing to overwrite it). Checked before any computation."""
+    """A path for a new output file, checked before any computation: not a file a user made
+    (refusing to overwrite it), then the engine's one check of new files
+    (:func:`safesep.samplesout.check_new_file`: a name, in an existing folder we may write)."""
     if path is None:
         return None
     import os
-    if path == "":
-        raise InputError("--samples-out", path, "-", "a file name (it is empty)")
-    parent = os.path.dirname(path) or "."
-    if not os.path.isdir(parent):
-        raise InputError("--samples-out", path, "-", f"a file in an existing folder ({parent!r} is not a folder)")
-    if os.path.exists(path):
+
+    from .samplesout import check_new_file
+
+    if path and os.path.isfile(path):
         raise InputError("--samples-out", path, "-", "a file that does not exist yet (refusing to overwrite)")
+    check_new_file("--samples-out", path)
     return path
 
 
