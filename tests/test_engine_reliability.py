@@ -194,7 +194,8 @@ def test_chunk_size_below_the_schemas_minimum_is_refused_with_the_schemas_bound(
     lo = MonteCarlo.model_json_schema()["properties"]["chunk_size"]["minimum"]
     code, _, err = run_cli(capsys, "montecarlo", "--samples", "20000", "--chunk-size", "1")
     assert code == 2
-    assert err == f"safesep: error: --chunk-size = 1: must be in [{lo}, 16777216]\n"
+    # The CLI (report branch) names the mission field the option overrides.
+    assert err == f"safesep: error: --chunk-size = 1: must be in [{lo}, 16777216] (as montecarlo.chunk_size)\n"
     with pytest.raises(InputError, match=r"--seed = -1: must be in \[0, 2\*\*63\)"):
         run_montecarlo(samples=10, seed=-1)
 
@@ -244,11 +245,10 @@ def test_ctrl_c_while_workers_start_is_one_line():
 
 def test_an_empty_p_grid_of_the_mission_names_the_mission_fields(monkeypatch):
     from safesep.mission import default_mission
-    from safesep.pipeline import run_all
 
     no_computation(monkeypatch)
-    bad = default_mission().replace(montecarlo={"p_grid_start_m_s": 0.1, "p_grid_stop_m_s": 0.05})
+    # The mission schema (report branch) refuses it when the mission is made, naming both fields.
     with pytest.raises(InputError) as info:
-        run_all(bad, samples=1000)
-    assert str(info.value) == ("montecarlo.p_grid_stop_m_s = 0.05 m/s: must be above "
+        default_mission().replace(montecarlo={"p_grid_start_m_s": 0.1, "p_grid_stop_m_s": 0.05})
+    assert str(info.value) == ("mission: montecarlo.p_grid_stop_m_s = 0.05 m/s: must be greater than "
                                "montecarlo.p_grid_start_m_s = 0.1 m/s")

@@ -159,10 +159,12 @@ def mission_p_grid(mission):
     """The p grid [m/s] of the mission's ``[montecarlo]`` section; errors name its fields.
 
     >>> from safesep.mission import default_mission
-    >>> mission_p_grid(default_mission().replace(montecarlo={"p_grid_start_m_s": 0.1, "p_grid_stop_m_s": 0.05}))
-    Traceback (most recent call last):
-    ...
-    safesep.errors.InputError: montecarlo.p_grid_stop_m_s = 0.05 m/s: must be above montecarlo.p_grid_start_m_s = 0.1 m/s
+    >>> g = mission_p_grid(default_mission())
+    >>> g.size, float(g[0]), float(g[-1])
+    (121, 0.0, 0.12)
+
+    (The mission schema already refuses a stop below the start; the check here stays for a
+    mission built without validation.)
     """
     mc = mission.montecarlo
     if not mc.p_grid_stop_m_s > mc.p_grid_start_m_s:
