@@ -194,11 +194,10 @@ def _fingerprint(model, seed, samples, chunk_size, p, grid, stride):
 
 
 def _progress(total, enabled):
-    if not enabled:
+    if not enabled or not sys.stderr.isatty():  # no bar off a terminal: tqdm not even imported
         return None
     from tqdm import tqdm
-    return tqdm(total=total, unit="sample", unit_scale=True, file=sys.stderr, leave=False,
-                disable=not sys.stderr.isatty())
+    return tqdm(total=total, unit="sample", unit_scale=True, file=sys.stderr, leave=False)
 
 
 def _checkpoint(ckpt: Path, fp, ranges, meta):
