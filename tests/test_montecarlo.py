@@ -273,8 +273,8 @@ def test_resumed_run_equals_an_uninterrupted_one(mission, tmp_path, monkeypatch)
     whole = run_montecarlo(mission, **kw)
     ckpt = tmp_path / "ckpt"
     real_task = interrupt_after(monkeypatch, 4)
-    with pytest.raises(KeyboardInterrupt):
-        run_montecarlo(mission, checkpoint_dir=ckpt, **kw)
+    with pytest.raises(KeyboardInterrupt):  # in this process: the interruption after exactly 4 chunks
+        run_montecarlo(mission, checkpoint_dir=ckpt, workers=1, **kw)
     assert len(list(ckpt.glob("chunk_*.npz"))) == 4
     monkeypatch.setattr(mc, "_task", real_task)
     resumed = run_montecarlo(mission, checkpoint_dir=ckpt, **kw)
