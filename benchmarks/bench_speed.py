@@ -13,6 +13,10 @@ Prints, every figure measured in this run against a baseline this script also ru
   ``rng_candidates.py``);
 - the peak RSS of a 10^8-sample command (target < 1 GiB).
 
+Before and after the worker commands it also measures how many cores are free for us: CPU
+time / wall time of two threads running the compiled (nogil) kernel alone. On a shared
+machine where another job holds a core this is about 1, and no 2-worker ratio can be more.
+
 The machine's load average (``os.getloadavg``) is printed before and after: on a shared
 machine every ratio of a loaded spell is pessimistic, the 2-worker one most of all.
 
@@ -79,6 +83,32 @@ def in_kernel_floor(samples, chunk=65536):
     return time.perf_counter() - t, float(out.mean()), float(out.std())
 
 
+def cores_free(seconds=1.0):
+    """CPU time / wall time of two threads running the compiled kernel alone (nogil) for
+    about ``seconds``: about 2 when both cores are free for us, about 1 when other jobs hold
+    one; the 2-worker ratio cannot exceed it."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from safesep.kernel import simulate_rows
+    from safesep.mission import default_mission
+    from safesep.model import Model
+    from safesep.rng import draw_dispersions
+
+    model = Model.from_mission(default_mission())
+    disp = draw_dispersions(model, 1, 0, 65536)
+    simulate_rows(model, disp, 0.055)
+    end = time.perf_counter() + seconds
+
+    def spin(_):
+        while time.perf_counter() < end:
+            simulate_rows(model, disp, 0.055)
+
+    t, c = time.perf_counter(), time.process_time()
+    with ThreadPoolExecutor(2) as pool:
+        list(pool.map(spin, range(2)))
+    return (time.process_time() - c) / (time.perf_counter() - t)
+
+
 def peak_rss_mib(argv):
     """(max RSS [MiB] of the command's process, wall time [s]); run in a fresh child."""
     code = ("import resource, subprocess, sys; subprocess.run(sys.argv[1:], check=True, stdout=subprocess.DEVNULL); "
@@ -111,12 +141,14 @@ def main():
         t_mc = min(t_mc, wall(safesep("montecarlo", "--samples", "100000", "--json"), 1))
 
     # Workers: the whole command, 1 worker against 2 (threads, the default; and processes).
+    free_before = cores_free()
     n_w = str(args.workers_samples)
     t_w1 = t_w2 = float("inf")
     for _ in range(2):
         t_w1 = min(t_w1, wall(safesep("montecarlo", "--samples", n_w, "--workers", "1", "--json"), 1))
         t_w2 = min(t_w2, wall(safesep("montecarlo", "--samples", n_w, "--workers", "2", "--json"), 1))
     t_w2p = wall(safesep("montecarlo", "--samples", n_w, "--workers", "2", "--executor", "processes", "--json"), 1)
+    free_after = cores_free()
 
     # The floor: the in-process engine against numpy drawing only the normals.
     from safesep.montecarlo import run_montecarlo
@@ -144,7 +176,7 @@ def main():
         "import_numpy_s": t_numpy, "design_json_s": t_design, "montecarlo_1e5_s": t_mc,
         "design_over_numpy": t_design / t_numpy, "montecarlo_1e5_over_numpy": t_mc / t_numpy,
         "workers_samples": args.workers_samples, "one_worker_s": t_w1, "two_threads_s": t_w2,
-        "two_processes_s": t_w2p, "two_threads_speedup": t_w1 / t_w2, "two_processes_speedup": t_w1 / t_w2p,
+        "two_processes_s": t_w2p, "cores_free_before_after": [free_before, free_after], "two_threads_speedup": t_w1 / t_w2, "two_processes_speedup": t_w1 / t_w2p,
         "engine_samples": n_e, "engine_s": t_engine, "engine_samples_per_s": n_e / t_engine,
         "normals_s": t_bg, "fastest_bit_generator": fastest, "engine_over_fastest_floor": t_engine / t_bg[fastest],
         "engine_over_philox_floor": t_engine / t_bg["Philox"],
@@ -158,7 +190,8 @@ def main():
     print(f"  safesep design --json                  {t_design:7.3f} s   {f['design_over_numpy']:5.2f} x   (target <= 3)")
     print(f"  safesep montecarlo --samples 100000    {t_mc:7.3f} s   {f['montecarlo_1e5_over_numpy']:5.2f} x   "
           f"(target <= 5)")
-    print(f"  montecarlo --samples {args.workers_samples:,}, whole command (best of 2):")
+    print(f"  montecarlo --samples {args.workers_samples:,}, whole command (best of 2); cores free for us "
+          f"(2 nogil kernel threads, CPU / wall): {free_before:.2f} before, {free_after:.2f} after:")
     print(f"    1 worker                             {t_w1:7.2f} s")
     print(f"    2 workers (threads, the default)     {t_w2:7.2f} s   {f['two_threads_speedup']:5.2f} x throughput   "
           f"(target >= 1.7)")
