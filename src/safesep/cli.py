@@ -5,8 +5,9 @@ omitted). Bad input gives one line on stderr and exit status 2. The text each co
 is in :mod:`safesep.textout`.
 
 Start-up is kept light: this module imports only the standard library and
-:mod:`safesep.errors` at the top, and each subcommand's machinery (numba, matplotlib,
-scipy, the Monte Carlo engine) is imported only when that subcommand runs. To add a
+:mod:`safesep.errors` at the top (the package itself brings :mod:`safesep.api`: numpy and
+pydantic, nothing heavier), and each subcommand's machinery (numba, matplotlib, scipy.stats,
+Jinja2, the Monte Carlo engine) is imported only when that subcommand runs. To add a
 command:
 
 1. its handler ``f(args) -> exit status`` in the module that owns the machinery (or a
@@ -45,6 +46,7 @@ def resolve_handler(command):
     """The handler function of ``command`` from :data:`HANDLERS` (imports its module)."""
     module, _, name = HANDLERS[command].partition(":")
     return getattr(importlib.import_module(module), name)
+
 
 EXAMPLES = {
     "design": "examples:\n  safesep design\n  safesep design examples/cubesat_sso.toml --json",
