@@ -306,6 +306,7 @@ def test_options_get_the_schemas_bounds_and_whole_numbers(capsys, argv, message)
 
 
 @pytest.mark.parametrize("target, message", [
+    # The messages of the engine's one check of new files (samplesout.check_new_file).
     ("", "--samples-out = '': must be a file name (e.g. samples.npy)"),
     ("nodir/x.npy", "--samples-out = 'nodir/x.npy': must be a file in an existing folder (no folder nodir)"),
     ("afile/x.npy", "--samples-out = 'afile/x.npy': must be a file in an existing folder (no folder afile)"),

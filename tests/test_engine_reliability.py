@@ -194,6 +194,7 @@ def test_chunk_size_below_the_schemas_minimum_is_refused_with_the_schemas_bound(
     lo = MonteCarlo.model_json_schema()["properties"]["chunk_size"]["minimum"]
     code, _, err = run_cli(capsys, "montecarlo", "--samples", "20000", "--chunk-size", "1")
     assert code == 2
+    # The CLI (report branch) names the mission field the option overrides.
     assert err == f"safesep: error: --chunk-size = 1: must be in [{lo}, 16777216] (as montecarlo.chunk_size)\n"
     with pytest.raises(InputError, match=r"--seed = -1: must be in \[0, 2\*\*63\)"):
         run_montecarlo(samples=10, seed=-1)
@@ -202,7 +203,7 @@ def test_chunk_size_below_the_schemas_minimum_is_refused_with_the_schemas_bound(
 # --- Workers -----------------------------------------------------------------------------
 
 _RUN = ("import sys; sys.path.insert(0, {src!r}); from safesep.cli import main; "
-        "sys.exit(main(['montecarlo', '--samples', '400000', '--chunk-size', '4096', '--workers', '2']))")
+        "sys.exit(main(['montecarlo', '--samples', '400000', '--chunk-size', '4096', '--workers', '2', '--executor', 'processes']))")
 
 
 def _children(pid):

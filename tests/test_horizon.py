@@ -155,14 +155,16 @@ def test_design_cli_shows_the_dynamics_and_the_horizon(capsys):
 
     from safesep.cli import main
 
-    assert main(["design", "--dynamics", "j2", "--json"]) == 0
+    assert main(["design", "--dynamics", "j2", "--horizon", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["dynamics"] == "j2"
     h = out["safety_horizon"]
     assert h["nominal_safety_days"] > 10.0 and set(h["safety_days"]) == {"min", "p01", "p50"}
-    assert main(["design"]) == 0
+    assert main(["design", "--horizon"]) == 0
     text = capsys.readouterr().out
     assert "relative dynamics of the fast models: keplerian" in text and "Safety horizon under J2" in text
+    assert main(["design"]) == 0  # the quick command: the horizon on request only (it loads the engine)
+    assert "safesep design --horizon" in capsys.readouterr().out
     with pytest.raises(SystemExit) as exc:
         main(["design", "--dynamics", "j3"])
     assert exc.value.code == 2

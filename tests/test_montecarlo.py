@@ -224,8 +224,10 @@ def _as_json(result):
 def test_results_bit_identical_across_worker_counts(mission):
     kw = dict(samples=120_000, seed=21, chunk_size=20_000, p_grid=parse_p_grid("0:0.1:11"))
     one = run_montecarlo(mission, workers=1, **kw)
-    two = run_montecarlo(mission, workers=2, **kw)
+    two = run_montecarlo(mission, workers=2, **kw)  # threads, the default
     assert _as_json(one) == _as_json(two)
+    two_processes = run_montecarlo(mission, workers=2, executor="processes", **kw)
+    assert _as_json(one) == _as_json(two_processes)
 
 
 def test_results_bit_identical_on_a_dask_local_cluster(mission):
@@ -271,8 +273,8 @@ def test_resumed_run_equals_an_uninterrupted_one(mission, tmp_path, monkeypatch)
     whole = run_montecarlo(mission, **kw)
     ckpt = tmp_path / "ckpt"
     real_task = interrupt_after(monkeypatch, 4)
-    with pytest.raises(KeyboardInterrupt):
-        run_montecarlo(mission, checkpoint_dir=ckpt, **kw)
+    with pytest.raises(KeyboardInterrupt):  # in this process: the interruption after exactly 4 chunks
+        run_montecarlo(mission, checkpoint_dir=ckpt, workers=1, **kw)
     assert len(list(ckpt.glob("chunk_*.npz"))) == 4
     monkeypatch.setattr(mc, "_task", real_task)
     resumed = run_montecarlo(mission, checkpoint_dir=ckpt, **kw)

@@ -2,23 +2,55 @@
 
 Every command takes an optional MISSION file (TOML; the built-in BIROS/AVANTI mission when
 omitted). Bad input gives one line on stderr and exit status 2. The text each command prints
-is in :mod:`safesep.textout`. To add a command: a ``cmd_NAME(args)`` function returning the
-exit status, its parser in :func:`build_parser` (with ``set_defaults(func=cmd_NAME)``) and its
-examples in :data:`EXAMPLES`.
+is in :mod:`safesep.textout`.
+
+Start-up is kept light: this module imports only the standard library and
+:mod:`safesep.errors` at the top (the package itself brings :mod:`safesep.api`: numpy and
+pydantic, nothing heavier), and each subcommand's machinery (numba, matplotlib, scipy.stats,
+Jinja2, the Monte Carlo engine) is imported only when that subcommand runs. To add a
+command:
+
+1. its handler ``f(args) -> exit status`` in the module that owns the machinery (or a
+   ``cmd_NAME`` here), importing anything heavy inside the function or in its own module;
+2. an entry ``"NAME": "module:function"`` in :data:`HANDLERS` (resolved with importlib only
+   when NAME runs);
+3. its parser in :func:`build_parser` (argparse puts the subcommand's name in
+   ``args.command``, the key of :data:`HANDLERS`) and its examples in :data:`EXAMPLES`.
+
+``tests/test_cli_startup.py`` checks that ``design``, ``schema``, ``--help`` and
+``--version`` import none of numba, matplotlib, scipy.stats and the Monte Carlo modules.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib
 import sys
 
-from .design import design_separation
 from .errors import SafesepError, InputError, InfeasibleDesignError
-from .mission import load_mission
-from .jsonout import dumps
-from .textout import design_text, montecarlo_text, sweep_text
 
-__all__ = ["main"]
+__all__ = ["main", "HANDLERS"]
+
+#: Subcommand -> "module:function" of its handler ``f(args) -> exit status``, imported only
+#: when that subcommand runs.
+HANDLERS = {
+    "design": "safesep.cli:cmd_design",
+    "montecarlo": "safesep.cli:cmd_montecarlo",
+    "sweep": "safesep.cli:cmd_sweep",
+    "run": "safesep.cli:cmd_run",
+    "schema": "safesep.cli:cmd_schema",
+    "validate": "safesep.cli:cmd_validate",
+    "export": "safesep.cli:cmd_export",
+    "optimize": "safesep.cli:cmd_optimize",
+    "trade": "safesep.cli:cmd_trade",
+}
+
+
+def resolve_handler(command):
+    """The handler function of ``command`` from :data:`HANDLERS` (imports its module)."""
+    module, _, name = HANDLERS[command].partition(":")
+    return getattr(importlib.import_module(module), name)
+
 
 EXAMPLES = {
     "design": "examples:\n  safesep design\n  safesep design examples/cubesat_sso.toml --json",
@@ -86,18 +118,25 @@ def build_parser():
     d = sub.add_parser("design", parents=[_mission_parent(), _json_parent(), _dynamics_parent()],
                        help="the separation design: bounds, impulses, k, p range, checks",
                        epilog=EXAMPLES["design"], formatter_class=argparse.RawDescriptionHelpFormatter)
+    d.add_argument("--horizon", action="store_true",
+                   help="also the safety horizon under J2: time until the minimum R-N distance falls below its "
+                        "minimum, nominal and over samples (loads the compiled engine)")
     d.add_argument("--j2-design", action="store_true",
                    help="also search u1 and the e/i phase for the longest safety horizon under J2 (slow)")
     d.add_argument("--carrier-opm", default=None, metavar="FILE",
                    help="CCSDS OPM (KVN or XML) of the carrier's state; replaces the mission's carrier elements and epoch")
     d.set_defaults(func=cmd_design)
 
+    def executor_option(p):
+        p.add_argument("--executor", choices=("threads", "processes"), default="threads",
+                       help="what the local workers are (default: threads, which share the loaded kernel)")
+
     def runner_options(p, samples_default_text):
         p.add_argument("--samples", type=int, default=None, metavar="N",
                        help=f"number of samples (default: {samples_default_text})")
         p.add_argument("--seed", type=int, default=None, metavar="S", help="random seed (default: the mission's)")
         p.add_argument("--workers", type=int, default=None, metavar="W",
-                       help="local worker processes (default: one per core from 2e6 samples on, else 1)")
+                       help="local workers (default: one per core, at most one per chunk)")
         p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                        help="Dask scheduler address (needs the 'distributed' extra)")
 
@@ -105,6 +144,7 @@ def build_parser():
                        help="Monte Carlo dispersion run at one p: probabilities with 95 %% intervals",
                        epilog=EXAMPLES["montecarlo"], formatter_class=argparse.RawDescriptionHelpFormatter)
     runner_options(m, "the mission's")
+    executor_option(m)
     m.add_argument("--p", type=float, default=None, metavar="P", help="drift reduction |p| [m/s] (default: the mission's)")
     m.add_argument("--no-drag", action="store_true", help="switch differential drag off (as in the paper's Figure 4)")
     m.add_argument("--chunk-size", type=int, default=None, metavar="C", help="samples per chunk (default: the mission's)")
@@ -122,6 +162,7 @@ def build_parser():
                        help="exact risk curves over a grid of p (Table 3) and the p minimising the risk",
                        epilog=EXAMPLES["sweep"], formatter_class=argparse.RawDescriptionHelpFormatter)
     runner_options(s, "the mission's")
+    executor_option(s)
     s.add_argument("--p-grid", default=None, metavar="START:STOP:COUNT", help="grid of |p| [m/s] (default: the mission's)")
     s.add_argument("--no-drag", action="store_true", help="switch differential drag off")
     s.set_defaults(func=cmd_sweep)
@@ -182,6 +223,8 @@ def add_optimize_parsers(sub, mission_parent, json_parent):
 
 
 def cmd_optimize(args):
+    from .jsonout import dumps
+    from .mission import load_mission
     from .optimize import optimize_design, optimize_text
 
     r = optimize_design(load_mission(args.mission), samples=args.samples, seed=args.seed,
@@ -191,6 +234,8 @@ def cmd_optimize(args):
 
 
 def cmd_trade(args):
+    from .jsonout import dumps
+    from .mission import load_mission
     from .trade import run_trade, trade_text
 
     t = run_trade(load_mission(args.mission), args.vary, samples=args.samples, seed=args.seed,
@@ -199,11 +244,8 @@ def cmd_trade(args):
     return 0
 
 
-def _fmt_vec(v, digits=6):
-    return "(" + ", ".join(f"{x:+.{digits}f}" for x in v) + ")"
-
-
 def cmd_export(args):
+    from .mission import load_mission
     from .export import mission_sha256, write_ccsds
 
     mission, notes = _carrier_resolved(load_mission(args.mission), args)
@@ -215,24 +257,34 @@ def cmd_export(args):
 
 
 def cmd_design(args):
+    from .design import design_separation
+    from .jsonout import dumps
+    from .mission import load_mission
+    from .textout import design_text
+
     mission, _ = _carrier_resolved(_with_dynamics(load_mission(args.mission), args), args)
     d = design_separation(mission)
-    from .horizon import DESIGN_SAMPLES, safety_horizon  # the J2 safety horizon (issue 10)
-    h = safety_horizon(mission, samples=DESIGN_SAMPLES, design=d)
-    j2d = None
-    if getattr(args, "j2_design", False):
+    h = j2d = None
+    if args.horizon or args.j2_design:  # the J2 safety horizon (issue 10): numba and the J2 arc, on request
+        from .horizon import DESIGN_SAMPLES, safety_horizon
+
+        h = safety_horizon(mission, samples=DESIGN_SAMPLES, design=d)
+    if args.j2_design:
         from .horizon import design_under_j2
+
         j2d = design_under_j2(mission)
     if args.json:
         from .verdict import design_checks
 
         # Every bound of Table 1 and Eq. (22) with its status (PASS, FAIL, WAIVED) and waiver.
-        extra = {"design_under_j2": j2d.to_dict()} if j2d is not None else {}
+        extra = {"safety_horizon": h.to_dict()} if h is not None else {}
+        extra.update({"design_under_j2": j2d.to_dict()} if j2d is not None else {})
         print(dumps({**d.to_dict(), "checks": design_checks(d, mission), "dynamics": mission.fast_model.dynamics,
-                     "safety_horizon": h.to_dict(), **extra}, indent=2))
+                     **extra}, indent=2))
     else:
         print(design_text(d, mission) + f"\n\nrelative dynamics of the fast models: {mission.fast_model.dynamics}\n"
-              + h.text() + ("\n" + j2d.text() if j2d is not None else ""))
+              + (h.text() if h is not None else "safety horizon under J2: safesep design --horizon (and the report)")
+              + ("\n" + j2d.text() if j2d is not None else ""))
     return 0
 
 
@@ -263,6 +315,8 @@ def _check_overrides(args, mission):
 
 
 def _mission_for_run(args):
+    from .mission import load_mission
+
     mission, _ = _carrier_resolved(_with_dynamics(load_mission(args.mission), args), args)
     _check_overrides(args, mission)
     if getattr(args, "no_drag", False):
@@ -271,6 +325,8 @@ def _mission_for_run(args):
 
 
 def cmd_montecarlo(args):
+    from .jsonout import dumps
+    from .textout import montecarlo_text
     from .montecarlo import run_montecarlo
 
     mission = _mission_for_run(args)
@@ -280,7 +336,8 @@ def cmd_montecarlo(args):
         print(dumps(res, indent=2) if args.json else estimators_text(res))
         return 0
     result = run_montecarlo(mission, samples=args.samples, seed=args.seed, p_m_s=args.p,
-                            chunk_size=args.chunk_size, workers=args.workers, scheduler=args.scheduler,
+                            chunk_size=args.chunk_size, workers=args.workers, executor=args.executor,
+                            scheduler=args.scheduler,
                             checkpoint_dir=args.checkpoint, samples_path=_new_file(args.samples_out),
                             progress=True)
     if args.json:
@@ -290,32 +347,32 @@ def cmd_montecarlo(args):
     return 0
 
 
-def _new_file(path):
-    """A path for a new output file, checked before any computation (one check, the engine's:
-    not empty, in an existing writable folder, not a file a user made)."""
-    if path is None:
-        return None
-    from .samplesout import check_new_file
-
-    check_new_file("--samples-out", path)
 def _new_file(path, option="--samples-out"):
-    """A path for a new output file: refuses to overwrite what a user produced."""
+    """A path for a new output file, checked before any computation: not a file a user made
+    (refusing to overwrite it), then the engine's one check of new files
+    (:func:`safesep.samplesout.check_new_file`: a name, in an existing folder we may write)."""
     if path is None:
         return None
     import os
-    if os.path.exists(path):
+
+    from .samplesout import check_new_file
+
+    if path and os.path.isfile(path):
         raise InputError(option, path, "-", "a file that does not exist yet (refusing to overwrite)")
+    check_new_file(option, path)
     return path
 
 
 def cmd_sweep(args):
+    from .jsonout import dumps
+    from .textout import sweep_text
     from .montecarlo import parse_p_grid, run_montecarlo
     from .sweep import mission_p_grid
 
     mission = _mission_for_run(args)
     grid = parse_p_grid(args.p_grid) if args.p_grid is not None else mission_p_grid(mission)
     result = run_montecarlo(mission, samples=args.samples, seed=args.seed, workers=args.workers,
-                            scheduler=args.scheduler, p_grid=grid, progress=True)
+                            executor=args.executor, scheduler=args.scheduler, p_grid=grid, progress=True)
     if args.json:
         print(dumps({"mission": result.mission_name, "samples": result.samples, "seed": result.seed,
                      **result.sweep.to_dict()}, indent=2))
@@ -340,6 +397,8 @@ def _add_validate_parser(sub, runner_options):
 
 
 def cmd_validate(args):
+    from .jsonout import dumps
+    from .mission import load_mission
     from .validate import budget_text, run_validation
 
     v = run_validation(_with_dynamics(load_mission(args.mission), args), samples=args.samples, seed=args.seed, forces=args.forces,
@@ -349,6 +408,7 @@ def cmd_validate(args):
 
 
 def cmd_schema(args):
+    from .jsonout import dumps
     from .mission import Mission
 
     print(dumps(Mission.model_json_schema(), indent=2))
@@ -362,6 +422,8 @@ def _say(text):
 
 
 def cmd_run(args):
+    from .design import design_separation
+    from .mission import load_mission
     from . import report
     from .outdir import ReportFolder
 
@@ -392,7 +454,7 @@ def main(argv=None):
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        return args.func(args)
+        return resolve_handler(args.command)(args)
     except (InputError, SafesepError) as exc:
         where = getattr(args, "mission", None)
         prefix = f"{where}: " if isinstance(exc, InfeasibleDesignError) and where else ""
