@@ -16,12 +16,15 @@ import tempfile
 import numpy as np
 from hypothesis import event, given, settings, strategies as st
 
+from pydantic import BaseModel
+
 from safesep.cli import main
 from safesep.mission import Mission
 
 from test_mission_files import _bounds, mission_dicts, to_toml
 
-SECTIONS = {name: f.annotation for name, f in Mission.model_fields.items() if name != "name"}
+SECTIONS = {name: f.annotation for name, f in Mission.model_fields.items()
+            if isinstance(f.annotation, type) and issubclass(f.annotation, BaseModel)}  # sections, not top-level keys
 
 
 def _inside(info):
