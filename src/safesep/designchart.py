@@ -118,10 +118,10 @@ def design_chart_data(mission: Mission, result: OptimizeResult, size=30, samples
 def figure_design_chart(charts, title=""):
     """The design chart (matplotlib Figure) of one :func:`design_chart_data`, or of several
     side by side (e.g. one per k)."""
-    from .figures import _figure
+    from .figures import FIG_WIDTH_IN, _figure
 
     charts = [charts] if isinstance(charts, ChartData) else list(charts)
-    fig = _figure(6.4 * len(charts), 5.8)
+    fig = _figure(max(3.6, 5.8 * FIG_WIDTH_IN / (6.4 * len(charts))))  # the report's one width
     axes = fig.subplots(1, len(charts), squeeze=False)[0]
     for ax, c in zip(axes, charts):
         _panel(ax, c)

@@ -4,10 +4,10 @@ constraint instead of a design.
 
 >>> parse_vary("deployer.dv_m_s=0.3:2.0:3")
 ('deployer.dv_m_s', [0.3, 1.15, 2.0])
->>> parse_vary("aim.k=1:3:2")
+>>> parse_vary("aim.k=1:3:2")  # doctest: +ELLIPSIS
 Traceback (most recent call last):
 ...
-safesep.errors.InputError: --vary = 'aim.k=1:3:2': must be FIELD=START:STOP:COUNT (COUNT in [2, 200]) with FIELD one of carrier.altitude_m, carrier.inclination_deg, carrier.eccentricity, carrier.raan_deg, carrier.mass_kg, carrier.area_m2, carrier.drag_coefficient, deployed.mass_kg, deployed.area_m2, deployed.drag_coefficient, deployer.dv_m_s, deployer.error_fraction, deployer.u1_deg, constraints.adlambda_min_m, constraints.adlambda_max_m, constraints.camera_half_fov_r_deg, constraints.camera_half_fov_n_deg, constraints.min_rn_distance_m, constraints.evaporation_m, errors.sigma_f1, errors.sigma_f2, errors.attitude_sigma_arcsec, errors.delta_b_sigma_fraction, errors.p_sigma_level, drag.density_kg_m3
+safesep.errors.InputError: --vary = 'aim.k=1:3:2': must be FIELD=START:STOP:COUNT (COUNT in [2, 200]) with FIELD one of carrier.altitude_m, ..., drag.density_kg_m3
 """
 
 from __future__ import annotations
@@ -142,7 +142,7 @@ def figure_trade(t: TradeResult):
     from .figures import _figure
 
     if len(t.fields) == 1:
-        fig = _figure(7.0, 6.4)
+        fig = _figure(6.4)
         ax, ax2 = fig.subplots(2, 1, sharex=True, height_ratios=[3, 2])
         x = np.array(t.axes[0])
         base = np.array([pt["baseline"]["risk"]["estimate"] if pt.get("baseline", {}).get("feasible") else np.nan
@@ -178,7 +178,7 @@ def figure_trade(t: TradeResult):
         ax2.set_ylabel("aimed orbit [m]")
         ax2.legend(fontsize=7, ncols=2)
     else:
-        fig = _figure(7.0, 4.2)
+        fig = _figure(4.2)
         ax = fig.add_subplot()
         xs, ys = np.array(t.axes[0]), np.array(t.axes[1])
         z = np.array([pt["risk"]["estimate"] * 100 if pt["feasible"] else np.nan for pt in t.points]).reshape(xs.size, ys.size)
