@@ -45,11 +45,11 @@ __all__ = [
 ]
 
 #: Integrator absolute tolerance on each position component [m].
-POSITION_TOLERANCE_M = 1e-6
+POSITION_TOLERANCE_M = 1e-7
 #: Integrator absolute tolerance on each velocity component [m/s] (position tolerance x n).
-VELOCITY_TOLERANCE_M_S = 1e-9
+VELOCITY_TOLERANCE_M_S = 1e-10
 #: Integrator relative tolerance [-].
-RELATIVE_TOLERANCE = 1e-13
+RELATIVE_TOLERANCE = 1e-14
 #: Largest integration step [s] (a few per cent of an orbit; the tolerances set the steps).
 MAX_STEP_S = 300.0
 #: Scale height standing for "constant density" [m]: density varies by (h - h0) / H, i.e.
@@ -63,6 +63,10 @@ BODY_MASS_KG = 1.0
 DRAG_COEFFICIENT = 2.3
 #: Lead time of the deployed propagation in the "maneuver" variant of the deployer impulse [s].
 DEPLOYER_LEAD_S = 10.0
+#: Output times this close to a step boundary are taken from the step that starts there [s].
+BOUNDARY_S = 1e-6
+#: Each propagation runs this far past the last output time [s].
+END_MARGIN_S = 1.0
 #: Epoch of t = 0 (TAI); the dynamics are time-invariant, so any epoch gives the same states.
 EPOCH_TAI = (2026, 1, 1, 0, 0, 0.0)
 
@@ -229,12 +233,57 @@ def _qsw_to_inertial(ok, r_m, v_m_s, dv_rtn_m_s):
     return np.array(rotation.applyInverseTo(ok.vector(dv_rtn_m_s)).toArray())
 
 
-def _sample(ok, pv, state, t_s):
-    s = pv.propagate(ok.date(t_s))
-    p = s.getPVCoordinates(ok.eme2000)
-    if abs(s.getMass() - BODY_MASS_KG) > 0.0:
-        raise AssertionError(f"mass changed to {s.getMass()} kg")
-    return np.array(p.getPosition().toArray()), np.array(p.getVelocity().toArray())
+def _recorder(ok, t_out):
+    """A step handler that records the states at the times t_out [s] during one propagation.
+
+    An output time at a step boundary is taken from the step that STARTS there (within
+    :data:`BOUNDARY_S`): at an impulse, the state just after it, as the interface says. One
+    propagation past the last output time keeps every impulse strictly inside it (an event at
+    the very end of a ``propagate`` call may be deferred and lost by the next call).
+    """
+    import jpype
+
+    from org.orekit.propagation.sampling import OrekitStepHandler
+
+    out = np.full((2, 3, len(t_out)), np.nan)
+
+    @jpype.JImplements(OrekitStepHandler)
+    class _Recorder:
+        next_index = 0
+
+        @jpype.JOverride
+        def init(self, state, target):
+            pass
+
+        @jpype.JOverride
+        def handleStep(self, interpolator):
+            t_prev = interpolator.getPreviousState().getDate().durationFrom(ok.epoch)
+            t_cur = interpolator.getCurrentState().getDate().durationFrom(ok.epoch)
+            j = self.next_index
+            while j < len(t_out) and t_out[j] < t_cur - BOUNDARY_S:
+                if t_out[j] < t_prev - BOUNDARY_S:
+                    raise RuntimeError(f"output time {t_out[j]} s was skipped")
+                state = interpolator.getInterpolatedState(ok.date(t_out[j]))
+                if state.getMass() != BODY_MASS_KG:
+                    raise RuntimeError(f"mass changed to {state.getMass()} kg")
+                pv = state.getPVCoordinates(ok.eme2000)
+                out[0, :, j] = pv.getPosition().toArray()
+                out[1, :, j] = pv.getVelocity().toArray()
+                j += 1
+            self.next_index = j
+
+        @jpype.JOverride
+        def finish(self, state):
+            pass
+
+    return _Recorder(), out
+
+
+def _run(ok, propagator, t_out):
+    handler, out = _recorder(ok, t_out)
+    propagator.getMultiplexer().add(handler)
+    propagator.propagate(ok.date(t_out[-1] + END_MARGIN_S))
+    return out
 
 
 def _one_release(ok, r0, v0, dv1, t2, dv2, t_out, forces, tolerance_scale, deployer_impulse,
@@ -253,11 +302,7 @@ def _one_release(ok, r0, v0, dv1, t2, dv2, t_out, forces, tolerance_scale, deplo
     deployed = _propagator(ok, deployed0, forces, forces.b_deployed_m2_kg, tolerance_scale, body_frame)
     if deployer_impulse == "maneuver":
         deployed.addEventDetector(_impulse(ok, 0.0, dv1))
-    out = np.full((4, 3, len(t_out)), np.nan)
-    for j, t in enumerate(t_out):
-        out[0, :, j], out[1, :, j] = _sample(ok, carrier, carrier0, t)
-        out[2, :, j], out[3, :, j] = _sample(ok, deployed, deployed0, t)
-    return out
+    return np.concatenate([_run(ok, carrier, t_out), _run(ok, deployed, t_out)])
 
 
 def orekit_propagate_release(r0_carrier_m, v0_carrier_m_s, dv1_rtn_m_s, t2_s, dv2_carrier_rtn_m_s,
