@@ -41,6 +41,7 @@ from safesep.constants import J2_EARTH, MU_EARTH_M3_S2, R_EARTH_M
 
 __all__ = [
     "orekit_propagate_release", "orekit_keplerian", "orekit_keplerian_elements", "forces_like",
+    "nominal_release", "dispersed_releases", "force_cases", "agreement",
     "POSITION_TOLERANCE_M", "VELOCITY_TOLERANCE_M_S", "RELATIVE_TOLERANCE",
 ]
 
@@ -363,3 +364,132 @@ def orekit_keplerian_elements(r0_m, v0_m_s):
     return np.array([orbit.getA(), orbit.getE(), orbit.getI(),
                      orbit.getRightAscensionOfAscendingNode(), orbit.getPerigeeArgument(),
                      orbit.getMeanAnomaly()])
+
+
+# --- the releases and force models of the cross-check (shared by the tests and main()) -----
+
+
+def nominal_release():
+    """The nominal BIROS/AVANTI release, as a dict of the inputs of ``propagate_release``.
+
+    The carrier's state at u1 comes from the mission's elements taken as osculating (both
+    propagators get the same state, which is all a cross-check needs); dv1 of Eq. (17); the
+    carrier's burn is the negative of the relative-equivalent dv2 with the mission's p (the
+    commanded tangential component dv_T2 - |p|); t2 = k pi / n; the output times run from the
+    release to E24 = t2 + 24 h, with E2 = t2 (just after the burn) and intermediate times.
+    """
+    from safesep.constants import DEG_RAD
+    from safesep.design import design_separation
+    from safesep.kepler import keplerian_to_cartesian
+    from safesep.mission import default_mission
+
+    mission = default_mission()
+    design = design_separation(mission)
+    carrier, deployed = mission.carrier, mission.deployed
+    elements = np.array([design.a_m, carrier.eccentricity, carrier.inclination_deg * DEG_RAD,
+                         carrier.raan_deg * DEG_RAD, 0.0, design.u1_rad])
+    r0, v0 = keplerian_to_cartesian(elements)
+    p = mission.montecarlo.p_m_s
+    dv2_relative = np.array(design.dv2_relative_rtn_m_s)
+    dv2_relative[1] -= math.copysign(p, dv2_relative[1])
+    t2 = design.k * math.pi / design.n_rad_s
+    hour = 3600.0
+    e24 = t2 + mission.montecarlo.e24_hours * hour
+    t_out = np.array([0.0, 600.0, 0.5 * t2, t2, t2 + hour, t2 + 6 * hour, t2 + 12 * hour,
+                      t2 + 18 * hour, e24])
+    return dict(
+        mission=mission, design=design, r0=r0, v0=v0, dv1=np.array(design.dv1_rtn_m_s),
+        dv2=-dv2_relative, t2=t2, e2=t2, e24=e24, t_out=t_out,
+        b_carrier=carrier.drag_coefficient * carrier.area_m2 / carrier.mass_kg,
+        b_deployed=deployed.drag_coefficient * deployed.area_m2 / deployed.mass_kg,
+        rho=mission.drag.density_kg_m3)
+
+
+def _small_rotation(angles_rad):
+    """Rotation matrix of the small attitude error (eps_x, eps_y, eps_z) [rad] (Eq. 23)."""
+    from scipy.spatial.transform import Rotation
+
+    return Rotation.from_rotvec(angles_rad).as_matrix()
+
+
+def dispersed_releases(release):
+    """The nominal release and dispersed ones, as (3, N) / (N,) arrays: names, dv1, dv2, t2.
+
+    Deployer under- and over-performance (f1 = 0.9, 1.1), attitude errors of 3 sigma (90 arcsec)
+    on each axis of both impulses, and a weak carrier burn (f2 = 0.95) given 2 minutes late.
+    """
+    from safesep.constants import ARCSEC_RAD
+
+    dv1, dv2, t2 = release["dv1"], release["dv2"], release["t2"]
+    three_sigma = 90.0 * ARCSEC_RAD
+    cases = [
+        ("nominal", dv1, dv2, t2),
+        ("f1 = 0.9", 0.9 * dv1, dv2, t2),
+        ("f1 = 1.1", 1.1 * dv1, dv2, t2),
+        ("attitude 3 sigma", _small_rotation([three_sigma, -three_sigma, three_sigma]) @ dv1,
+         _small_rotation([-three_sigma, three_sigma, three_sigma]) @ dv2, t2),
+        ("f2 = 0.95, 120 s late", dv1, 0.95 * dv2, t2 + 120.0),
+    ]
+    names = [c[0] for c in cases]
+    return (names, np.stack([c[1] for c in cases], axis=1), np.stack([c[2] for c in cases], axis=1),
+            np.array([c[3] for c in cases]))
+
+
+def force_cases(release):
+    """The force models of the cross-check, as dicts of the interface's ForceModel fields."""
+    drag = dict(drag=True, rho_ref_kg_m3=release["rho"], b_carrier_m2_kg=release["b_carrier"],
+                b_deployed_m2_kg=release["b_deployed"])
+    delta_b = release["b_deployed"] - release["b_carrier"]
+    return {
+        "point mass": dict(zonal_degree=0),
+        "J2": dict(zonal_degree=2),
+        "J2 + drag (paper: constant rho, still air)": dict(zonal_degree=2, **drag),
+        "J2 + drag, dB x 1.2": dict(zonal_degree=2, **{**drag, "b_deployed_m2_kg": release["b_carrier"] + 1.2 * delta_b}),
+        "J2 + drag, exponential H = 60 km, co-rotating": dict(zonal_degree=2, scale_height_m=60e3,
+                                                             rotating_atmosphere=True, **drag),
+    }
+
+
+def agreement(ours, theirs):
+    """Largest differences [m] of two ``propagate_release`` results over samples and times:
+    relative position (deployed - carrier), each body's position, and per output time the
+    relative one, shape (T,)."""
+    rc, _, rd, _ = (np.asarray(x) for x in ours)
+    oc, _, od, _ = (np.asarray(x) for x in theirs)
+    relative = np.sqrt(np.sum(((rd - rc) - (od - oc)) ** 2, axis=0))
+    return dict(relative_m=float(np.max(relative)),
+                carrier_m=float(np.max(np.sqrt(np.sum((rc - oc) ** 2, axis=0)))),
+                deployed_m=float(np.max(np.sqrt(np.sum((rd - od) ** 2, axis=0)))),
+                relative_by_time_m=np.max(relative.reshape(-1, relative.shape[-1]), axis=0))
+
+
+def main():
+    """Print the agreement of safesep.propagation with the Orekit oracle (docs/oracle.md)."""
+    import time
+
+    from safesep.propagation import ForceModel, propagate_release
+
+    release = nominal_release()
+    names, dv1, dv2, t2 = dispersed_releases(release)
+    n = dv1.shape[1]
+    r0 = np.repeat(release["r0"][:, None], n, axis=1)
+    v0 = np.repeat(release["v0"][:, None], n, axis=1)
+    print(f"{n} releases ({', '.join(names)}), {len(release['t_out'])} output times from t = 0 to "
+          f"E24 = {release['e24']:.1f} s; E2 = {release['e2']:.1f} s")
+    print(f"{'force model':48s} {'relative [m]':>13s} {'carrier [m]':>12s} {'deployed [m]':>13s}"
+          f" {'Orekit [s]':>10s} {'safesep [s]':>11s}")
+    for name, fields in force_cases(release).items():
+        forces = ForceModel(**fields)
+        start = time.perf_counter()
+        theirs = orekit_propagate_release(r0, v0, dv1, t2, dv2, release["t_out"], forces_like(**fields))
+        t_orekit = time.perf_counter() - start
+        start = time.perf_counter()
+        ours = propagate_release(r0, v0, dv1, t2, dv2, release["t_out"], forces)
+        t_ours = time.perf_counter() - start
+        a = agreement(ours[:4], theirs)
+        print(f"{name:48s} {a['relative_m']:13.2e} {a['carrier_m']:12.2e} {a['deployed_m']:13.2e}"
+              f" {t_orekit:10.2f} {t_ours:11.2f}")
+
+
+if __name__ == "__main__":
+    main()

@@ -8,14 +8,12 @@ BIROS/AVANTI release and dispersed ones, both impulses, from the release to E24 
 carrier's burn), J2 only and J2 + drag: relative position within 1 cm, each body within 1 m.
 """
 
-import math
-
 import numpy as np
 import pytest
 
-from orekit_oracle import forces_like, omega_earth_rad_s, orekit_keplerian, orekit_keplerian_elements, \
-    orekit_propagate_release
-from safesep.constants import ARCSEC_RAD, DEG_RAD, MU_EARTH_M3_S2, R_EARTH_M
+from orekit_oracle import agreement, dispersed_releases, force_cases, forces_like, nominal_release, \
+    omega_earth_rad_s, orekit_keplerian, orekit_keplerian_elements, orekit_propagate_release
+from safesep.constants import MU_EARTH_M3_S2, R_EARTH_M
 from safesep.design import delta_b_m2_kg
 from safesep.kepler import cartesian_to_keplerian, keplerian_to_cartesian, wrap_pi
 from safesep.roe import rtn_basis
@@ -28,39 +26,14 @@ one_millimetre = 1e-3
 # Analytic Kepler against analytic Kepler: rounding of 7000 km positions over 20 orbits.
 ten_micrometres = 1e-5
 one_microradian = 1e-6
-# Mass must not change at all (Isp huge): no tolerance beyond rounding.
-one_hour_s = 3600.0
-one_day_s = 86400.0
-
-
-def ballistic_coefficients_m2_kg(mission):
-    """B = c_D A / m of the carrier and of the deployed satellite (SPEC: BIROS, picosatellite)."""
-    c, d = mission.carrier, mission.deployed
-    return c.drag_coefficient * c.area_m2 / c.mass_kg, d.drag_coefficient * d.area_m2 / d.mass_kg
 
 
 @pytest.fixture(scope="module")
 def release():
-    """The nominal release of the BIROS/AVANTI design: the carrier's state at u1 (the mission's
-    elements taken as osculating: both propagators get the same state), dv1, the carrier burn
-    -dv2 at t2 = k pi / n, and output times from the release to E24, E2 and E24 included."""
-    from safesep.design import design_separation
-    from safesep.mission import default_mission
-
-    mission = default_mission()
-    design = design_separation(mission)
-    elements = np.array([design.a_m, mission.carrier.eccentricity, mission.carrier.inclination_deg * DEG_RAD,
-                         mission.carrier.raan_deg * DEG_RAD, 0.0, design.u1_rad])
-    r0, v0 = keplerian_to_cartesian(elements)
-    t2 = design.k * math.pi / design.n_rad_s
-    e24 = t2 + mission.montecarlo.e24_hours * one_hour_s
-    t_out = np.array([0.0, 600.0, 0.5 * t2, t2, t2 + one_hour_s, t2 + 6 * one_hour_s, t2 + 12 * one_hour_s,
-                      t2 + 18 * one_hour_s, e24])
-    b_carrier, b_deployed = ballistic_coefficients_m2_kg(mission)
-    assert b_deployed - b_carrier == pytest.approx(delta_b_m2_kg(mission))
-    return dict(mission=mission, design=design, r0=r0, v0=v0, dv1=np.array(design.dv1_rtn_m_s),
-                dv2=np.array(design.dv2_carrier_burn_rtn_m_s), t2=t2, e24=e24, t_out=t_out,
-                b_carrier=b_carrier, b_deployed=b_deployed, rho=mission.drag.density_kg_m3)
+    """The nominal BIROS/AVANTI release (orekit_oracle.nominal_release)."""
+    release = nominal_release()
+    assert release["b_deployed"] - release["b_carrier"] == pytest.approx(delta_b_m2_kg(release["mission"]))
+    return release
 
 
 def drag_fields(release, **extra):
@@ -193,3 +166,38 @@ def test_oracle_shapes(release):
                                       forces_like())
     assert [x.shape for x in single] == [(3, 2)] * 4
     assert np.array_equal(single[2], out[2][:, 0, :])
+
+
+# --- safesep.propagation against the oracle ------------------------------------------------
+
+
+def _propagation():
+    return pytest.importorskip("safesep.propagation", reason="safesep.propagation (branch nonlinear) not merged")
+
+
+@pytest.fixture(scope="module")
+def batch(release):
+    """The nominal and dispersed releases as one batch of (3, N) inputs."""
+    names, dv1, dv2, t2 = dispersed_releases(release)
+    n = dv1.shape[1]
+    return dict(names=names, r0=np.repeat(release["r0"][:, None], n, axis=1),
+                v0=np.repeat(release["v0"][:, None], n, axis=1), dv1=dv1, dv2=dv2, t2=t2)
+
+
+@pytest.mark.parametrize("case", list(force_cases(nominal_release())))
+def test_propagate_release_agrees_with_orekit(release, batch, case):
+    """Nominal and dispersed releases, both impulses, release to E24: the deployed-minus-carrier
+    position within 1 cm of Orekit's and each body within 1 m, at every output time (E2 = just
+    after the carrier burn, E24, and the times between)."""
+    propagation = _propagation()
+    fields = force_cases(release)[case]
+    args = (batch["r0"], batch["v0"], batch["dv1"], batch["t2"], batch["dv2"], release["t_out"])
+    ours = propagation.propagate_release(*args, propagation.ForceModel(**fields))
+    theirs = orekit_propagate_release(*args, forces_like(**fields))
+    for x in ours[:4]:
+        assert x.shape == (3, len(batch["names"]), len(release["t_out"]))
+    assert np.all(np.isfinite(theirs[0]))
+    a = agreement(ours[:4], theirs)
+    assert a["relative_m"] <= one_centimetre, (case, a)
+    assert a["carrier_m"] <= one_metre, (case, a)
+    assert a["deployed_m"] <= one_metre, (case, a)
