@@ -11,7 +11,8 @@ by :func:`orekit_env.orekit`; no orekit-data):
   (``tolerance_scale`` scales all three, to show that the oracle has converged);
 - gravity: Orekit's own ``NewtonianAttraction`` with safesep's mu, plus
   ``J2OnlyPerturbation(mu, R_E, J2, EME2000)`` with safesep's R_E and J2 when
-  ``forces.zonal_degree == 2`` (degree 0 = point mass; other degrees are not offered offline);
+  ``forces.zonal_degree == 2`` (degree 0 = point mass), and for degrees 3..6 a
+  ``HolmesFeatherstoneAttractionModel`` on a constant zonal field built from safesep's J_n;
 - drag: ``DragForce(SimpleExponentialAtmosphere(OneAxisEllipsoid(R_E, 0, body), rho0, h0, H),
   IsotropicDrag(area, c_D))`` on each body, with ``area / mass * c_D`` equal to the body's B. The
   body frame is EME2000 itself (non-rotating atmosphere) or a frame turning at a constant
@@ -189,7 +190,27 @@ def _rotating_frame(ok, omega_rad_s):
     return Frame(ok.eme2000, provider, "safesep constant Earth rotation", False), provider
 
 
-def _propagator(ok, state, forces, b_m2_kg, tolerance_scale, body_frame):
+def _zonal_field(ok, degree):
+    """Orekit's HolmesFeatherstoneAttractionModel of the zonal field J2..J_degree, from a constant
+    provider built offline with safesep's R_E, mu and J_n (unnormalised C_n0 = -J_n, no tesserals).
+    Its body frame is EME2000: a zonal field is symmetric about z, so the Earth's rotation
+    does not enter."""
+    from org.orekit.forces.gravity import HolmesFeatherstoneAttractionModel
+    from org.orekit.forces.gravity.potential import GravityFieldFactory, TideSystem
+
+    from safesep.constants import J_ZONAL
+
+    c = [[0.0] * (n + 1) for n in range(degree + 1)]
+    s = [[0.0] * (n + 1) for n in range(degree + 1)]
+    c[0][0] = 1.0
+    for n in range(2, degree + 1):
+        c[n][0] = -J_ZONAL[n]
+    unnormalised = GravityFieldFactory.getUnnormalizedProvider(R_EARTH_M, MU_EARTH_M3_S2, TideSystem.UNKNOWN,
+                                                               c, s)
+    return HolmesFeatherstoneAttractionModel(ok.eme2000, GravityFieldFactory.getNormalizedProvider(unnormalised))
+
+
+def _propagator(ok, state, forces, b_m2_kg, tolerance_scale, body_frame, zonal_by_holmes_featherstone=False):
     integrator = ok.DormandPrince853Integrator(
         1e-9, MAX_STEP_S,
         [POSITION_TOLERANCE_M * tolerance_scale] * 3 + [VELOCITY_TOLERANCE_M_S * tolerance_scale] * 3
@@ -199,10 +220,12 @@ def _propagator(ok, state, forces, b_m2_kg, tolerance_scale, body_frame):
     prop.setOrbitType(ok.OrbitType.CARTESIAN)
     prop.setAttitudeProvider(ok.qsw_attitude)
     prop.addForceModel(ok.NewtonianAttraction(MU_EARTH_M3_S2))
-    if forces.zonal_degree == 2:
+    if forces.zonal_degree == 2 and not zonal_by_holmes_featherstone:
         prop.addForceModel(ok.J2OnlyPerturbation(MU_EARTH_M3_S2, R_EARTH_M, J2_EARTH, ok.eme2000))
+    elif forces.zonal_degree >= 2:
+        prop.addForceModel(_zonal_field(ok, forces.zonal_degree))
     elif forces.zonal_degree != 0:
-        raise ValueError(f"the Orekit oracle offers zonal_degree 0 or 2 offline, not {forces.zonal_degree}")
+        raise ValueError(f"zonal_degree must be 0 or 2..6, not {forces.zonal_degree}")
     if forces.drag and b_m2_kg != 0.0:
         height = forces.scale_height_m
         height = CONSTANT_DENSITY_SCALE_HEIGHT_M if math.isinf(height) else float(height)
@@ -288,32 +311,35 @@ def _run(ok, propagator, t_out):
 
 
 def _one_release(ok, r0, v0, dv1, t2, dv2, t_out, forces, tolerance_scale, deployer_impulse,
-                 body_frame):
+                 body_frame, hf):
     carrier0 = _state(ok, r0, v0)
-    carrier = _propagator(ok, carrier0, forces, forces.b_carrier_m2_kg, tolerance_scale, body_frame)
+    carrier = _propagator(ok, carrier0, forces, forces.b_carrier_m2_kg, tolerance_scale, body_frame, hf)
     if np.isfinite(t2):
         carrier.addEventDetector(_impulse(ok, t2, dv2))
     if deployer_impulse == "initial_state":
         deployed0 = _state(ok, r0, v0 + _qsw_to_inertial(ok, r0, v0, dv1))
     elif deployer_impulse == "maneuver":
-        back = _propagator(ok, carrier0, forces, forces.b_deployed_m2_kg, tolerance_scale, body_frame)
+        back = _propagator(ok, carrier0, forces, forces.b_deployed_m2_kg, tolerance_scale, body_frame, hf)
         deployed0 = back.propagate(ok.date(-DEPLOYER_LEAD_S))
     else:
         raise ValueError(f"deployer_impulse must be 'initial_state' or 'maneuver', not {deployer_impulse!r}")
-    deployed = _propagator(ok, deployed0, forces, forces.b_deployed_m2_kg, tolerance_scale, body_frame)
+    deployed = _propagator(ok, deployed0, forces, forces.b_deployed_m2_kg, tolerance_scale, body_frame, hf)
     if deployer_impulse == "maneuver":
         deployed.addEventDetector(_impulse(ok, 0.0, dv1))
     return np.concatenate([_run(ok, carrier, t_out), _run(ok, deployed, t_out)])
 
 
 def orekit_propagate_release(r0_carrier_m, v0_carrier_m_s, dv1_rtn_m_s, t2_s, dv2_carrier_rtn_m_s,
-                             t_out_s, forces, *, tolerance_scale=1.0, deployer_impulse="initial_state"):
+                             t_out_s, forces, *, tolerance_scale=1.0, deployer_impulse="initial_state",
+                             holmes_featherstone=False):
     """Orekit's states of both bodies, with ``propagate_release``'s inputs and outputs.
 
     Inputs ``(3, N)`` (or ``(3,)``), ``t2_s`` ``(N,)``, ``t_out_s`` ``(T,)`` increasing from 0;
     returns ``r_carrier_m, v_carrier_m_s, r_deployed_m, v_deployed_m_s``, each ``(3, N, T)``
     (``(3, T)`` for ``(3,)`` inputs). A time equal to t2 gives the carrier just after its burn.
     A sample that Orekit cannot propagate gets NaN (the exception is not raised).
+    ``holmes_featherstone=True`` gives J2 by HolmesFeatherstoneAttractionModel instead of
+    J2OnlyPerturbation (degrees 3..6 always use it).
     """
     import jpype
 
@@ -336,7 +362,8 @@ def orekit_propagate_release(r0_carrier_m, v0_carrier_m_s, dv1_rtn_m_s, t2_s, dv
     for i in range(n):
         try:
             out[:, :, i, :] = _one_release(ok, r0[:, i], v0[:, i], dv1[:, i], t2[i], dv2[:, i], t_out,
-                                           forces, tolerance_scale, deployer_impulse, body_frame)
+                                           forces, tolerance_scale, deployer_impulse, body_frame,
+                                           holmes_featherstone)
         except jpype.JException:  # an Orekit failure flags the sample by NaN, as in safesep
             pass
     del keep
@@ -443,6 +470,7 @@ def force_cases(release):
     return {
         "point mass": dict(zonal_degree=0),
         "J2": dict(zonal_degree=2),
+        "J2..J6 (EGM96 zonals)": dict(zonal_degree=6),
         "J2 + drag (paper: constant rho, still air)": dict(zonal_degree=2, **drag),
         "J2 + drag, dB x 1.2": dict(zonal_degree=2, **{**drag, "b_deployed_m2_kg": release["b_carrier"] + 1.2 * delta_b}),
         "J2 + drag, exponential H = 60 km, co-rotating": dict(zonal_degree=2, scale_height_m=60e3,

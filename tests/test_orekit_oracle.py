@@ -126,6 +126,18 @@ def test_oracle_has_converged(release, fields):
         assert np.max(np.abs(tight[2] - nominal[2])) < one_millimetre
 
 
+def test_orekit_j2_models_agree(release):
+    """Orekit's J2OnlyPerturbation and its HolmesFeatherstoneAttractionModel of degree 2 (built
+    from safesep's J2) are two codes of one field: they agree far below the oracle's budget,
+    which also checks the J_n -> C_n0 conversion used for J3..J6."""
+    args = (release["r0"], release["v0"], release["dv1"], release["t2"], release["dv2"], release["t_out"],
+            forces_like(zonal_degree=2))
+    j2_only = orekit_propagate_release(*args)
+    spherical_harmonics = orekit_propagate_release(*args, holmes_featherstone=True)
+    for body in (0, 2):
+        assert np.max(np.abs(spherical_harmonics[body] - j2_only[body])) < one_millimetre / 10.0
+
+
 def test_deployer_impulse_as_initial_state_equals_impulse_maneuver(release):
     """Giving dv1 in the initial state (carrier's QSW by Orekit) or by an ImpulseManeuver at t = 0
     on a deployed propagation started 10 s earlier from the carrier's state propagated back."""
