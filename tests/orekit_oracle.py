@@ -479,15 +479,19 @@ def force_cases(release):
 
 
 def agreement(ours, theirs):
-    """Largest differences [m] of two ``propagate_release`` results over samples and times:
-    relative position (deployed - carrier), each body's position, and per output time the
-    relative one, shape (T,)."""
-    rc, _, rd, _ = (np.asarray(x) for x in ours)
-    oc, _, od, _ = (np.asarray(x) for x in theirs)
-    relative = np.sqrt(np.sum(((rd - rc) - (od - oc)) ** 2, axis=0))
-    return dict(relative_m=float(np.max(relative)),
-                carrier_m=float(np.max(np.sqrt(np.sum((rc - oc) ** 2, axis=0)))),
-                deployed_m=float(np.max(np.sqrt(np.sum((rd - od) ** 2, axis=0)))),
+    """Largest differences of two ``propagate_release`` results over samples and times:
+    relative position (deployed - carrier) [m], each body's position [m], relative velocity
+    [m/s], and the relative position per output time, shape (T,) [m]."""
+    rc, vc, rd, vd = (np.asarray(x) for x in ours)
+    oc, wc, od, wd = (np.asarray(x) for x in theirs)
+
+    def norm(x):
+        return np.sqrt(np.sum(x ** 2, axis=0))
+
+    relative = norm((rd - rc) - (od - oc))
+    return dict(relative_m=float(np.max(relative)), carrier_m=float(np.max(norm(rc - oc))),
+                deployed_m=float(np.max(norm(rd - od))),
+                relative_velocity_m_s=float(np.max(norm((vd - vc) - (wd - wc)))),
                 relative_by_time_m=np.max(relative.reshape(-1, relative.shape[-1]), axis=0))
 
 
@@ -505,7 +509,7 @@ def main():
     print(f"{n} releases ({', '.join(names)}), {len(release['t_out'])} output times from t = 0 to "
           f"E24 = {release['e24']:.1f} s; E2 = {release['e2']:.1f} s")
     print(f"{'force model':48s} {'relative [m]':>13s} {'carrier [m]':>12s} {'deployed [m]':>13s}"
-          f" {'Orekit [s]':>10s} {'safesep [s]':>11s}")
+          f" {'rel. v [m/s]':>13s} {'Orekit [s]':>10s} {'safesep [s]':>11s}")
     for name, fields in force_cases(release).items():
         forces = ForceModel(**fields)
         start = time.perf_counter()
@@ -516,7 +520,7 @@ def main():
         t_ours = time.perf_counter() - start
         a = agreement(ours[:4], theirs)
         print(f"{name:48s} {a['relative_m']:13.2e} {a['carrier_m']:12.2e} {a['deployed_m']:13.2e}"
-              f" {t_orekit:10.2f} {t_ours:11.2f}")
+              f" {a['relative_velocity_m_s']:13.2e} {t_orekit:10.2f} {t_ours:11.2f}")
 
 
 if __name__ == "__main__":

@@ -213,3 +213,16 @@ def test_propagate_release_agrees_with_orekit(release, batch, case):
     assert a["relative_m"] <= one_centimetre, (case, a)
     assert a["carrier_m"] <= one_metre, (case, a)
     assert a["deployed_m"] <= one_metre, (case, a)
+    assert a["relative_velocity_m_s"] <= one_centimetre * 1.2e-3, (case, a)  # x n [1/s]
+
+
+def test_cross_check_sees_a_one_centimetre_effect(release, batch):
+    """The 1 cm test has teeth: a co-rotating atmosphere in safesep against still air in Orekit
+    (a wind of about 0.5 km/s against 7.6 km/s; measured: about 100 m apart at E24, 0.8 m at
+    E2) fails it. (A 0.1 % change of the deployed satellite's B alone moves E24 by about 9 m.)"""
+    propagation = _propagation()
+    fields = force_cases(release)["J2 + drag (paper: constant rho, still air)"]
+    args = (batch["r0"], batch["v0"], batch["dv1"], batch["t2"], batch["dv2"], release["t_out"])
+    ours = propagation.propagate_release(*args, propagation.ForceModel(**fields, rotating_atmosphere=True))
+    theirs = orekit_propagate_release(*args, forces_like(**fields))
+    assert agreement(ours[:4], theirs)["relative_m"] > one_centimetre
