@@ -43,6 +43,7 @@ from safesep.constants import J2_EARTH, MU_EARTH_M3_S2, R_EARTH_M
 __all__ = [
     "orekit_propagate_release", "orekit_keplerian", "orekit_keplerian_elements", "forces_like",
     "nominal_release", "dispersed_releases", "force_cases", "agreement",
+    "orekit_mean_argument_of_latitude",
     "POSITION_TOLERANCE_M", "VELOCITY_TOLERANCE_M_S", "RELATIVE_TOLERANCE",
 ]
 
@@ -391,6 +392,18 @@ def orekit_keplerian_elements(r0_m, v0_m_s):
     return np.array([orbit.getA(), orbit.getE(), orbit.getI(),
                      orbit.getRightAscensionOfAscendingNode(), orbit.getPerigeeArgument(),
                      orbit.getMeanAnomaly()])
+
+
+def orekit_mean_argument_of_latitude(r_m, v_m_s):
+    """Mean argument of latitude argp + M [rad] of one state (3,) by Orekit's Brouwer-Lyddane
+    theory (``BrouwerLyddanePropagator.computeMeanOrbit``, J2 only: C20 = -J2, safesep's
+    R_E and mu, no M2 drag term); an independent mean theory for the burn-2 timing."""
+    ok = _ok()
+    from org.orekit.propagation.analytical import BrouwerLyddanePropagator
+
+    mean = BrouwerLyddanePropagator.computeMeanOrbit(_state(ok, r_m, v_m_s).getOrbit(), R_EARTH_M, MU_EARTH_M3_S2,
+                                                     -J2_EARTH, 0.0, 0.0, 0.0, 0.0, 1e-13, 200)
+    return mean.getPerigeeArgument() + mean.getMeanAnomaly()
 
 
 # --- the releases and force models of the cross-check (shared by the tests and main()) -----

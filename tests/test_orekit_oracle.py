@@ -12,8 +12,9 @@ import numpy as np
 import pytest
 
 from orekit_oracle import agreement, dispersed_releases, force_cases, forces_like, nominal_release, \
-    omega_earth_rad_s, orekit_keplerian, orekit_keplerian_elements, orekit_propagate_release
-from safesep.constants import MU_EARTH_M3_S2, R_EARTH_M
+    omega_earth_rad_s, orekit_keplerian, orekit_keplerian_elements, orekit_mean_argument_of_latitude, \
+    orekit_propagate_release
+from safesep.constants import DEG_RAD, MU_EARTH_M3_S2, R_EARTH_M
 from safesep.design import delta_b_m2_kg
 from safesep.kepler import cartesian_to_keplerian, keplerian_to_cartesian, wrap_pi
 from safesep.roe import rtn_basis
@@ -226,3 +227,36 @@ def test_cross_check_sees_a_one_centimetre_effect(release, batch):
     ours = propagation.propagate_release(*args, propagation.ForceModel(**fields, rotating_atmosphere=True))
     theirs = orekit_propagate_release(*args, forces_like(**fields))
     assert agreement(ours[:4], theirs)["relative_m"] > one_centimetre
+
+
+@pytest.mark.parametrize("case", ["J2", "J2 + drag (paper: constant rho, still air)"])
+def test_burn_two_by_mean_argument_of_latitude_against_orekit(release, case):
+    """SPEC: the carrier's elements are mean elements and burn 2 is given when the carrier's MEAN u
+    has advanced by k pi. From the mission's mean elements (safesep.meanelements), safesep finds
+    t2; Orekit's own Brouwer-Lyddane mean u of Orekit's carrier at that t2 has advanced by k pi
+    within a microradian (7 mm along the orbit; t2 is about 11 s after k pi / n under J2). Both
+    propagators then burn at that t2 and agree within 1 cm (relative) and 1 m (each body)."""
+    propagation = _propagation()
+    from safesep.meanelements import mean_to_osculating
+
+    design, carrier = release["design"], release["mission"].carrier
+    mean = np.array([design.a_m, carrier.eccentricity, carrier.inclination_deg * DEG_RAD,
+                     carrier.raan_deg * DEG_RAD, 0.0, design.u1_rad])
+    r0, v0 = keplerian_to_cartesian(mean_to_osculating(mean))
+    fields = force_cases(release)[case]
+    delta_u = design.k * np.pi
+    t2, st = propagation.find_time_of_argument_of_latitude(r0, v0, delta_u, propagation.ForceModel(**fields))
+    assert st == 0
+    assert t2 - delta_u / design.n_rad_s > 5.0  # the J2 shift that burn 2 by time would miss
+    free = orekit_propagate_release(r0, v0, release["dv1"], np.inf, release["dv2"], np.array([0.0, float(t2)]),
+                                    forces_like(**fields))
+    u0 = orekit_mean_argument_of_latitude(free[0][:, 0], free[1][:, 0])
+    u2 = orekit_mean_argument_of_latitude(free[0][:, 1], free[1][:, 1])
+    assert abs(wrap_pi(u2 - u0 - delta_u)) < one_microradian
+    t_out = np.array([0.0, float(t2), float(t2) + 3600.0, float(t2) + 86400.0])
+    args = (r0, v0, release["dv1"], float(t2), release["dv2"], t_out)
+    ours = propagation.propagate_release(*args, propagation.ForceModel(**fields))
+    theirs = orekit_propagate_release(*args, forces_like(**fields))
+    a = agreement(ours[:4], theirs)
+    assert a["relative_m"] <= one_centimetre, a
+    assert max(a["carrier_m"], a["deployed_m"]) <= one_metre, a
