@@ -13,8 +13,19 @@ import functools
 
 @functools.lru_cache(maxsize=1)
 def orekit():
-    """Start the JVM (once) and return the ``orekit_jpype`` module."""
+    """Start the JVM (once) and return the ``orekit_jpype`` module.
+
+    Python's faulthandler is switched off first. The JVM uses SIGSEGV on purpose (implicit null
+    checks, safepoints) and installs its own handler; pytest enables faulthandler at start and
+    disables it at exit, which puts back the default SIGSEGV action over the JVM's handler, and
+    the JVM's next intended fault (during its shutdown) then kills the process with status 139
+    after all tests have passed. With faulthandler off before the JVM starts, its disable() at
+    exit does nothing and the JVM keeps its handler.
+    """
+    import faulthandler
+
     import orekit_jpype
 
+    faulthandler.disable()
     orekit_jpype.initVM()
     return orekit_jpype
