@@ -331,11 +331,13 @@ def _one_release(ok, r0, v0, dv1, t2, dv2, t_out, forces, tolerance_scale, deplo
 
 
 def orekit_propagate_release(r0_carrier_m, v0_carrier_m_s, dv1_rtn_m_s, t2_s, dv2_carrier_rtn_m_s,
-                             t_out_s, forces, *, tolerance_scale=1.0, deployer_impulse="initial_state",
-                             holmes_featherstone=False):
+                             t_out_s, forces, *, b_carrier_m2_kg=None, b_deployed_m2_kg=None,
+                             tolerance_scale=1.0, deployer_impulse="initial_state", holmes_featherstone=False):
     """Orekit's states of both bodies, with ``propagate_release``'s inputs and outputs.
 
-    Inputs ``(3, N)`` (or ``(3,)``), ``t2_s`` ``(N,)``, ``t_out_s`` ``(T,)`` increasing from 0;
+    Inputs ``(3, N)`` (or ``(3,)``), ``t2_s`` ``(N,)``, ``t_out_s`` ``(T,)`` or per sample
+    ``(N, T)``, increasing from 0; ``b_carrier_m2_kg``, ``b_deployed_m2_kg`` optional per-sample
+    ``(N,)`` ballistic coefficients in place of the force model's;
     returns ``r_carrier_m, v_carrier_m_s, r_deployed_m, v_deployed_m_s``, each ``(3, N, T)``
     (``(3, T)`` for ``(3,)`` inputs). A time equal to t2 gives the carrier just after its burn.
     A sample that Orekit cannot propagate gets NaN (the exception is not raised).
@@ -352,18 +354,24 @@ def orekit_propagate_release(r0_carrier_m, v0_carrier_m_s, dv1_rtn_m_s, t2_s, dv
     n = max(x.shape[1] for x in (r0, v0, dv1, dv2))
     r0, v0, dv1, dv2 = (np.broadcast_to(x, (3, n)) for x in (r0, v0, dv1, dv2))
     t2 = np.broadcast_to(np.asarray(t2_s, dtype=float).reshape(-1), (n,))
-    t_out = np.asarray(t_out_s, dtype=float).reshape(-1)
-    if np.any(np.diff(t_out) <= 0.0) or t_out[0] < 0.0:
+    t_out = np.asarray(t_out_s, dtype=float)
+    t_rows = np.broadcast_to(t_out.reshape(-1, t_out.shape[-1]), (n, t_out.shape[-1]))
+    if np.any(np.diff(t_rows, axis=-1) <= 0.0) or np.any(t_rows[:, 0] < 0.0):
         raise ValueError("t_out_s [s] must increase from 0 or later")
+    b_c = np.broadcast_to(forces.b_carrier_m2_kg if b_carrier_m2_kg is None else b_carrier_m2_kg, (n,))
+    b_d = np.broadcast_to(forces.b_deployed_m2_kg if b_deployed_m2_kg is None else b_deployed_m2_kg, (n,))
+    fields = ("zonal_degree", "drag", "rho_ref_kg_m3", "h_ref_m", "scale_height_m", "rotating_atmosphere")
     body_frame = ok.eme2000
     keep = None
     if forces.drag and forces.rotating_atmosphere:
         body_frame, keep = _rotating_frame(ok, omega_earth_rad_s())
-    out = np.full((4, 3, n, len(t_out)), np.nan)
+    out = np.full((4, 3, n, t_rows.shape[1]), np.nan)
     for i in range(n):
+        sample_forces = types.SimpleNamespace(**{f: getattr(forces, f) for f in fields},
+                                              b_carrier_m2_kg=float(b_c[i]), b_deployed_m2_kg=float(b_d[i]))
         try:
-            out[:, :, i, :] = _one_release(ok, r0[:, i], v0[:, i], dv1[:, i], t2[i], dv2[:, i], t_out,
-                                           forces, tolerance_scale, deployer_impulse, body_frame,
+            out[:, :, i, :] = _one_release(ok, r0[:, i], v0[:, i], dv1[:, i], t2[i], dv2[:, i], t_rows[i],
+                                           sample_forces, tolerance_scale, deployer_impulse, body_frame,
                                            holmes_featherstone)
         except jpype.JException:  # an Orekit failure flags the sample by NaN, as in safesep
             pass

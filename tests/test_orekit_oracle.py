@@ -260,3 +260,42 @@ def test_burn_two_by_mean_argument_of_latitude_against_orekit(release, case):
     a = agreement(ours[:4], theirs)
     assert a["relative_m"] <= one_centimetre, a
     assert max(a["carrier_m"], a["deployed_m"]) <= one_metre, a
+
+
+def test_monte_carlo_call_agrees_with_orekit(release, batch):
+    """The Monte Carlo's call: dispersed releases with per-sample ballistic coefficients (dB x 0.6
+    .. x 1.4), burn 2 found by mean argument of latitude inside propagate_release (t2_s=None,
+    du2_rad = k pi) and per-sample output times E2 = t2 and E24 = t2 + 24 h (plus the release
+    and mid-way times). Orekit burns at the t2 that safesep reports; J2 + drag."""
+    propagation = _propagation()
+    fields = force_cases(release)["J2 + drag (paper: constant rho, still air)"]
+    forces = propagation.ForceModel(**fields)
+    n = len(batch["names"])
+    delta_b = release["b_deployed"] - release["b_carrier"]
+    b_deployed = release["b_carrier"] + delta_b * np.linspace(0.6, 1.4, n)
+    b_carrier = np.full(n, release["b_carrier"])
+    # First the times (the burn-2 finder), then the states at times that depend on them.
+    t2, st = propagation.find_time_of_argument_of_latitude(batch["r0"], batch["v0"], release["design"].k * np.pi,
+                                                           forces, b_carrier_m2_kg=b_carrier)
+    assert np.all(st == 0)
+    t_out = np.stack([np.zeros(n), 0.5 * t2, t2, t2 + 43200.0, t2 + 86400.0], axis=-1)  # (N, T)
+    common = dict(b_carrier_m2_kg=b_carrier, b_deployed_m2_kg=b_deployed)
+    ours = propagation.propagate_release(batch["r0"], batch["v0"], batch["dv1"], None, batch["dv2"], t_out, forces,
+                                         du2_rad=release["design"].k * np.pi, **common)
+    assert np.all(ours.status == 0)
+    assert np.array_equal(ours.t2_s, t2)
+    theirs = orekit_propagate_release(batch["r0"], batch["v0"], batch["dv1"], ours.t2_s, batch["dv2"], t_out,
+                                      forces_like(**fields), **common)
+    a = agreement(ours[:4], theirs)
+    assert a["relative_m"] <= one_centimetre, a
+    assert max(a["carrier_m"], a["deployed_m"]) <= one_metre, a
+
+
+def test_oracle_flags_a_sample_orekit_cannot_propagate(release):
+    """A state Orekit rejects (r = 0) gives NaN for that sample only, no exception."""
+    r0 = np.stack([release["r0"], np.zeros(3)], axis=1)
+    v0 = np.stack([release["v0"], release["v0"]], axis=1)
+    out = orekit_propagate_release(r0, v0, release["dv1"][:, None], np.full(2, release["t2"]), release["dv2"][:, None],
+                                   np.array([0.0, 100.0]), forces_like())
+    for x in out:
+        assert np.all(np.isfinite(x[:, 0])) and np.all(np.isnan(x[:, 1]))
