@@ -424,7 +424,7 @@ def nominal_release():
     propagators get the same state, which is all a cross-check needs); dv1 of Eq. (17); the
     carrier's burn is the negative of the relative-equivalent dv2 with the mission's p (the
     commanded tangential component dv_T2 - |p|); t2 = k pi / n; the output times run from the
-    release to E24 = t2 + 24 h, with E2 = t2 (just after the burn) and intermediate times.
+    release to E24 = t2 + 24 h and 33 h, with E2 = t2 (just after the burn) and intermediate times.
     """
     from safesep.constants import DEG_RAD
     from safesep.design import design_separation
@@ -443,8 +443,9 @@ def nominal_release():
     t2 = design.k * math.pi / design.n_rad_s
     hour = 3600.0
     e24 = t2 + mission.montecarlo.e24_hours * hour
+    # ... and on to 33 h, the horizon that issue 9 names (E24 itself is at 26.4 h here).
     t_out = np.array([0.0, 600.0, 0.5 * t2, t2, t2 + hour, t2 + 6 * hour, t2 + 12 * hour,
-                      t2 + 18 * hour, e24])
+                      t2 + 18 * hour, e24, max(33.0 * hour, e24 + hour)])
     return dict(
         mission=mission, design=design, r0=r0, v0=v0, dv1=np.array(design.dv1_rtn_m_s),
         dv2=-dv2_relative, t2=t2, e2=t2, e24=e24, t_out=t_out,
@@ -528,7 +529,7 @@ def main():
     r0 = np.repeat(release["r0"][:, None], n, axis=1)
     v0 = np.repeat(release["v0"][:, None], n, axis=1)
     print(f"{n} releases ({', '.join(names)}), {len(release['t_out'])} output times from t = 0 to "
-          f"E24 = {release['e24']:.1f} s; E2 = {release['e2']:.1f} s")
+          f"{release['t_out'][-1]:.0f} s; E2 = {release['e2']:.1f} s, E24 = {release['e24']:.1f} s")
     print(f"{'force model':48s} {'relative [m]':>13s} {'carrier [m]':>12s} {'deployed [m]':>13s}"
           f" {'rel. v [m/s]':>13s} {'Orekit [s]':>10s} {'safesep [s]':>11s}")
     for name, fields in force_cases(release).items():
