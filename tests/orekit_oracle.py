@@ -43,7 +43,7 @@ from safesep.constants import J2_EARTH, MU_EARTH_M3_S2, R_EARTH_M
 __all__ = [
     "orekit_propagate_release", "orekit_keplerian", "orekit_keplerian_elements", "forces_like",
     "nominal_release", "dispersed_releases", "force_cases", "agreement",
-    "orekit_mean_argument_of_latitude",
+    "orekit_mean_argument_of_latitude", "orekit_mean_elements_eckstein_hechler",
     "POSITION_TOLERANCE_M", "VELOCITY_TOLERANCE_M_S", "RELATIVE_TOLERANCE",
 ]
 
@@ -412,6 +412,20 @@ def orekit_mean_argument_of_latitude(r_m, v_m_s):
     mean = BrouwerLyddanePropagator.computeMeanOrbit(_state(ok, r_m, v_m_s).getOrbit(), R_EARTH_M, MU_EARTH_M3_S2,
                                                      -J2_EARTH, 0.0, 0.0, 0.0, 0.0, 1e-13, 200)
     return mean.getPerigeeArgument() + mean.getMeanAnomaly()
+
+
+def orekit_mean_elements_eckstein_hechler(r_m, v_m_s):
+    """Mean (a, e, i, RAAN, argp, M) [m, -, rad] of one state (3,) by Orekit's Eckstein-Hechler
+    theory (``EcksteinHechlerPropagator.computeMeanOrbit``, J2 only, safesep's R_E and mu), the
+    near-circular mean theory, turned into Keplerian elements by Orekit."""
+    ok = _ok()
+    from org.orekit.propagation.analytical import EcksteinHechlerPropagator
+
+    mean = EcksteinHechlerPropagator.computeMeanOrbit(_state(ok, r_m, v_m_s).getOrbit(), R_EARTH_M, MU_EARTH_M3_S2,
+                                                      -J2_EARTH, 0.0, 0.0, 0.0, 0.0, 1e-13, 200)
+    kep = ok.KeplerianOrbit(mean)
+    return np.array([kep.getA(), kep.getE(), kep.getI(), kep.getRightAscensionOfAscendingNode(),
+                     kep.getPerigeeArgument(), kep.getMeanAnomaly()])
 
 
 # --- the releases and force models of the cross-check (shared by the tests and main()) -----

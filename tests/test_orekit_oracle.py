@@ -13,7 +13,7 @@ import pytest
 
 from orekit_oracle import agreement, dispersed_releases, force_cases, forces_like, nominal_release, \
     omega_earth_rad_s, orekit_keplerian, orekit_keplerian_elements, orekit_mean_argument_of_latitude, \
-    orekit_propagate_release
+    orekit_mean_elements_eckstein_hechler, orekit_propagate_release
 from safesep.constants import DEG_RAD, MU_EARTH_M3_S2, R_EARTH_M
 from safesep.design import delta_b_m2_kg
 from safesep.kepler import cartesian_to_keplerian, keplerian_to_cartesian, wrap_pi
@@ -299,3 +299,37 @@ def test_oracle_flags_a_sample_orekit_cannot_propagate(release):
                                    np.array([0.0, 100.0]), forces_like())
     for x in out:
         assert np.all(np.isfinite(x[:, 0])) and np.all(np.isnan(x[:, 1]))
+
+
+def test_mean_roe_agree_with_orekit_eckstein_hechler(release):
+    """The mean ROE that the nonlinear budget compares with the linear model, from safesep's mean
+    elements (Brouwer-Lyddane first order, safesep.meanelements) and from Orekit's
+    Eckstein-Hechler mean elements of the same Orekit states (J2, nominal release from the
+    mission's mean elements), both through Eq. (1). Two first-order J2 theories: measured within
+    1.2 m (a dlambda at the release; a da within 0.1 m, a de within 0.2 m, a di within 0.01 m), where
+    osculating ROE are off by tens of metres. The two theories' absolute mean a differ by ~20 m:
+    only relative elements are comparable."""
+    from safesep.meanelements import mean_elements_from_cartesian, mean_to_osculating
+    from safesep.roe import roe_from_keplerian
+
+    design, carrier = release["design"], release["mission"].carrier
+    mean = np.array([design.a_m, carrier.eccentricity, carrier.inclination_deg * DEG_RAD,
+                     carrier.raan_deg * DEG_RAD, 0.0, design.u1_rad])
+    r0, v0 = keplerian_to_cartesian(mean_to_osculating(mean))
+    t_out = np.array([0.0, release["t2"], release["t2"] + 3000.0, release["e24"]])
+    rc, vc, rd, vd = orekit_propagate_release(r0, v0, release["dv1"], release["t2"], release["dv2"], t_out,
+                                              forces_like())
+    worst_mean = np.zeros(6)
+    worst_osculating = np.zeros(6)
+    for j in range(len(t_out)):
+        kc = mean_elements_from_cartesian(rc[:, j], vc[:, j])
+        ours = kc[0] * roe_from_keplerian(mean_elements_from_cartesian(rd[:, j], vd[:, j]), kc)
+        kc_eh = orekit_mean_elements_eckstein_hechler(rc[:, j], vc[:, j])
+        theirs = kc_eh[0] * roe_from_keplerian(orekit_mean_elements_eckstein_hechler(rd[:, j], vd[:, j]), kc_eh)
+        osculating = kc[0] * roe_from_keplerian(cartesian_to_keplerian(rd[:, j], vd[:, j]),
+                                                cartesian_to_keplerian(rc[:, j], vc[:, j]))
+        worst_mean = np.maximum(worst_mean, np.abs(ours - theirs))
+        worst_osculating = np.maximum(worst_osculating, np.abs(osculating - theirs))
+    two_metres = 2.0
+    assert np.all(worst_mean < two_metres), worst_mean
+    assert np.max(worst_osculating) > 10 * two_metres, worst_osculating  # the test tells mean from osculating
