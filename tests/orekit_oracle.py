@@ -43,7 +43,7 @@ from safesep.constants import J2_EARTH, MU_EARTH_M3_S2, R_EARTH_M
 __all__ = [
     "orekit_propagate_release", "orekit_keplerian", "orekit_keplerian_elements", "forces_like",
     "nominal_release", "dispersed_releases", "force_cases", "agreement",
-    "orekit_mean_argument_of_latitude", "orekit_mean_elements_eckstein_hechler",
+    "orekit_mean_argument_of_latitude", "orekit_mean_elements_eckstein_hechler", "orekit_time_to_altitude",
     "POSITION_TOLERANCE_M", "VELOCITY_TOLERANCE_M_S", "RELATIVE_TOLERANCE",
 ]
 
@@ -426,6 +426,24 @@ def orekit_mean_elements_eckstein_hechler(r_m, v_m_s):
     kep = ok.KeplerianOrbit(mean)
     return np.array([kep.getA(), kep.getE(), kep.getI(), kep.getRightAscensionOfAscendingNode(),
                      kep.getPerigeeArgument(), kep.getMeanAnomaly()])
+
+
+def orekit_time_to_altitude(r0_m, v0_m_s, forces, b_m2_kg, altitude_m, max_s, *, tolerance_scale=1.0):
+    """Time [s] at which one body (3,) first descends through ``altitude_m`` above the spherical
+    Earth (Orekit's ``AltitudeDetector``, stopping the propagation), under the oracle's forces
+    with ballistic coefficient ``b_m2_kg``; inf if it does not within ``max_s``."""
+    ok = _ok()
+    from org.orekit.propagation.events import AltitudeDetector
+
+    fields = ("zonal_degree", "drag", "rho_ref_kg_m3", "h_ref_m", "scale_height_m", "rotating_atmosphere")
+    body_forces = types.SimpleNamespace(**{f: getattr(forces, f) for f in fields},
+                                        b_carrier_m2_kg=float(b_m2_kg), b_deployed_m2_kg=float(b_m2_kg))
+    prop = _propagator(ok, _state(ok, r0_m, v0_m_s), body_forces, float(b_m2_kg), tolerance_scale, ok.eme2000,
+                       False)
+    prop.addEventDetector(AltitudeDetector(float(altitude_m), ok.OneAxisEllipsoid(R_EARTH_M, 0.0, ok.eme2000)))
+    end = prop.propagate(ok.date(max_s))
+    t = end.getDate().durationFrom(ok.epoch)
+    return t if t < max_s else math.inf
 
 
 # --- the releases and force models of the cross-check (shared by the tests and main()) -----

@@ -13,7 +13,7 @@ import pytest
 
 from orekit_oracle import agreement, dispersed_releases, force_cases, forces_like, nominal_release, \
     omega_earth_rad_s, orekit_keplerian, orekit_keplerian_elements, orekit_mean_argument_of_latitude, \
-    orekit_mean_elements_eckstein_hechler, orekit_propagate_release
+    orekit_mean_elements_eckstein_hechler, orekit_propagate_release, orekit_time_to_altitude
 from safesep.constants import DEG_RAD, MU_EARTH_M3_S2, R_EARTH_M
 from safesep.design import delta_b_m2_kg
 from safesep.kepler import cartesian_to_keplerian, keplerian_to_cartesian, wrap_pi
@@ -333,3 +333,22 @@ def test_mean_roe_agree_with_orekit_eckstein_hechler(release):
     two_metres = 2.0
     assert np.all(worst_mean < two_metres), worst_mean
     assert np.max(worst_osculating) > 10 * two_metres, worst_osculating  # the test tells mean from osculating
+
+
+def test_orbital_lifetime_estimate_against_orekit():
+    """propagate_release flags a body as re-entered, before integrating, when the circular
+    decay-time estimate (orbital_lifetime_s) is within the horizon. Against Orekit's time to
+    descend to 100 km (AltitudeDetector; point mass + exponential drag, H = 60 km, from a
+    circular 200 km orbit, B = 0.023 m^2/kg): measured 2.5168 against 2.5178 days (0.04 %).
+    (Under J2 the spherical altitude oscillates and Orekit's body reaches 100 km 10 % sooner:
+    see docs/oracle_findings.md.)"""
+    propagation = _propagation()
+    fields = dict(drag=True, scale_height_m=60e3, h_ref_m=515e3, rho_ref_kg_m3=1e-12)
+    b_m2_kg = 0.023
+    radius_m = R_EARTH_M + 200e3
+    r0, v0 = keplerian_to_cartesian(np.array([radius_m, 0.0, 1.7, 0.0, 0.0, 0.0]))
+    ours = float(propagation.orbital_lifetime_s(radius_m, b_m2_kg, propagation.ForceModel(**fields)))
+    theirs = orekit_time_to_altitude(r0, v0, forces_like(zonal_degree=0, **fields), b_m2_kg, 100e3, 30 * 86400.0,
+                                     tolerance_scale=100.0)
+    one_percent = 0.01
+    assert abs(ours / theirs - 1.0) < one_percent, (ours, theirs)
