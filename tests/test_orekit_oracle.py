@@ -352,3 +352,30 @@ def test_orbital_lifetime_estimate_against_orekit():
                                      tolerance_scale=100.0)
     one_percent = 0.01
     assert abs(ours / theirs - 1.0) < one_percent, (ours, theirs)
+
+
+def test_the_tools_nominal_release_agrees_with_orekit(release):
+    """End to end, as the tool runs the nominal release (README): the mission's force model
+    (force_model: J2 + the paper's drag, each body's B), the carrier's osculating state of the
+    mission's mean elements (carrier_initial_state), burn 2 by mean u1 + 3 pi inside
+    propagate_release. Orekit's Brouwer-Lyddane mean u of that state is u1 within a microradian;
+    Orekit, burning at the reported t2, agrees within 1 cm / 1 m at E2, E24 and between."""
+    propagation = _propagation()
+    mission, design = release["mission"], release["design"]
+    forces = propagation.force_model(mission)
+    assert forces.drag and forces.zonal_degree == 2
+    r0, v0 = propagation.carrier_initial_state(mission, forces)
+    assert abs(wrap_pi(orekit_mean_argument_of_latitude(r0, v0) - design.u1_rad)) < one_microradian
+    t2, st = propagation.find_time_of_argument_of_latitude(r0, v0, design.k * np.pi, forces)
+    t_out = np.array([0.0, 0.5 * t2, t2, t2 + 12 * 3600.0, t2 + 86400.0])
+    ours = propagation.propagate_release(r0, v0, release["dv1"], None, release["dv2"], t_out, forces,
+                                         du2_rad=design.k * np.pi)
+    assert ours.status == 0 and ours.t2_s == t2
+    fields = {name: getattr(forces, name) for name in ("zonal_degree", "drag", "rho_ref_kg_m3", "h_ref_m",
+                                                       "scale_height_m", "rotating_atmosphere",
+                                                       "b_carrier_m2_kg", "b_deployed_m2_kg")}
+    theirs = orekit_propagate_release(r0, v0, release["dv1"], float(ours.t2_s), release["dv2"], t_out,
+                                      forces_like(**fields))
+    a = agreement(ours[:4], theirs)
+    assert a["relative_m"] <= one_centimetre, a
+    assert max(a["carrier_m"], a["deployed_m"]) <= one_metre, a
