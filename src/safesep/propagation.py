@@ -56,9 +56,11 @@ __all__ = [
     "specific_energy",
     "argument_of_latitude",
     "find_time_of_argument_of_latitude",
+    "trajectory_minima",
     "orbital_lifetime_s",
     "REENTRY_ALTITUDE_M",
     "force_model",
+    "check_lifetime",
     "carrier_mean_elements",
     "carrier_initial_state",
     "MAX_ZONAL_DEGREE",
@@ -184,6 +186,47 @@ def drag_acceleration(r_m, v_m_s, b_m2_kg, rho_kg_m3, omega_rad_s=0.0, sqrt=np.s
     return k * wx, k * wy, k * wz
 
 
+def trajectory_minima(r_carrier_m, v_carrier_m_s, r_deployed_m, time_s, refine_points=201):
+    """Smallest 3-D distance [m] and smallest R-N distance [m] (relative position in the carrier's
+    RTN frame, sqrt(r_R^2 + r_N^2)) along sampled trajectories ``(3, ..., T)`` at the times
+    ``time_s`` ``(T,)`` or ``(..., T)``. Around the smallest sample, each RTN component of the
+    relative position is interpolated by the parabola through it and its two neighbours, and the
+    distance is minimised on ``refine_points`` points between them (robust where the R-N distance
+    nearly vanishes). With samples every 30 s, within 1 mm (3-D) and 0.1 m (R-N) of 1 s samples
+    (tests). Returns ``(min_3d_m, time_3d_s, min_rn_m, time_rn_s)``, each ``(...)``.
+
+    >>> t = np.linspace(0.0, 10.0, 11)
+    >>> rc = np.zeros((3, 11)); rc[0] = 7e6; vc = np.zeros((3, 11)); vc[1] = 7.5e3
+    >>> rd = rc + np.array([3.0 * (t - 4.3), 2.0 + 0 * t, 0 * t])   # passes 2 m away at t = 4.3
+    >>> [round(float(x), 6) for x in trajectory_minima(rc, vc, rd, t)]
+    [2.0, 4.3, 0.0, 4.3]
+    """
+    rc = np.asarray(r_carrier_m, dtype=float)
+    d = np.asarray(r_deployed_m, dtype=float) - rc
+    basis = rtn_basis(rc, np.asarray(v_carrier_m_s, dtype=float))
+    rtn = np.stack([np.sum(d * e, axis=0) for e in basis])  # (3, ..., T)
+    t = np.broadcast_to(np.asarray(time_s, dtype=float), rtn.shape[1:])
+    frac = np.linspace(0.0, 1.0, int(refine_points))
+    out = []
+    for comps in ((0, 1, 2), (0, 2)):
+        sampled = np.sum(rtn[list(comps)] ** 2, axis=0)
+        k = np.argmin(np.where(np.isnan(sampled), np.inf, sampled), axis=-1)[..., None]
+        kk = np.clip(k, 1, sampled.shape[-1] - 2)
+        t0, t1, t2 = (np.take_along_axis(t, kk + j, axis=-1) for j in (-1, 0, 1))  # (..., 1)
+        tt = t0 + (t2 - t0) * frac  # (..., P)
+        # Lagrange basis of the parabola through (t0, t1, t2), evaluated at tt.
+        l0 = (tt - t1) * (tt - t2) / ((t0 - t1) * (t0 - t2))
+        l1 = (tt - t0) * (tt - t2) / ((t1 - t0) * (t1 - t2))
+        l2 = (tt - t0) * (tt - t1) / ((t2 - t0) * (t2 - t1))
+        dist2 = 0.0
+        for c in comps:
+            y0, y1, y2 = (np.take_along_axis(rtn[c], kk + j, axis=-1) for j in (-1, 0, 1))
+            dist2 = dist2 + (y0 * l0 + y1 * l1 + y2 * l2) ** 2
+        j = np.argmin(dist2, axis=-1)[..., None]
+        out += [np.sqrt(np.take_along_axis(dist2, j, axis=-1)[..., 0]), np.take_along_axis(tt, j, axis=-1)[..., 0]]
+    return tuple(out)
+
+
 #: Altitude [m] below which a body counts as re-entered (von Karman line).
 REENTRY_ALTITUDE_M = 100e3
 
@@ -306,25 +349,26 @@ def _pars(forces, batch_size, b_carrier=None, b_deployed=None):
 _TAIL_S = 1.0
 
 
-def _phase_grid(start, requested, end):
-    """heyoka grids (width, bs) for one phase: lane j starts at its current time ``start[j]``
-    (heyoka's rule), visits its ``requested[j]`` times (increasing, in [start, end)) and pads
-    strictly increasing points up to exactly ``end[j]``. Returns the grid and, per lane, the grid
-    index of each requested time."""
-    bs = len(requested)
-    inner = [req[req > start[j]] for j, req in enumerate(requested)]
-    width = max(len(x) for x in inner) + 2
-    grid = np.empty((width, bs))
-    index = []
-    for j in range(bs):
-        k = len(inner[j])
-        grid[0, j] = start[j]
-        grid[1:k + 1, j] = inner[j]
-        prev = inner[j][-1] if k else start[j]
-        grid[k + 1:, j] = np.linspace(prev, end[j], width - k)[1:]
-        n_at_start = len(requested[j]) - k
-        index.append(np.concatenate([np.zeros(n_at_start, dtype=int), np.arange(1, k + 1)]))
-    return grid, index
+def _phase_grid(start, times, requested, end):
+    """heyoka grid (width, bs) of one phase: lane j starts at its current time ``start[j]``
+    (heyoka's rule), visits its ``requested`` output times (``times`` (bs, T) increasing, the
+    requested ones a contiguous block in [start, end)) and pads strictly increasing points up to
+    exactly ``end[j]``. Returns the grid and, for every output time (T, bs), its grid row (0 for
+    a time equal to the start; rows of times not requested are meaningless)."""
+    bs, n_out = times.shape
+    lanes = np.arange(bs)
+    inner = requested & (times > start[:, None])
+    k = inner.sum(axis=1)
+    first = np.where(k > 0, np.argmax(inner, axis=1), 0)
+    width = int(k.max()) + 2
+    p = np.arange(width)[:, None]
+    inner_vals = times[lanes[None, :], np.clip(first[None, :] + p - 1, 0, n_out - 1)]
+    prev = np.where(k > 0, times[lanes, np.clip(first + k - 1, 0, n_out - 1)], start)
+    pad = prev[None, :] + (end - prev)[None, :] * ((p - k[None, :]) / (width - 1 - k)[None, :])
+    grid = np.where(p == 0, start[None, :], np.where(p <= k[None, :], inner_vals, pad))
+    grid[-1] = end
+    rows = np.where(inner.T, np.arange(n_out)[:, None] - first[None, :] + 1, 0)
+    return grid, rows
 
 
 def _run_chunk(forces, tol, y0, t2, dv2_rtn, t_out, b_lanes):
@@ -333,6 +377,7 @@ def _run_chunk(forces, tol, y0, t2, dv2_rtn, t_out, b_lanes):
     import heyoka as hy
 
     bs = y0.shape[1]
+    lanes = np.arange(bs)[None, :]
     ta = _integrator(forces, tol, bs)
     y0 = y0.copy()
     # A burn at t = 0 is applied to the initial state (after the deployer impulse was computed).
@@ -340,12 +385,10 @@ def _run_chunk(forces, tol, y0, t2, dv2_rtn, t_out, b_lanes):
     if np.any(at_zero):
         dv0 = rtn_to_inertial(dv2_rtn, y0[0:3], y0[3:6])
         y0[3:6] = np.where(at_zero, y0[3:6] + dv0, y0[3:6])
-    n_out = t_out.shape[1]
     t_last = t_out[:, -1]
     burn = (t2 > 0.0) & (t2 <= t_last)
     end1 = np.where(burn, t2, t_last)
-    ok = np.ones(bs, dtype=bool)
-    out = np.empty((n_out, 12, bs))
+    time_limit = hy.taylor_outcome.time_limit
 
     ta.set_time(np.zeros(bs))
     ta.state[:] = y0
@@ -353,24 +396,20 @@ def _run_chunk(forces, tol, y0, t2, dv2_rtn, t_out, b_lanes):
         ta.pars[:] = _pars(forces, bs, *b_lanes)
     # Phase 1: outputs strictly before the burn (or before the last output time), ending exactly
     # at the burn (or at the last output time).
-    counts = (t_out < end1[:, None]).sum(axis=1)
-    grid, index = _phase_grid(np.zeros(bs), [t_out[j, :c] for j, c in enumerate(counts)], end1)
-    states = ta.propagate_grid(grid)[1]
-    ok &= np.array([res[0] == hy.taylor_outcome.time_limit for res in ta.propagate_res])
-    for j in range(bs):
-        out[:counts[j], :, j] = states[index[j], :, j]
+    before = t_out < end1[:, None]
+    grid, rows = _phase_grid(np.zeros(bs), t_out, before, end1)
+    early = ta.propagate_grid(grid)[1][rows, :, lanes]  # (T, bs, 12)
+    ok = np.array([res[0] == time_limit for res in ta.propagate_res])
     state = np.array(ta.state)
     rc, vc = state[0:3], state[3:6]
-    dv = rtn_to_inertial(dv2_rtn, rc, vc)
-    state[3:6] = np.where(burn, vc + dv, vc)
+    state[3:6] = np.where(burn, vc + rtn_to_inertial(dv2_rtn, rc, vc), vc)
     ta.state[:] = state
     # Phase 2: the remaining outputs (a time equal to t2 gets the state just after the burn),
-    # every lane ending at the same time after the last output.
-    grid, index = _phase_grid(end1, [t_out[j, c:] for j, c in enumerate(counts)], t_last + _TAIL_S)
-    states = ta.propagate_grid(grid)[1]
-    ok &= np.array([res[0] == hy.taylor_outcome.time_limit for res in ta.propagate_res])
-    for j in range(bs):
-        out[counts[j]:, :, j] = states[index[j], :, j]
+    # every lane ending at the same time after its last output.
+    grid, rows = _phase_grid(end1, t_out, ~before, t_last + _TAIL_S)
+    late = ta.propagate_grid(grid)[1][rows, :, lanes]
+    ok &= np.array([res[0] == time_limit for res in ta.propagate_res])
+    out = np.where(before.T[:, :, None], early, late).transpose(0, 2, 1)
     ok &= np.all(np.isfinite(out), axis=(0, 1))
     return out, ok
 
@@ -380,6 +419,17 @@ def _default_threads():
 
 
 _POOLS = {}
+
+
+def _after_fork_in_child():
+    """A forked child has none of the parent's pool threads and may inherit a held lock: start
+    afresh (the compiled integrators are kept, they are plain memory)."""
+    global _CACHE_LOCK
+    _POOLS.clear()
+    _CACHE_LOCK = threading.Lock()
+
+
+os.register_at_fork(after_in_child=_after_fork_in_child)
 
 
 def _pool(n_threads):
@@ -715,3 +765,28 @@ def carrier_initial_state(mission, forces=None):
     forces = force_model(mission) if forces is None else forces
     j2 = J2_EARTH if forces.zonal_degree >= 2 else 0.0
     return cartesian_from_mean_elements(carrier_mean_elements(mission), j2)
+
+
+def check_lifetime(mission, horizon_s, forces=None):
+    """Raise :class:`InputError` (one line naming carrier.altitude_m) if drag would bring the
+    carrier or the deployed satellite below 100 km before ``horizon_s`` [s] after the release
+    (the circular estimate of :func:`orbital_lifetime_s`, from the mission's mean altitude); a
+    CLI checks this up front so that no sample of a batch re-enters.
+
+    >>> from safesep.mission import default_mission
+    >>> m = default_mission().replace(carrier={"altitude_m": 150e3}, dynamics={"density_model": "exponential"})
+    >>> check_lifetime(m, 33 * 3600.0)   # no error: 49 h for the picosatellite
+    >>> check_lifetime(m, 60 * 3600.0)
+    Traceback (most recent call last):
+    ...
+    safesep.errors.InputError: carrier.altitude_m = 150000 m: must be high enough for both bodies to stay above 100 km for the 60.0 h horizon (the deployed satellite re-enters in about 49.0 h)
+    """
+    forces = force_model(mission) if forces is None else forces
+    radius = R_EARTH_M + mission.carrier.altitude_m
+    for name, b in (("carrier", forces.b_carrier_m2_kg), ("deployed satellite", forces.b_deployed_m2_kg)):
+        life = float(orbital_lifetime_s(radius, b, forces))
+        if life <= horizon_s:
+            raise InputError("carrier.altitude_m", mission.carrier.altitude_m, "m",
+                             f"high enough for both bodies to stay above {REENTRY_ALTITUDE_M / 1e3:.0f} km for the "
+                             f"{horizon_s / 3600.0:.1f} h horizon (the {name} re-enters in about "
+                             f"{life / 3600.0:.1f} h)")
