@@ -374,12 +374,13 @@ def cmd_run(args):
     with folder:
         _say(f"running the design check, the p = 0 case and the mission's p with its sweep "
              f"({args.samples or mission.montecarlo.samples} samples each) ...")
-        report.run_and_write(mission, folder.partial, samples=args.samples, seed=args.seed, workers=args.workers,
-                             scheduler=args.scheduler, parquet=args.parquet, progress=True, say=_say)
         from .export import mission_sha256, write_ccsds  # CCSDS files of the plan (issue 11)
 
+        # Written first, so that the report links them.
         _say("writing the CCSDS files of the release plan (ccsds/) ...")
         write_ccsds(mission, folder.partial / "ccsds", sha256=mission_sha256(args.mission), notes=ccsds_notes)
+        report.run_and_write(mission, folder.partial, samples=args.samples, seed=args.seed, workers=args.workers,
+                             scheduler=args.scheduler, parquet=args.parquet, progress=True, say=_say)
         folder.commit()
     if folder.replaced:
         print(f"safesep: replaced the previous contents of {folder.out} (--force)", file=sys.stderr)

@@ -121,7 +121,7 @@ def figure_design_chart(charts, title=""):
     from .figures import _figure
 
     charts = [charts] if isinstance(charts, ChartData) else list(charts)
-    fig = _figure(6.4 * len(charts), 5.8)
+    fig = _figure(max(3.6, 7.6 / len(charts)))  # the report's one width, panels side by side
     axes = fig.subplots(1, len(charts), squeeze=False)[0]
     for ax, c in zip(axes, charts):
         _panel(ax, c)

@@ -438,15 +438,16 @@ def report_numbers(mission: Mission | None = None, samples=None, seed=None, p_m_
 def figure_min_distance(collision, path=None):
     """Figure: P(d_min < d) over d with its 95 % band and the combined hard-body radius.
     Returns the matplotlib figure (saved to ``path`` if given)."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
+
+    from .figures import FIG_WIDTH_IN
 
     cur = collision["curve"]
     d = np.asarray(cur["d_m"])
     pr = np.asarray(cur["probability"])
     lo, hi = np.asarray(cur["ci95"]).T
-    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    fig = Figure(figsize=(FIG_WIDTH_IN, 5.0), layout="constrained")  # the report's width
+    ax = fig.add_subplot()
     ax.fill_between(d, lo, hi, color="tab:blue", alpha=0.25, label="95 % interval (Wilson)")
     ax.step(d, np.where(pr > 0, pr, np.nan), where="post", color="tab:blue", label="P(d_min < d), plain Monte Carlo")
     rad = collision["radius_m"]["combined"]
@@ -463,7 +464,6 @@ def figure_min_distance(collision, path=None):
     ax.set_ylabel("probability")
     ax.set_title(f"Minimum 3-D distance, release to E24 ({collision['samples']} samples)")
     ax.legend(loc="upper left", fontsize=8)
-    fig.tight_layout()
     if path is not None:
         fig.savefig(path)
     return fig

@@ -15,6 +15,7 @@ from pathlib import Path
 
 from .errors import InputError
 from .numfmt import fmt_ci, fmt_num, fmt_pct
+from .sections import SECTION_FIGURES
 from .summary import PAPER, REPORT_FORMAT, build_summary
 
 __all__ = ["run_and_write", "write_report", "build_summary", "render_html", "require_parquet",
@@ -38,6 +39,7 @@ FIGURES = {
     "fig9_tn_crossing": "Figure 9: nearest T–N crossing against f1",
     "fig10_dispersed": "Figure 10: the dispersed release, trajectories and separation against time",
     "table3_risk": "Table 3: risk against p",
+    **SECTION_FIGURES,
 }
 
 
@@ -177,10 +179,12 @@ def run_and_write(mission, out_dir, *, samples=None, seed=None, workers=None, sc
                 os.remove(f)
 
 
-def write_report(bundle, out_dir, parquet=False, evidence=None, samples_file=None):
+def write_report(bundle, out_dir, parquet=False, evidence=None, samples_file=None, sections=True):
     """Write ``report.html``, ``figures/*.png``, ``figures/*.svg`` and ``summary.json`` (and
     ``samples.parquet`` from ``samples_file``, the nominal run's per-sample outcomes, if
-    ``parquet``) into the existing folder ``out_dir``. Returns the summary dict."""
+    ``parquet``) into the existing folder ``out_dir``; with ``sections`` also the sections of
+    :mod:`safesep.sections` (Fidelity, safety horizon, rare events, design chart). A ``ccsds/``
+    folder already in ``out_dir`` is linked. Returns the summary dict."""
     from .figures import save_figure
     from .jsonout import dumps
 
@@ -190,10 +194,19 @@ def write_report(bundle, out_dir, parquet=False, evidence=None, samples_file=Non
         if samples_file is None:
             raise ValueError("parquet needs the nominal run's per-sample outcomes (samples_file)")
     summary = build_summary(bundle, evidence)
+    drawn = make_figures(bundle, summary)
+    if sections:
+        from .sections import build_sections
+
+        summary["sections"], extra = build_sections(bundle.mission, bundle.nominal.samples, bundle.nominal.seed)
+        drawn.update(extra)
+    ccsds = out / "ccsds"
+    if ccsds.is_dir():
+        summary["ccsds"] = sorted(f"ccsds/{p.name}" for p in ccsds.iterdir() if p.is_file())
     fig_dir = out / "figures"
     fig_dir.mkdir(exist_ok=True)
     images = {}
-    for stem, (fig, caption) in make_figures(bundle, summary).items():
+    for stem, (fig, caption) in drawn.items():
         images[stem] = save_figure(fig, str(fig_dir / stem))
         summary["figures"][stem] = {"title": FIGURES[stem], "caption": caption, "png": f"figures/{stem}.png",
                                     "svg": f"figures/{stem}.svg"}

@@ -1,0 +1,125 @@
+"""The report's sections added by other modules (issues 9, 10, 14, 15): Fidelity, the safety
+horizon under J2, the collision probability and rare events, and the design chart. Each
+section's numbers go into ``summary["sections"][ID]`` (plain JSON) and its body is
+``templates/section_ID.html``; its figures are drawn at the report's one width
+(:data:`safesep.figures.FIG_WIDTH_IN`) and saved with the report's other figures.
+
+>>> sorted(SECTION_FIGURES)[:2]
+['design_chart', 'fidelity_nominal']
+"""
+
+from __future__ import annotations
+
+import math
+
+from .figures import FIG_WIDTH_IN
+
+__all__ = ["build_sections", "section_samples", "SECTION_FIGURES", "SECTION_SAMPLES_MAX"]
+
+#: Figures of the added sections: file stem -> title.
+SECTION_FIGURES = {
+    "fidelity_nominal": "Fidelity: nominal mean ROE of both models over time",
+    "fidelity_scatter_e24": "Fidelity: nonlinear against linear mean ROE at E24",
+    "horizon_rn_distance": "Safety horizon: minimum R–N distance over 30 days under J2",
+    "rare_min_distance": "Collision probability: minimum 3-D distance, release to E24",
+    "design_chart": "Design chart: feasible aimed aδe and aδi, risk contours",
+}
+
+#: Samples of each section at most (the demo's time budget): Fidelity propagates every sample
+#: numerically, the horizon evaluates 30 days of each, the design chart 24 x 24 designs.
+SECTION_SAMPLES_MAX = {"fidelity": 200, "horizon": 10_000, "rare": 100_000, "design_chart": 100_000}
+
+
+def section_samples(n):
+    """Samples of each section for a report of ``n`` samples (at most
+    :data:`SECTION_SAMPLES_MAX`; the optimizer needs at least 100).
+
+    >>> section_samples(2000)
+    {'fidelity': 200, 'horizon': 2000, 'rare': 2000, 'design_chart': 2000}
+    """
+    out = {k: min(int(n), v) for k, v in SECTION_SAMPLES_MAX.items()}
+    out["design_chart"] = max(100, out["design_chart"])
+    return out
+
+
+def _at_width(fig):
+    """``fig`` scaled to the report's width (same aspect ratio)."""
+    w, h = fig.get_size_inches()
+    fig.set_size_inches(FIG_WIDTH_IN, h * FIG_WIDTH_IN / w)
+    return fig
+
+
+def _fidelity(mission, n, seed):
+    from .validate import fidelity_figures, fidelity_summary, run_validation
+
+    v = run_validation(mission, samples=n, seed=seed, workers=1)
+    d = fidelity_summary(validation=v)
+    d["title"] = "Fidelity: the linear model against a numerical propagation"
+    figs = {stem: (fig, cap) for stem, (fig, cap) in fidelity_figures(v).items()}
+    return d, figs
+
+
+def _horizon(mission, n, seed):
+    from .horizon import figure_rn_distance_history, safety_horizon
+
+    h = safety_horizon(mission, samples=n, seed=seed)
+    d = h.to_dict()
+    d["title"] = "Safety horizon under J2"
+    cap = (f"Minimum R–N distance (Eq. 26) after the 2nd maneuver under J2 over {d['window_days']:g} days at "
+           f"|p| = {h.p_m_s:g} m/s: the nominal release (black; dotted: where it first falls below the limit), the "
+           f"median and the 1–99 % band of {h.samples} samples (blue) and the minimum R–N distance "
+           f"{h.min_rn_distance_m:g} m (red).")
+    return d, {"horizon_rn_distance": (_at_width(figure_rn_distance_history(h)), cap)}
+
+
+def _rare(mission, n, seed):
+    from .rare import figure_min_distance, report_numbers
+
+    nums = report_numbers(mission, samples=n, seed=seed, rare_samples=n)
+    col = nums["collision"]
+    d = {"title": "Collision probability and rare events", "collision": col, "events": nums["events"],
+         "samples": n}
+    cap = (f"Probability that the minimum 3-D distance from the release to E24 is below d, {col['samples']} samples "
+           f"(plain Monte Carlo, 95 % Wilson band), with the combined hard-body radius "
+           f"{col['radius_m']['combined']:.3f} m and the importance-sampling estimate at it.")
+    return d, {"rare_min_distance": (_at_width(figure_min_distance(col)), cap)}
+
+
+def _design_chart(mission, n, seed):
+    from .designchart import design_chart_data, design_chart_section, figure_design_chart
+    from .optimize import optimize_design
+
+    opt = optimize_design(mission, samples=n, seed=seed)
+    d = design_chart_section(opt, figure_name="figures/design_chart.png")
+    d["title"] = "Design chart and optimizer margins"
+    units = {}
+    for c in (opt.baseline.checks + (opt.best.checks if opt.best else [])):
+        units[c.identifier] = c.unit
+    for r in d["rows"]:
+        r["margins"] = {k: {"margin": v, "unit": units.get(k, "-")} for k, v in r["margins"].items()}
+        r["risk"] = None if r["risk"] is None or not math.isfinite(r["risk"]) else r["risk"]
+    d["chart_size"] = 24
+    best = opt.best.checks if opt.best else []
+    worst = min(best, key=lambda c: c.margin, default=None)
+    d["optimized_smallest_margin"] = None if worst is None else {
+        "identifier": worst.identifier, "margin": worst.margin, "unit": worst.unit}
+    cap = (f"Aimed aδe and aδi of the final relative orbit around the mission's design (square): shaded where every "
+           f"check passes, risk contours [%] on {opt.samples} common samples (seed {opt.seed}), the limits of "
+           f"Table 1 and Eqs. (11)–(15); star: the optimized design.")
+    fig = figure_design_chart(design_chart_data(mission, opt, size=24))
+    return d, {"design_chart": (_at_width(fig), cap)}
+
+
+def build_sections(mission, samples, seed):
+    """The added sections of a report of ``samples`` samples with ``seed``: (``{ID: data}``,
+    ``{stem: (Figure, caption)}``). The sample count of each is in its data."""
+    sizes = section_samples(samples)
+    sections, figures = {}, {}
+    for key, fn in (("fidelity", _fidelity), ("horizon", _horizon), ("rare", _rare),
+                    ("design_chart", _design_chart)):
+        d, figs = fn(mission, sizes[key], seed)
+        d["section_samples"] = sizes[key]
+        d["report_samples"] = int(samples)
+        sections[key] = d
+        figures.update(figs)
+    return sections, figures
