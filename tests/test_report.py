@@ -198,8 +198,10 @@ def test_the_html_shows_the_numbers_and_is_self_contained(example_run):
     assert len(parser.srcs) == len(FIGURES)
     for src in parser.srcs:
         assert src.startswith("data:image/png;base64,")
-    # Links go only to this page's anchors and to the figure files beside it.
-    assert all(link.startswith("#") or link.startswith("figures/") for link in parser.links), parser.links
+    # Links go only to this page's anchors and to the figure and CCSDS files beside it.
+    assert all(link.startswith(("#", "figures/", "ccsds/")) for link in parser.links), parser.links
+    for name in ("carrier.opm", "deployed.opm", "nominal.oem"):
+        assert f"ccsds/{name}" in parser.links
     assert "http://" not in text and "https://" not in text and "url(" not in text
 
 
@@ -497,11 +499,49 @@ def test_a_section_is_added_by_its_data_and_its_template(tmp_path):
     out = tmp_path / "rep"
     out.mkdir()
     bundle = run_all(default_mission(), samples=2000)
-    summary = safesep.report.write_report(bundle, out)
-    images = {stem: (out / "figures" / f"{stem}.png").read_bytes() for stem in FIGURES}
+    summary = safesep.report.write_report(bundle, out, sections=False)
+    images = {stem: (out / "figures" / f"{stem}.png").read_bytes() for stem in safesep.report.make_figures(bundle, summary)}
     summary["sections"] = {"fidelity": {"title": "Fidelity", "worst_m": 12.5, "note": "<b>not bold</b>"}}
     loader = jinja2.DictLoader({"section_fidelity.html": "<p id=\"fid\">worst {{ sec.worst_m|num }} m; {{ sec.note }}</p>"})
     page = render_html(summary, images, extra_loader=loader)
     assert '<h2 id="fidelity">8. Fidelity</h2>' in page and '<a href="#fidelity">Fidelity</a>' in page
     assert '<p id="fid">worst 12.5 m; &lt;b&gt;not bold&lt;/b&gt;</p>' in page
     assert '<h2 id="differences">9. Known differences from the paper</h2>' in page
+
+
+# --- the sections of issues 9, 10, 14 and 15 (safesep.sections) -------------------------------------
+
+#: Section id -> a phrase its body shows (the section's own number formatted as the page does).
+SECTION_IDS = ("fidelity", "horizon", "rare", "design_chart")
+
+
+def test_every_added_section_is_in_the_summary_and_the_page(example_run):
+    """Fidelity, safety horizon, rare events and the design chart: data in summary.json, a
+    numbered heading and a contents entry, their figures embedded, their sample counts stated."""
+    out = example_run["out"]
+    s = json.loads((out / "summary.json").read_text())
+    page = (out / "report.html").read_text()
+    assert list(s["sections"]) == list(SECTION_IDS)
+    for j, key in enumerate(SECTION_IDS):
+        sec = s["sections"][key]
+        assert f'<h2 id="{key}">{8 + j}. {markupsafe.escape(sec["title"])}</h2>' in page
+        assert f'<li><a href="#{key}">{markupsafe.escape(sec["title"])}</a></li>' in page
+        assert sec["report_samples"] == SAMPLES and 1 <= sec["section_samples"] <= SAMPLES
+    fid, hor, rare, dc = (s["sections"][k] for k in SECTION_IDS)
+    assert fid["samples"] == 200 and [r["component"] for r in fid["table"]] == ["ada", "adlambda", "adex", "adey", "adix", "adiy"]
+    assert f"{fmt_num(fid['table'][0]['nominal_e24_nonlinear_m'], 2)}</td>" in page
+    assert hor["samples"] == 10_000 and "fewer than the\nreport's 20000" in page
+    assert f"{fmt_num(hor['e_vector_rotation_deg_day'], 3)}° a day" in page
+    for ev, d in rare["events"].items():  # each event: its estimator and its relative error
+        assert d["estimator"] in ("conditional", "importance")
+        assert f"<td>{d['estimator']}</td><td class=\"num\">{d['estimate']:.3e}</td>" in page
+        assert f"{fmt_num(100 * d['relative_error'], 2)} %" in page
+    assert dc["samples"] == SAMPLES and dc["rows"][0]["design"] == "mission"
+    if len(dc["rows"]) > 1:  # Table 3 names the optimizer's p with the margin it found
+        o, sm = dc["rows"][1], dc["optimized_smallest_margin"]
+        assert f"chooses |p| = {fmt_num(o['p_m_s'], 4)} m/s" in page
+        assert f"({sm['identifier']}); binding" in page
+    for stem in ("fidelity_nominal", "fidelity_scatter_e24", "horizon_rn_distance", "rare_min_distance", "design_chart"):
+        assert f'<figure id="{stem}">' in page
+        w, _ = png_size((out / "figures" / f"{stem}.png").read_bytes())
+        assert w == 1080  # the report's one width, 9 in at 120 dpi
