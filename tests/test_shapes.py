@@ -111,7 +111,7 @@ NOT_ARRAY_FUNCTIONS = {
     # Monte Carlo runners (per-sample shapes are tested in test_nonlinear.py).
     "NonlinearModel", "NonlinearResult", "run_nonlinear", "Validation", "run_validation", "fidelity_summary",
     "Propagation", "keplerian_propagation", "draw_dispersions", "Model",
-    # Minima along sampled trajectories (3, ..., T): batch shapes tested in test_propagation.py.
+    # Minima along sampled trajectories (3, N, T): per-sample shapes tested in test_nonlinear.py.
     "trajectory_minima",
     # issue 15: estimators and reports (missions in, estimates out)
     "estimate", "importance_estimate", "conditional_estimate", "plain_estimate", "design_point",

@@ -7,7 +7,7 @@ from safesep.design import design_separation
 from safesep.mission import default_mission
 from safesep.pipeline import run_all
 from safesep.summary import build_summary
-from safesep.verdict import design_checks, verdict
+from safesep.verdict import checks_with_status, verdict
 
 #: Small runs: the logic is under test, not the statistics.
 SAMPLES = 2000
@@ -20,7 +20,7 @@ def lower_bound(checks):
 
 def test_the_built_in_mission_waives_the_eq22_lower_bound_with_the_papers_reason():
     m = default_mission()
-    c = lower_bound(design_checks(design_separation(m), m))
+    c = lower_bound(checks_with_status(design_separation(m), m))
     assert c["value"] == 0.055 and c["limit"] == pytest.approx(0.0732231, abs=1e-7)  # SPEC's 3-sigma p
     assert not c["passed"] and c["status"] == "WAIVED"
     assert c["waiver"].startswith("drag helps")

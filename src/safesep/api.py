@@ -19,13 +19,13 @@ from .design import Design, Check, design_separation, carrier_orbit, delta_b_m2_
 from .safety import min_rn_distance, nearest_tn_crossing, within_camera_fov, radar_separable
 from .propagation import (ForceModel, ReleaseStates, propagate_release, find_time_of_argument_of_latitude,
                           argument_of_latitude, force_model, check_lifetime, carrier_mean_elements,
-                          carrier_initial_state, trajectory_minima)
+                          carrier_initial_state)
 from .meanelements import (mean_to_osculating, osculating_to_mean, mean_elements_from_cartesian,
                            cartesian_from_mean_elements, mean_roe_from_cartesian, j2_secular_rates)
 from .stm import (keplerian_stm, j2_stm, j2_drag_stm, drag_rates_from_paper, apply_stm,
                   mean_impulse_matrix, ReleaseArc, release_arc, mission_arc)
 from .horizon import HorizonResult, safety_horizon, figure_rn_distance_history
-from .nonlinear import NonlinearModel, NonlinearResult, run_nonlinear
+from .nonlinear import NonlinearModel, NonlinearResult, run_nonlinear, trajectory_minima
 from .validate import Validation, run_validation, fidelity_summary
 from .execution import reduced_tangential_m_s, executed_impulse
 from .transitions import Propagation, keplerian_propagation

@@ -224,11 +224,11 @@ def cmd_design(args):
         from .horizon import design_under_j2
         j2d = design_under_j2(mission)
     if args.json:
-        from .verdict import design_checks
+        from .verdict import checks_with_status
 
         # Every bound of Table 1 and Eq. (22) with its status (PASS, FAIL, WAIVED) and waiver.
         extra = {"design_under_j2": j2d.to_dict()} if j2d is not None else {}
-        print(dumps({**d.to_dict(), "checks": design_checks(d, mission), "dynamics": mission.fast_model.dynamics,
+        print(dumps({**d.to_dict(), "checks": checks_with_status(d, mission), "dynamics": mission.fast_model.dynamics,
                      "safety_horizon": h.to_dict(), **extra}, indent=2))
     else:
         print(design_text(d, mission) + f"\n\nrelative dynamics of the fast models: {mission.fast_model.dynamics}\n"

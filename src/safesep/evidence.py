@@ -16,7 +16,7 @@ import numpy as np
 
 from .stats import Probability, mcnemar_exact
 
-__all__ = ["event_flags", "load_outcomes", "any_event", "paired_comparison", "grid_any_counts", "RISK_EVENTS"]
+__all__ = ["risk_event_flags", "load_outcomes", "any_event", "paired_comparison", "grid_any_counts", "RISK_EVENTS"]
 
 #: Samples handled at once over the p grid (bounded memory: samples x grid booleans).
 GRID_BLOCK = 65536
@@ -30,13 +30,16 @@ def load_outcomes(path):
     return np.load(path, mmap_mode="r")
 
 
-def event_flags(rows, mission):
-    """Per-sample flags of the risk events: approach = the drift points back to the carrier
-    at E2 (a da > 0 when leading, < 0 when following); evaporation = the along-track
-    separation beyond ``constraints.evaporation_m`` at E24."""
-    want = 1.0 if mission.constraints.configuration == "leading" else -1.0
-    return {"approach_e2": want * np.asarray(rows["ada_e2"]) > 0.0,
-            "evaporation_e24": want * np.asarray(rows["adlambda_e24"]) > mission.constraints.evaporation_m}
+def risk_event_flags(rows, mission):
+    """Per-sample flags of the risk events (approach at E2, evaporation at E24) of the
+    mission's thresholds: :func:`safesep.outcomes.event_flags`, the one definition."""
+    from .design import design_separation
+    from .model import Model
+    from .outcomes import EVENTS, event_flags
+
+    th = Model.from_mission(mission, design_separation(mission)).thresholds()
+    flags = dict(zip(EVENTS, event_flags({f: np.asarray(rows[f]) for f in rows.dtype.names}, th)))
+    return {e: flags[e] for e in RISK_EVENTS}
 
 
 def _checked(flags, result):
@@ -49,7 +52,7 @@ def _checked(flags, result):
 
 def any_event(rows, mission, result):
     """:class:`Probability` of approach OR evaporation over the samples of ``result``."""
-    flags = _checked(event_flags(rows, mission), result)
+    flags = _checked(risk_event_flags(rows, mission), result)
     union = flags["approach_e2"] | flags["evaporation_e24"]
     return Probability.from_counts(int(np.count_nonzero(union)), union.size)
 
@@ -57,8 +60,8 @@ def any_event(rows, mission, result):
 def paired_comparison(rows_a, result_a, rows_b, result_b, mission):
     """Configured p (A) against another p (B) on the same samples, per event and for "any of
     the risk events": counts, discordant samples and the exact McNemar p-value."""
-    fa = _checked(event_flags(rows_a, mission), result_a)
-    fb = _checked(event_flags(rows_b, mission), result_b)
+    fa = _checked(risk_event_flags(rows_a, mission), result_a)
+    fb = _checked(risk_event_flags(rows_b, mission), result_b)
     fa["any"] = fa["approach_e2"] | fa["evaporation_e24"]
     fb["any"] = fb["approach_e2"] | fb["evaporation_e24"]
     out = {}

@@ -29,6 +29,7 @@ import math
 
 import numpy as np
 
+from .execution import reduced_tangential_m_s
 from . import status
 from .constants import DEG_RAD, SECONDS_PER_DAY
 from .design import Design, design_separation
@@ -217,7 +218,8 @@ def safety_horizon(mission: Mission | None = None, *, samples=10_000, seed=None,
     limit = mission.constraints.min_rn_distance_m
     drag_on = mission.drag.enabled and mission.drag.density_kg_m3 > 0.0
     db_nom = d.delta_b_m2_kg if drag_on else 0.0
-    dv2_nom = np.array(d.dv2_relative_rtn_m_s) - np.array([0.0, math.copysign(abs(p), d.dv2_relative_rtn_m_s[1]), 0.0])
+    dv2_nom = np.array(d.dv2_relative_rtn_m_s)
+    dv2_nom[1] = reduced_tangential_m_s(dv2_nom[1], p)
     e2_nom = arc.roe_m(np.array(d.dv1_rtn_m_s), dv2_nom, db_nom)[0]
     grid = np.arange(0.0, t_max_s + 0.5 * step_s, step_s)
     grid = grid[grid <= t_max_s]
@@ -337,7 +339,7 @@ def _nominal(mission, design, arc, p_m_s, grid):
     drag_on = mission.drag.enabled and mission.drag.density_kg_m3 > 0.0
     db = design.delta_b_m2_kg if drag_on else 0.0
     dv2 = np.array(design.dv2_relative_rtn_m_s)
-    dv2[1] = dv2[1] - math.copysign(abs(p_m_s), dv2[1])
+    dv2[1] = float(reduced_tangential_m_s(dv2[1], p_m_s))
     e2 = arc.roe_m(np.array(design.dv1_rtn_m_s), dv2, db)[0]
     t, _ = first_time_below(lambda t: rn_distance_history(arc, e2, t, db), grid,
                             mission.constraints.min_rn_distance_m)

@@ -23,7 +23,7 @@ import numpy as np
 from numba import njit
 
 __all__ = ["MOMENT_BLOCK", "STATE", "empty_states", "block_states", "chan_merge_into", "moments_dict",
-           "PERCENTILES"]
+           "summarise", "PERCENTILES"]
 
 #: Samples per moment block (aligned to sample indices).
 MOMENT_BLOCK = 1024
@@ -115,3 +115,17 @@ def moments_dict(state, subsample=None):
         d.update({f"p{q * 100:g}": float(v) for q, v in zip(PERCENTILES, pct)})
         d["percentile_samples"] = int(x.size)
     return d
+
+
+def summarise(x):
+    """:func:`moments_dict` of every value of the 1-D array ``x`` at once (one block), with
+    the percentiles of all of them [unit of ``x``].
+
+    >>> d = summarise(np.array([1.0, 2.0, np.nan, 3.0]))
+    >>> d["count"], d["nan_count"], d["mean"], d["p50"]
+    (3, 1, 2.0, 2.0)
+    """
+    x = np.ascontiguousarray(x, dtype=np.float64).reshape(1, -1)
+    st = np.empty((1, 1, len(STATE)))
+    block_states(x, np.ones(x.shape, dtype=np.bool_), np.array([0, x.shape[1]]), st)
+    return moments_dict(st[0, 0], x[0])

@@ -56,7 +56,8 @@ from .transitions import apply_propagation
 from .roe import roe_from_keplerian
 from .safety import min_rn_distance
 from .executors import check_scheduler, run_tasks
-from .stats import Probability, Summary
+from .moments import summarise
+from .stats import Probability
 
 __all__ = [
     "FORCES", "NODES_PER_REV", "REFINE_POINTS", "ROE_NAMES", "NonlinearModel", "executed_impulses",
@@ -604,7 +605,7 @@ def run_nonlinear(mission: Mission | None = None, *, samples=None, seed=None, fo
     summ = {}
     for q, (x, inc) in quantity_values(per, nm.linear.ada_band_m).items():
         x = x if inc is None else x[inc]
-        summ[q] = Summary.of(x).to_dict(x)
+        summ[q] = summarise(x)
     for q in ("min_distance_3d", "min_rn_trajectory", "min_rn_trajectory_from_release"):
-        summ[q] = Summary.of(per[q]).to_dict(per[q])
+        summ[q] = summarise(per[q])
     return NonlinearResult(mission.name, samples, seed, nm.p_m_s, forces, int(chunk_size), nm, per, probs, summ)

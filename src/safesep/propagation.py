@@ -56,7 +56,6 @@ __all__ = [
     "specific_energy",
     "argument_of_latitude",
     "find_time_of_argument_of_latitude",
-    "trajectory_minima",
     "orbital_lifetime_s",
     "REENTRY_ALTITUDE_M",
     "force_model",
@@ -184,47 +183,6 @@ def drag_acceleration(r_m, v_m_s, b_m2_kg, rho_kg_m3, omega_rad_s=0.0, sqrt=np.s
     wz = v_m_s[2]
     k = -0.5 * rho_kg_m3 * b_m2_kg * sqrt(wx * wx + wy * wy + wz * wz)
     return k * wx, k * wy, k * wz
-
-
-def trajectory_minima(r_carrier_m, v_carrier_m_s, r_deployed_m, time_s, refine_points=201):
-    """Smallest 3-D distance [m] and smallest R-N distance [m] (relative position in the carrier's
-    RTN frame, sqrt(r_R^2 + r_N^2)) along sampled trajectories ``(3, ..., T)`` at the times
-    ``time_s`` ``(T,)`` or ``(..., T)``. Around the smallest sample, each RTN component of the
-    relative position is interpolated by the parabola through it and its two neighbours, and the
-    distance is minimised on ``refine_points`` points between them (robust where the R-N distance
-    nearly vanishes). With samples every 30 s, within 1 mm (3-D) and 0.1 m (R-N) of 1 s samples
-    (tests). Returns ``(min_3d_m, time_3d_s, min_rn_m, time_rn_s)``, each ``(...)``.
-
-    >>> t = np.linspace(0.0, 10.0, 11)
-    >>> rc = np.zeros((3, 11)); rc[0] = 7e6; vc = np.zeros((3, 11)); vc[1] = 7.5e3
-    >>> rd = rc + np.array([3.0 * (t - 4.3), 2.0 + 0 * t, 0 * t])   # passes 2 m away at t = 4.3
-    >>> [round(float(x), 6) for x in trajectory_minima(rc, vc, rd, t)]
-    [2.0, 4.3, 0.0, 4.3]
-    """
-    rc = np.asarray(r_carrier_m, dtype=float)
-    d = np.asarray(r_deployed_m, dtype=float) - rc
-    basis = rtn_basis(rc, np.asarray(v_carrier_m_s, dtype=float))
-    rtn = np.stack([np.sum(d * e, axis=0) for e in basis])  # (3, ..., T)
-    t = np.broadcast_to(np.asarray(time_s, dtype=float), rtn.shape[1:])
-    frac = np.linspace(0.0, 1.0, int(refine_points))
-    out = []
-    for comps in ((0, 1, 2), (0, 2)):
-        sampled = np.sum(rtn[list(comps)] ** 2, axis=0)
-        k = np.argmin(np.where(np.isnan(sampled), np.inf, sampled), axis=-1)[..., None]
-        kk = np.clip(k, 1, sampled.shape[-1] - 2)
-        t0, t1, t2 = (np.take_along_axis(t, kk + j, axis=-1) for j in (-1, 0, 1))  # (..., 1)
-        tt = t0 + (t2 - t0) * frac  # (..., P)
-        # Lagrange basis of the parabola through (t0, t1, t2), evaluated at tt.
-        l0 = (tt - t1) * (tt - t2) / ((t0 - t1) * (t0 - t2))
-        l1 = (tt - t0) * (tt - t2) / ((t1 - t0) * (t1 - t2))
-        l2 = (tt - t0) * (tt - t1) / ((t2 - t0) * (t2 - t1))
-        dist2 = 0.0
-        for c in comps:
-            y0, y1, y2 = (np.take_along_axis(rtn[c], kk + j, axis=-1) for j in (-1, 0, 1))
-            dist2 = dist2 + (y0 * l0 + y1 * l1 + y2 * l2) ** 2
-        j = np.argmin(dist2, axis=-1)[..., None]
-        out += [np.sqrt(np.take_along_axis(dist2, j, axis=-1)[..., 0]), np.take_along_axis(tt, j, axis=-1)[..., 0]]
-    return tuple(out)
 
 
 #: Altitude [m] below which a body counts as re-entered (von Karman line).

@@ -10,12 +10,11 @@ that memory stays bounded for any sample count.
 from __future__ import annotations
 
 from dataclasses import dataclass
-import math
 
 import numpy as np
 from scipy import stats as _sps
 
-__all__ = ["Probability", "wilson_interval", "clopper_pearson_interval", "mcnemar_exact", "Summary", "PERCENTILES"]
+__all__ = ["Probability", "wilson_interval", "clopper_pearson_interval", "mcnemar_exact"]
 
 _Z95 = float(_sps.norm.ppf(0.975))
 
@@ -83,74 +82,3 @@ class Probability:
     def to_dict(self):
         return {"estimate": self.estimate, "count": self.count, "samples": self.samples,
                 "ci95": list(self.ci95), "interval": "Wilson score, 95 %"}
-
-
-PERCENTILES = (0.001, 0.01, 0.05, 0.5, 0.95, 0.99, 0.999)
-
-
-class Summary:
-    """Mergeable summary of one continuous outcome: count, NaN count, sum, sum of squares,
-    min and max over all samples. Percentiles come from a subsample (see :meth:`to_dict`).
-
-    >>> s = Summary.of(np.array([1.0, 2.0, np.nan])).merge(Summary.of(np.array([3.0])))
-    >>> s.n, s.nan, s.min, s.max, s.to_dict()["mean"]
-    (3, 1, 1.0, 3.0, 2.0)
-    """
-
-    def __init__(self):
-        self.n = 0
-        self.nan = 0
-        self.total = 0.0
-        self.total_sq = 0.0
-        self.min = math.inf
-        self.max = -math.inf
-
-    @classmethod
-    def of(cls, x):
-        s = cls()
-        x = np.asarray(x, dtype=np.float64)
-        xf = x[np.isfinite(x)]
-        s.n = int(xf.size)
-        s.nan = int(x.size - xf.size)
-        if s.n:
-            s.total = float(np.sum(xf))
-            s.total_sq = float(np.dot(xf, xf))
-            s.min = float(xf.min())
-            s.max = float(xf.max())
-        return s
-
-    def merge(self, other):
-        self.n += other.n
-        self.nan += other.nan
-        self.total += other.total
-        self.total_sq += other.total_sq
-        self.min = min(self.min, other.min)
-        self.max = max(self.max, other.max)
-        return self
-
-    def state(self):
-        """(n, nan, sum, sum of squares, min, max) as a float array."""
-        return np.array([self.n, self.nan, self.total, self.total_sq, self.min, self.max], dtype=float)
-
-    @classmethod
-    def from_state(cls, head):
-        s = cls()
-        s.n, s.nan = int(head[0]), int(head[1])
-        s.total, s.total_sq, s.min, s.max = (float(v) for v in head[2:6])
-        return s
-
-    def to_dict(self, subsample=None):
-        """Mean, standard deviation, extremes over all samples; percentiles of ``subsample``
-        (the run's deterministic subsample of this outcome) when given."""
-        mean = self.total / self.n if self.n else float("nan")
-        var = max(0.0, self.total_sq / self.n - mean * mean) if self.n else float("nan")
-        d = {"count": self.n, "nan_count": self.nan, "mean": mean, "std": math.sqrt(var),
-             "min": self.min if self.n else float("nan"), "max": self.max if self.n else float("nan")}
-        if subsample is not None:
-            x = np.asarray(subsample, dtype=float)
-            x = x[np.isfinite(x)]
-            values = np.percentile(x, [q * 100 for q in PERCENTILES]) if x.size else [float("nan")] * len(PERCENTILES)
-            for q, v in zip(PERCENTILES, values):
-                d[f"p{q * 100:g}"] = float(v)
-            d["percentile_samples"] = int(x.size)
-        return d

@@ -7,9 +7,10 @@ from __future__ import annotations
 
 import math
 
+from .execution import reduced_tangential_m_s
 from .mission import SECTIONS, unit_of
 from .numfmt import fmt_num
-from .verdict import design_checks, smallest_margins, verdict
+from .verdict import checks_with_status, smallest_margins, verdict
 
 __all__ = ["build_summary", "PAPER", "REPORT_FORMAT", "EVENT_TEXT"]
 
@@ -215,7 +216,7 @@ def _choice(bundle, table3, evidence):
     p = float(nominal.p_m_s)
     # Eq. (19): the commanded 2nd impulse with its tangential component reduced by |p|.
     dv2 = list(design.dv2_relative_rtn_m_s)
-    dv2[1] -= math.copysign(abs(p), dv2[1])
+    dv2[1] = float(reduced_tangential_m_s(dv2[1], p))
     return {
         "configured": configured,
         "best": {"p_m_s": table3["best_p_m_s"], "approach": best["approach"], "evaporation": best["evaporation"],
@@ -269,7 +270,7 @@ def build_summary(bundle, evidence=None) -> dict:
     run_out = _runs(bundle)
     table3 = _table3(sweep, weight, (evidence or {}).get("grid_any_counts"))
     choice = _choice(bundle, table3, evidence)
-    checks = design_checks(design, mission)
+    checks = checks_with_status(design, mission)
     paper_case = _is_paper_case(mission)
     known = _known(bundle, table3, paper_case)
     v = verdict(checks, run_out["nominal"]["probabilities"], mission.acceptance)

@@ -57,7 +57,7 @@ def _crossing_line(d, mission):
 
 
 def design_text(d: Design, mission) -> str:
-    from .verdict import design_checks
+    from .verdict import checks_with_status
 
     b = d.bounds_m
     lines = [
@@ -86,7 +86,7 @@ def design_text(d: Design, mission) -> str:
         "",
         f"Table 1 and Eq. (22) checks (p = {fmt_value(mission.montecarlo.p_m_s)} m/s):",
     ]
-    for c in design_checks(d, mission):
+    for c in checks_with_status(d, mission):
         unit = "" if c["unit"] == "-" else f" {c['unit']}"
         lines.append(f"  {c['status']:<6} {c['identifier']:<13} {c['description']}: "
                      f"{fmt_quantity(c['value'], c['unit'])} vs {fmt_quantity(c['limit'], c['unit'])}{unit} "

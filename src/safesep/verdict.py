@@ -5,7 +5,7 @@ mission's acceptance thresholds (``[acceptance]``, by default the paper's 0.1 % 
 >>> from safesep.mission import default_mission
 >>> from safesep.design import design_separation
 >>> m = default_mission()
->>> [(c["identifier"], c["status"]) for c in design_checks(design_separation(m), m)][-2:]
+>>> [(c["identifier"], c["status"]) for c in checks_with_status(design_separation(m), m)][-2:]
 [('Eq. (22)', 'PASS'), ('Eq. (22)', 'WAIVED')]
 """
 
@@ -17,7 +17,7 @@ import re
 
 import numpy as np
 
-__all__ = ["design_checks", "verdict", "smallest_margins", "STATUSES", "ACCEPTED_EVENTS"]
+__all__ = ["checks_with_status", "verdict", "smallest_margins", "STATUSES", "ACCEPTED_EVENTS"]
 
 #: Statuses of a check.
 STATUSES = ("PASS", "FAIL", "WAIVED")
@@ -62,9 +62,11 @@ def _entry(identifier, description, value, limit, margin, unit, passed, waiver=N
             "waiver": waiver if status == "WAIVED" else None}
 
 
-def design_checks(design, mission) -> list:
+def checks_with_status(design, mission) -> list:
     """The design's Table 1 checks plus the lower bound of Eq. (22) (|p| at least the n-sigma
-    value of Eq. 21), each a dict with ``status`` and ``waiver``; a bound that is broken is
+    value of Eq. 21), each a dict with ``status`` and ``waiver`` (the report's and the CLI's
+    form of the bare :class:`safesep.design.Check` records of
+    :func:`safesep.design.design_checks`); a bound that is broken is
     FAIL unless the mission file gives the reason it is accepted (WAIVED)."""
     out = []
     for c in design.checks:
