@@ -225,3 +225,22 @@ def test_compositions_broadcast_over_batches(rng):
         if shape == (10, 20):
             one = mean_elements_from_cartesian(r[:, 3, 4], v[:, 3, 4])
             assert np.array_equal(mean_elements_from_cartesian(r, v)[:, 3, 4], one)
+
+
+def test_angles_a_whole_turn_apart_give_the_same_elements(rng):
+    """RAAN, argument of perigee and M shifted by -2 pi or +4 pi are the same orbit: both maps
+    give the same elements (angles modulo 2 pi) to rounding. (Before M was wrapped at the map's
+    entry, M and M - 2 pi gave a RAAN 2.25e-3 rad apart: f - M jumped by 2 pi.)"""
+    rounding_m, rounding_rad = 1e-8, 1e-12
+    n = 500
+    x = np.stack([rng.uniform(6.8e6, 7.5e6, n), rng.uniform(0.0, 0.05, n), rng.uniform(0.1, 3.0, n),
+                  rng.uniform(-np.pi, np.pi, n), rng.uniform(-np.pi, np.pi, n), rng.uniform(-np.pi, np.pi, n)])
+    for j in (3, 4, 5):
+        for turns in (-1.0, 2.0):
+            y = x.copy()
+            y[j] += turns * 2.0 * np.pi
+            for fn in (mean_to_osculating, osculating_to_mean):
+                a, b = fn(x), fn(y)
+                assert np.max(np.abs(a[0] - b[0])) < rounding_m
+                assert np.max(np.abs(a[1:3] - b[1:3])) < rounding_rad
+                assert np.max(np.abs(wrap_pi(a[3:] - b[3:]))) < rounding_rad
