@@ -19,7 +19,7 @@ from safesep.export import (MODEL_NOTES, carrier_epoch_state, ccsds_texts, missi
                             propagator, release_plan, resolve_carrier, rocket_delta_mass_kg, write_ccsds)
 from safesep.kepler import wrap_pi
 from safesep.mission import default_mission
-from safesep.meanelements import mean_argument_of_latitude
+from safesep.propagation import argument_of_latitude
 from safesep.propagation import force_model
 from safesep.timescales import utc_iso_to_tai_s
 
@@ -63,11 +63,11 @@ def test_release_and_burn2_by_mean_argument_of_latitude(plan):
     is u1; burn 2 where it is u1 + k pi (SPEC: not at k pi / n, which misses u2 under J2)."""
     n = plan.design.n_rad_s
     assert 0.0 <= plan.release_tai_s - plan.epoch_tai_s < 2 * math.pi / n
-    u_release = float(mean_argument_of_latitude(plan.r0_carrier_m, plan.v0_carrier_m_s))
+    u_release = float(argument_of_latitude(plan.r0_carrier_m, plan.v0_carrier_m_s, kind="mean"))
     assert float(wrap_pi(u_release - plan.design.u1_rad)) == pytest.approx(0.0, abs=1e-8)  # 1e-6 s x n
     forces = force_model(default_mission())
     states = _propagate(plan, np.array([plan.t2_s - 1e-3]), forces)  # 1 ms before the burn: u2 - n x 1 ms
-    u2 = float(mean_argument_of_latitude(states[0][:, 0, 0], states[1][:, 0, 0])) + n * 1e-3
+    u2 = float(argument_of_latitude(states[0][:, 0, 0], states[1][:, 0, 0], kind="mean")) + n * 1e-3
     assert float(wrap_pi(u2 - plan.design.u1_rad - 3 * math.pi)) == pytest.approx(0.0, abs=2e-8)
     assert abs(plan.t2_s - 3 * math.pi / n) > 5.0  # J2: the mean u does not advance at n
     assert plan.t_e24_s - plan.t2_s == 24 * 3600.0
@@ -394,7 +394,7 @@ def test_cli_design_with_an_opm(tmp_path, capsys):
     assert main(["design", "--carrier-opm", str(path)]) == 0
     captured = capsys.readouterr()
     assert "osculating state converted to mean elements" in captured.err
-    assert "carrier orbit: a = " in captured.out and "Table 1 checks" in captured.out
+    assert "carrier orbit: a = " in captured.out and "Table 1 and Eq. (22) checks" in captured.out
 
 
 # --- safesep export ----------------------------------------------------------------------------------------

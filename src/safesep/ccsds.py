@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import InputError
+from .errors import InputError, read_user_file
 from .timescales import TIME_SYSTEMS, iso_to_tai_s, tai_s_to_iso
 
 __all__ = ["Maneuver", "OpmState", "OemSegmentData", "OpmError", "opm_model", "oem_model", "opm_text",
@@ -328,11 +328,4 @@ def _one(exc):
 
 def read_opm(path) -> OpmState:
     """Check and read an OPM file (KVN or XML); raises :class:`OpmError` with a one-line message."""
-    p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise OpmError(f"{path}: no such OPM file") from None
-    except (IsADirectoryError, PermissionError, UnicodeDecodeError) as exc:
-        raise OpmError(f"{path}: cannot read the OPM file ({type(exc).__name__})") from None
-    return read_opm_text(text, str(path))
+    return read_opm_text(read_user_file(path, "OPM", OpmError), str(path))

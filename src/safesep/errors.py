@@ -8,7 +8,7 @@ the field, its unit and the allowed range.
 'carrier.altitude_m = -5 m: must be > 0'
 """
 
-__all__ = ["SafesepError", "InputError", "InfeasibleDesignError", "OutputError", "fmt_value"]
+__all__ = ["SafesepError", "InputError", "InfeasibleDesignError", "OutputError", "fmt_value", "read_user_file"]
 
 
 class SafesepError(Exception):
@@ -69,3 +69,22 @@ def fmt_value(value):
 
 
 _fmt = fmt_value
+
+
+def read_user_file(path, what, error):
+    """The UTF-8 text of the user's file ``path`` (``what``: "mission", "OPM", ...), or
+    ``error`` (an exception class) with a one-line message naming the file.
+
+    >>> read_user_file("/nonexistent.toml", "mission", ValueError)
+    Traceback (most recent call last):
+    ...
+    ValueError: /nonexistent.toml: no such mission file
+    """
+    from pathlib import Path
+
+    try:
+        return Path(path).read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise error(f"{path}: no such {what} file") from None
+    except (IsADirectoryError, PermissionError, UnicodeDecodeError) as exc:
+        raise error(f"{path}: cannot read the {what} file ({type(exc).__name__})") from None

@@ -17,7 +17,7 @@ from typing import Literal, Optional
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from .errors import InputError
+from .errors import InputError, read_user_file
 
 __all__ = ["Mission", "default_mission", "load_mission", "mission_from_dict", "DEFAULT_MISSION_TOML",
            "unit_of", "field_info", "bounds_text", "SECTIONS"]
@@ -467,13 +467,7 @@ def load_mission(path=None) -> Mission:
     """Load and validate a TOML mission file; ``None`` gives the built-in default."""
     if path is None:
         return default_mission()
-    p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise MissionError(f"{path}: no such mission file") from None
-    except (IsADirectoryError, PermissionError, UnicodeDecodeError) as exc:
-        raise MissionError(f"{path}: cannot read the mission file ({type(exc).__name__})") from None
+    text = read_user_file(path, "mission", MissionError)
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
