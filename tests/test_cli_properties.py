@@ -21,7 +21,8 @@ from safesep.mission import Mission
 
 from test_mission_files import _bounds, mission_dicts, to_toml
 
-SECTIONS = {name: f.annotation for name, f in Mission.model_fields.items() if name != "name"}
+SECTIONS = {name: f.annotation for name, f in Mission.model_fields.items()
+            if isinstance(f.annotation, type) and hasattr(f.annotation, "model_fields")}  # not name, epoch, carrier_opm
 
 
 def _inside(info):
