@@ -138,7 +138,9 @@ def test_of_two_concurrent_runs_the_later_fails_and_the_earlier_is_kept(capsys, 
     code, out, err = run(capsys, "run", "-o", "E", "--samples", SAMPLES)
     assert code == 2
     assert err == RACE.replace("'D'", "'E'")
-    assert listing(tmp_path) == {"E": None, "E/report.html": b"B"}
+    files = listing(tmp_path)
+    assert {k: v for k, v in files.items() if not k.startswith("E/ccsds")} == {"E": None, "E/report.html": b"B"}
+    assert {"E/ccsds/carrier.opm", "E/ccsds/deployed.opm", "E/ccsds/nominal.oem"} <= set(files)  # B's plan
 
 
 # --- items 3, 4, 12: output paths checked before any computation ---------------------------------
@@ -240,7 +242,9 @@ def test_stale_partial_folders_are_cleaned_and_said_so(capsys, tmp_path, monkeyp
     assert err == (f"safesep: removed '{stale.name}', a partial report folder left by an interrupted run "
                    f"(process {dead})\n")
     assert not stale.exists() and alive.is_dir() and users.is_dir()
-    assert listing(tmp_path / "rep") == {"report.html": b"new"}
+    files = listing(tmp_path / "rep")
+    assert {k: v for k, v in files.items() if not k.startswith("ccsds")} == {"report.html": b"new"}
+    assert "ccsds/nominal.oem" in files  # the plan is written before the report (which links it)
 
 
 # --- item 11: a mission's p grid is the mission's fault ---------------------------------------------

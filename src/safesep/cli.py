@@ -290,21 +290,14 @@ def cmd_montecarlo(args):
     return 0
 
 
-def _new_file(path):
+def _new_file(path, option="--samples-out"):
     """A path for a new output file, checked before any computation (one check, the engine's:
     not empty, in an existing writable folder, not a file a user made)."""
     if path is None:
         return None
     from .samplesout import check_new_file
 
-    check_new_file("--samples-out", path)
-def _new_file(path, option="--samples-out"):
-    """A path for a new output file: refuses to overwrite what a user produced."""
-    if path is None:
-        return None
-    import os
-    if os.path.exists(path):
-        raise InputError(option, path, "-", "a file that does not exist yet (refusing to overwrite)")
+    check_new_file(option, path)
     return path
 
 
