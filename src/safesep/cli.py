@@ -274,12 +274,12 @@ def cmd_design(args):
 
         j2d = design_under_j2(mission)
     if args.json:
-        from .verdict import design_checks
+        from .verdict import checks_with_status
 
         # Every bound of Table 1 and Eq. (22) with its status (PASS, FAIL, WAIVED) and waiver.
         extra = {"safety_horizon": h.to_dict()} if h is not None else {}
         extra.update({"design_under_j2": j2d.to_dict()} if j2d is not None else {})
-        print(dumps({**d.to_dict(), "checks": design_checks(d, mission), "dynamics": mission.fast_model.dynamics,
+        print(dumps({**d.to_dict(), "checks": checks_with_status(d, mission), "dynamics": mission.fast_model.dynamics,
                      **extra}, indent=2))
     else:
         print(design_text(d, mission) + f"\n\nrelative dynamics of the fast models: {mission.fast_model.dynamics}\n"
@@ -436,12 +436,13 @@ def cmd_run(args):
     with folder:
         _say(f"running the design check, the p = 0 case and the mission's p with its sweep "
              f"({args.samples or mission.montecarlo.samples} samples each) ...")
-        report.run_and_write(mission, folder.partial, samples=args.samples, seed=args.seed, workers=args.workers,
-                             scheduler=args.scheduler, parquet=args.parquet, progress=True, say=_say)
         from .export import mission_sha256, write_ccsds  # CCSDS files of the plan (issue 11)
 
+        # Written first, so that the report links them.
         _say("writing the CCSDS files of the release plan (ccsds/) ...")
         write_ccsds(mission, folder.partial / "ccsds", sha256=mission_sha256(args.mission), notes=ccsds_notes)
+        report.run_and_write(mission, folder.partial, samples=args.samples, seed=args.seed, workers=args.workers,
+                             scheduler=args.scheduler, parquet=args.parquet, progress=True, say=_say)
         folder.commit()
     if folder.replaced:
         print(f"safesep: replaced the previous contents of {folder.out} (--force)", file=sys.stderr)
