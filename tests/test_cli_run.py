@@ -79,16 +79,6 @@ def test_overlapping_events_give_a_report_and_an_any_event_interval(capsys, tmp_
 
 # --- item 2: the final rename refuses a target that is not empty at that moment -------------------
 
-@pytest.fixture(autouse=True)
-def no_ccsds(monkeypatch):
-    """These tests are about the report folder's life cycle: the CCSDS files that `run` also
-    writes into it (tested in test_ccsds.py) are left out, so that the listings below are the
-    report's alone and no test propagates orbits."""
-    import safesep.export
-
-    monkeypatch.setattr(safesep.export, "write_ccsds", lambda *a, **k: ([], None))
-
-
 def _fake_report(mission, out_dir, **kwargs):
     (pathlib.Path(out_dir) / "report.html").write_text("new", encoding="utf-8")
 

@@ -10,6 +10,7 @@ that memory stays bounded for any sample count.
 from __future__ import annotations
 
 from dataclasses import dataclass
+import math
 
 from statistics import NormalDist
 
