@@ -236,11 +236,30 @@ def _propagate_in_child(_):
     return float(res.r_carrier_m[0, 0, -1])
 
 
+_FORK_SCRIPT = """
+import multiprocessing as mp
+import sys
+sys.path.insert(0, {tests!r})
+from test_propagation import _propagate_in_child
+parent = _propagate_in_child(None)
+with mp.get_context("fork").Pool(1) as pool:
+    child = pool.map_async(_propagate_in_child, [0]).get(timeout=120)[0]  # a deadlock fails here
+print(repr(parent == child))
+"""
+
+
 def test_a_forked_worker_propagates_after_the_parent_did():
     """The parent's thread pool does not exist in a forked child: the child builds its own
-    (no deadlock), and gets the parent's numbers."""
-    import multiprocessing as mp
-    parent = _propagate_in_child(None)
-    with mp.get_context("fork").Pool(1) as pool:
-        child = pool.map_async(_propagate_in_child, [0]).get(timeout=120)[0]  # a deadlock fails here
-    assert child == parent
+    (no deadlock), and gets the parent's numbers. Run in a fresh interpreter, whose only
+    threads are the propagator's own: forking the test process itself, after hundreds of
+    tests have left threads of other libraries (Dask, the engine's worker threads) holding
+    locks, would test those libraries, not the propagator."""
+    import os
+    import subprocess
+    import sys
+
+    tests = os.path.dirname(os.path.abspath(__file__))
+    done = subprocess.run([sys.executable, "-c", _FORK_SCRIPT.format(tests=tests)], capture_output=True, text=True,
+                          timeout=300, stdin=subprocess.DEVNULL)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert done.stdout.strip().splitlines()[-1] == "True"
