@@ -142,7 +142,7 @@ def figure_trade(t: TradeResult):
     from .figures import _figure
 
     if len(t.fields) == 1:
-        fig = _figure(7.0, 6.4)
+        fig = _figure(6.4)  # the report's one width (FIG_WIDTH_IN)
         ax, ax2 = fig.subplots(2, 1, sharex=True, height_ratios=[3, 2])
         x = np.array(t.axes[0])
         base = np.array([pt["baseline"]["risk"]["estimate"] if pt.get("baseline", {}).get("feasible") else np.nan
@@ -178,7 +178,7 @@ def figure_trade(t: TradeResult):
         ax2.set_ylabel("aimed orbit [m]")
         ax2.legend(fontsize=7, ncols=2)
     else:
-        fig = _figure(7.0, 4.2)
+        fig = _figure(4.2)  # the report's one width (FIG_WIDTH_IN)
         ax = fig.add_subplot()
         xs, ys = np.array(t.axes[0]), np.array(t.axes[1])
         z = np.array([pt["risk"]["estimate"] * 100 if pt["feasible"] else np.nan for pt in t.points]).reshape(xs.size, ys.size)
