@@ -99,8 +99,10 @@ def _design_chart(mission, n, seed):
         r["margins"] = {k: {"margin": v, "unit": units.get(k, "-")} for k, v in r["margins"].items()}
         r["risk"] = None if r["risk"] is None or not math.isfinite(r["risk"]) else r["risk"]
     d["chart_size"] = 24
+    # The margin the optimizer found: of its binding check (margins of other checks are in other units).
     best = opt.best.checks if opt.best else []
-    worst = min(best, key=lambda c: c.margin, default=None)
+    binding = [c for c in best if c.identifier in (opt.best.binding() if opt.best else [])]
+    worst = min(binding or best, key=lambda c: c.margin, default=None)
     d["optimized_smallest_margin"] = None if worst is None else {
         "identifier": worst.identifier, "margin": worst.margin, "unit": worst.unit}
     cap = (f"Aimed aδe and aδi of the final relative orbit around the mission's design (square): shaded where every "
