@@ -34,18 +34,15 @@ import time
 
 import numpy as np
 
+from bench_montecarlo import best_of  # one timing helper for the benchmarks (run from benchmarks/)
+
 NORMALS_PER_SAMPLE = 9  # f1, f2, 3 + 3 attitude angles, dB
 BIT_GENERATORS = ("Philox", "SFC64", "PCG64DXSM", "PCG64", "MT19937")
 
 
 def wall(argv, repeats):
     """Best wall time [s] of ``repeats`` runs of the command ``argv`` (output discarded)."""
-    best = float("inf")
-    for _ in range(repeats):
-        t = time.perf_counter()
-        subprocess.run(argv, check=True, stdout=subprocess.DEVNULL)
-        best = min(best, time.perf_counter() - t)
-    return best
+    return best_of(lambda: subprocess.run(argv, check=True, stdout=subprocess.DEVNULL), repeats)
 
 
 def safesep(*args):

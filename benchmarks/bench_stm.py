@@ -10,21 +10,13 @@ Run: ``.venv/bin/python benchmarks/bench_stm.py [--samples N] [--repeats R]``.
 """
 
 import argparse
-import time
 
 from safesep.horizon import safety_horizon
 from safesep.mission import default_mission
 from safesep.montecarlo import run_montecarlo
 from safesep.stm import mission_arc
 
-
-def best_of(fn, repeats):
-    times = []
-    for _ in range(repeats):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
-    return min(times)
+from bench_montecarlo import best_of  # one timing helper for the benchmarks (run from benchmarks/)
 
 
 def main():
