@@ -51,13 +51,14 @@ def release_roe(campaign, dv_rtn_m_s=None):
     return np.stack([hist[b][0][1][:, 0] for b in range(1, len(campaign.sats) + 1)], axis=1)
 
 
-def sat_pair_rows(campaign, first, later, cap, x=None, u=None):
+def sat_pair_rows(campaign, first, later, cap, x=None, u=None, c_m=None):
     """The rows (arrays over the pairs) of satellite pairs (``first``, ``later``: satellite indices,
     released in that order at different times), from the satellites' ROE after release ``x``
-    (default :func:`release_roe`) at their release u [rad] ``u`` (default the plan's)."""
+    (default :func:`release_roe`) at their release u [rad] ``u`` (default the plan's) and the
+    bodies' drag scales ``c_m`` [m] (default the plan's; the carrier first)."""
     plan = campaign.plan
     x = release_roe(campaign) if x is None else x
-    c = nominal_inputs(campaign).drag_scale_m[:, 0]
+    c = nominal_inputs(campaign).drag_scale_m[:, 0] if c_m is None else np.asarray(c_m, dtype=float)
     u = np.asarray(plan.release_u_rad if u is None else u, dtype=float)
     u_end, u_id = plan.u_of_t(plan.window_end_t_s), plan.u_of_t(plan.identification_t_s)
     roe = x[:, later] - propagate_roe(x[:, first], u[first], u[later], c[first + 1])

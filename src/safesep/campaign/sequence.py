@@ -43,11 +43,13 @@ import numpy as np
 
 from ..mission.campaignfile import dispenser_of
 from ..physics.impulses import impulse_roe_change
-from .nominal import nominal_pair_events, nominal_pair_rows, release_roe, sat_pair_rows, violating_pairs
+from .ladder import best_level, fitting_count, ladder_of, side_assignment, speed_of
+from .nominal import nominal_pair_events, nominal_pair_rows, sat_pair_rows, violating_pairs
 from .pairs import body_events, nominal_inputs, pair_list, roe_at
+from .separation import pair_separation, required_level
 
-__all__ = ["speed_ranges", "ladder_levels", "ladder_schedule", "naive_schedule", "SequenceDesign", "design_sequence",
-           "MARGINS", "ROBUST_SIGMA", "gaps", "x_floor", "judge"]
+__all__ = ["speed_ranges", "ladder_schedule", "naive_schedule", "SequenceDesign", "design_sequence", "MARGINS",
+           "ROBUST_SIGMA", "gaps", "judge"]
 
 #: Standard deviations of a pair's along-track ejection error under which each release keeps its
 #: margin (its own error, times sqrt(2) for the two of the pair, both ways).
@@ -55,6 +57,9 @@ ROBUST_SIGMA = 2.0
 #: The margins over min_distance_m a release keeps from those already out, tried largest first.
 MARGINS = (2.0, 1.0, 0.5, 0.25, 0.0)
 DESIGN_MARGIN = MARGINS[0]
+#: Passes of ladder and releases: the first ladder on guessed release times, the second on the
+#: first pass's (the level is judged on the last pass's times, :func:`judge`).
+LADDER_PASSES = 2
 
 
 def speed_ranges(campaign):
@@ -75,26 +80,6 @@ def _sides(settings):
     return ok or [-1.0 if axis[1] <= 0.0 else 1.0]
 
 
-def ladder_levels(x_top, sigma_of, count, x_floor, step_min=0.0):
-    """Decreasing along-track parts x [m/s] (count,) from ``x_top`` (count,) (each satellite's most)
-    in steps of the larger of m sqrt(2) sigma_of(k, x) and ``step_min`` with the largest m in [0, 50]
-    that keeps the last >= x_floor, and that m."""
-    def build(m):
-        x = np.empty(count)
-        for k in range(count):
-            step = max(m * math.sqrt(2.0) * sigma_of(k - 1, x[k - 1]), step_min) if k else 0.0
-            x[k] = x_top[k] if k == 0 else min(x_top[k], x[k - 1] - step)
-        return x
-
-    lo, hi = 0.0, 50.0
-    if count == 0 or build(lo)[-1] < x_floor:
-        return build(lo), lo
-    for _ in range(60):
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if build(mid)[-1] >= x_floor else (lo, mid)
-    return build(lo), lo
-
-
 def _direction(sign, x, s, north, settings):
     """Unit direction (3,) and speed [m/s] of an ejection with along-track part sign x and the
     rest of speed s cross-track (``north`` +1 or -1); inside the cone, losing its cross-track part
@@ -109,51 +94,106 @@ def _direction(sign, x, s, north, settings):
     return axis, s
 
 
-def ladder_schedule(campaign, margin=DESIGN_MARGIN):
-    """The ladder sequence (module text) at ``margin`` over min_distance_m: release times [s]
-    (N,), unit directions (N, 3) and speeds [m/s] (N,), in the campaign's satellite order; where
-    no gap keeps the margin, the gap and sign that keep the release farthest."""
+def _release(campaign, x, speeds, signs, order, margin):
+    """Release times [s] (N,), unit directions (N, 3), speeds [m/s] (N,) and cross-track signs (N,)
+    of satellites with along-track parts ``x`` and ``speeds`` on sides ``signs``, released in
+    ``order``: each at the shortest gap (:func:`gaps`) that keeps it (1 + ``margin``) min_distance_m
+    from every satellite already out, nominally and with its along-track ejection error at
+    +/- :data:`ROBUST_SIGMA` pair standard deviations, the north cross-track sign unless only the
+    south keeps the margin (where none does: the gap and sign that keep it farthest)."""
     settings = campaign.settings
-    ranges = speed_ranges(campaign)
-    order = np.argsort(-ranges[:, 1], kind="stable")  # fastest springs first
-    sides = _sides(settings)
-    x = _levels(campaign, ranges, order, sides)
     n_sat = len(order)
     sat_sig, _ = campaign.sigmas()
-    sig_t = np.array([math.hypot(sf * xj, sa * math.sqrt(max(top * top - xj * xj, 0.0)))
-                      for (sf, sa), xj, top in zip(sat_sig, x, ranges[:, 1])])  # the along-track error, 1 sigma
+    sig_t = np.array([math.hypot(sf * xj, sa * math.sqrt(max(v * v - xj * xj, 0.0)))
+                      for (sf, sa), xj, v in zip(sat_sig, x, speeds)])  # the along-track error, 1 sigma
     # the longest sequence's window (every gap the longest): the pairs' windows end no earlier than the design's
     timed = campaign.with_schedule(np.arange(n_sat) * settings.spacing_max_s, np.tile(settings.axis_rtn, (n_sat, 1)))
     plan = timed.plan
     inputs = nominal_inputs(timed)
     hist = body_events(plan, inputs)
     target = (1.0 + margin) * campaign.min_distance_m()
-    dirs, speeds, times = np.empty((n_sat, 3)), np.empty(n_sat), np.empty(n_sat)
+    dirs, out_v, times, norths = np.empty((n_sat, 3)), np.empty(n_sat), np.empty(n_sat), np.empty(n_sat)
     x_sat, u_sat = np.zeros((6, n_sat)), np.zeros(n_sat)
     t = 0.0
+    c_sat = nominal_inputs(timed).drag_scale_m[:, 0]
     for rank, j in enumerate(order):
         best = None
         for gap in (gaps(settings) if rank else (0.0,)):
             u_j = float(plan.u_of_t(t + gap))
             carrier = roe_at(hist, inputs, 0, u_j)[:, 0]
+            cands = []  # (north, corner): nominal, and the pair's along-track error at ROBUST_SIGMA
             for north in (1.0, -1.0):
-                d, v = _direction(sides[rank % len(sides)], max(x[j], 0.0), ranges[j, 1], north, settings)
-                v = float(np.clip(v, ranges[j, 0], ranges[j, 1]))
-                u_sat[j] = u_j
-                score = np.inf
-                for corner in (0.0, 1.0, -1.0):  # nominal, and the pair's along-track error at ROBUST_SIGMA
+                d, v = _direction(signs[j], x[j], speeds[j], north, settings)
+                for corner in (0.0, 1.0, -1.0):
                     dv = d * v + np.array([0.0, corner * ROBUST_SIGMA * math.sqrt(2.0) * sig_t[j], 0.0])
-                    x_sat[:, j] = carrier + impulse_roe_change(dv, u_j, plan.n_rad_s)
-                    score = min(score, _closest(timed, x_sat, u_sat, order[:rank], j))
-                x_sat[:, j] = carrier + impulse_roe_change(d * v, u_j, plan.n_rad_s)
+                    cands.append((north, d, v, carrier + impulse_roe_change(dv, u_j, plan.n_rad_s)))
+            scores = _closest_many(timed, x_sat, u_sat, c_sat, order[:rank], j, u_j, [c[3] for c in cands])
+            for k in (0, 3):  # the north sign: the smallest of its three corners
+                north, d, v, roe = cands[k]
+                score = float(np.min(scores[k:k + 3]))
                 if best is None or (score >= target) > (best[0] >= target) or (
                         (score >= target) == (best[0] >= target) and score > best[0] and best[0] < target):
-                    best = (score, t + gap, u_j, d, v, x_sat[:, j].copy())  # the first that keeps the margin
+                    best = (score, t + gap, u_j, d, v, roe, north)  # the first that keeps the margin
             if best[0] >= target:  # the shortest gap that keeps the margin
                 break
-        _, times[j], u_sat[j], dirs[j], speeds[j], x_sat[:, j] = best
+        _, times[j], u_sat[j], dirs[j], out_v[j], x_sat[:, j], norths[j] = best
         t = times[j]
-    return times, dirs, speeds
+    return times, dirs, out_v, norths
+
+
+def e_i_speeds(campaign, margin):
+    """(smallest along-track part, cross-track part) [m/s] of every ejection at ``margin``: a
+    satellite ejected with along-track part x and cross-track r comes back to the stage's orbital
+    plane half a revolution later at the distance x sqrt(16 + 9 pi^2) / n (4 x / n radially, 3 pi x / n
+    along track; Eq. 3 and the Clohessy-Wiltshire motion), kept at (1 + margin) min_distance_m; and
+    r / n, its relative inclination vector (Eq. 3), is (1 + margin) min_distance_m: two neighbours
+    of opposite cross-track signs are twice that apart in N when they pass along track."""
+    d = (1.0 + margin) * campaign.min_distance_m() * campaign.plan.n_rad_s
+    return d / math.sqrt(16.0 + 9.0 * math.pi ** 2), d
+
+
+def _ladder_x(campaign, times, ranges, sides, margin):
+    """The ladder (:mod:`safesep.campaign.ladder`) on release times ``times`` [s]: its level, x
+    [m/s] (N,), fit (N,) bool, spring speeds [m/s] (N,) and the Ladder."""
+    n = len(campaign.sats)
+    signs = _side_signs(sides, n)
+    trial = campaign.with_schedule(times, np.array([[0.0, sg, 0.0] for sg in signs]), ranges[:, 0])
+    lad = ladder_of(trial, ranges, sides, campaign.settings.max_off_axis_deg, *e_i_speeds(campaign, margin))
+    k, x, ok = best_level(lad)
+    return k, x, ok, np.array([speed_of(lad, j, x[j]) for j in range(n)]), lad
+
+
+def _side_signs(sides, n):
+    signs = np.empty(n)
+    for sg, sats in sides:
+        signs[list(sats)] = sg
+    return signs
+
+
+def ladder_schedule(campaign, margin=DESIGN_MARGIN):
+    """The sigma-ladder sequence (module text) at ``margin`` over min_distance_m: release times [s]
+    (N,), unit directions (N, 3), speeds [m/s] (N,) in the campaign's satellite order, and the
+    ladder's numbers (``level``, ``fits``: per satellite whether its rung fits, ``ladder``)."""
+    settings = campaign.settings
+    ranges = speed_ranges(campaign)
+    n = len(campaign.sats)
+    sides = side_assignment(ranges, _sides(settings))
+    signs = _side_signs(sides, n)
+    guess = np.arange(n) * float(np.median(gaps(settings)))  # release times for the first ladder
+    times = guess[np.argsort(np.argsort(-ranges[:, 1], kind="stable"))]
+    for _ in range(LADDER_PASSES):  # the ladder on the last pass's release times, then the releases again
+        k, x, ok, speeds, lad = _ladder_x(campaign, times, ranges, sides, margin)
+        order = np.argsort(-x, kind="stable")  # the top rungs first: no later satellite catches an earlier one
+        times, dirs, out_v, norths = _release(campaign, x, speeds, signs, order, margin)
+    # the ladder once more on the release times found (the releases kept): taken if no worse nominally
+    k2, x2, ok2, speeds2, lad2 = _ladder_x(campaign, times, ranges, sides, margin)
+    again = [_direction(signs[j], x2[j], speeds2[j], norths[j], settings) for j in range(n)]
+    dirs2, v2 = np.array([a[0] for a in again]), np.array([a[1] for a in again])
+    before, after = (judge(campaign.with_schedule(times, dd, vv)) for dd, vv in ((dirs, out_v), (dirs2, v2)))
+    if after["violating_pairs"] <= before["violating_pairs"] and (
+            after["separation"]["smallest_level"] > before["separation"]["smallest_level"]):
+        return times, dirs2, v2, {"level": k2, "fits": ok2, "ladder": lad2}
+    return times, dirs, out_v, {"level": k, "fits": ok, "ladder": lad}
 
 
 def gaps(settings):
@@ -164,45 +204,22 @@ def gaps(settings):
     return g[g <= hi]
 
 
-def _levels(campaign, ranges, order, sides):
-    """Each satellite's along-track part x [m/s]: the ladder of its side (module text), above the
-    floor :func:`x_floor`."""
-    sat_sig, _ = campaign.sigmas()
-    x = np.empty(len(order))
-    for k in range(len(sides)):
-        mine = order[k::len(sides)]
-        top = ranges[mine, 1]
-        sig = [sat_sig[j] for j in mine]
-
-        def sigma_of(i, xi, top=top, sig=sig):
-            return math.hypot(sig[i][0] * xi, sig[i][1] * math.sqrt(max(top[i] ** 2 - xi * xi, 0.0)))
-
-        floor = max(x_floor(campaign, top[i], sig[i][1]) for i in range(len(mine))) if len(mine) else 0.0
-        x[mine], _ = ladder_levels(top, sigma_of, len(mine), floor, 2.0 * campaign.separability_m() / (
-            3.0 * max(campaign.plan.identification_t_s - campaign.plan.release_t_s[0], 1.0)))
-    return x
-
-
-def x_floor(campaign, speed_m_s, sigma_att_rad):
-    """The smallest along-track part [m/s] of an ejection at ``speed_m_s``: its drift separates it
-    from the stage by 2 separability_m at the identification time; its relative e vector
-    (2 x / n, Eq. 3, parallel to its i vector: T and N parts at one u) keeps it 2 min_distance_m
-    from the stage in R-N when it passes (Eq. 26 for parallel vectors); and three standard
-    deviations of the attitude error on the rest of its speed do not reverse its drift."""
-    plan = campaign.plan
-    t_id = max(plan.identification_t_s - plan.release_t_s[0], 1.0)
-    return max(2.0 * campaign.separability_m() / (3.0 * t_id), plan.n_rad_s * campaign.min_distance_m(),
-               3.0 * sigma_att_rad * speed_m_s)
-
-
-def _closest(timed, x_sat, u_sat, earlier, j):
-    """The smallest nominal 3-D distance [m] of satellite j to the ``earlier`` ones (inf if none),
-    from the satellites' ROE after release ``x_sat`` (6, N) at their release u ``u_sat`` (N,)."""
-    if len(earlier) == 0:
-        return np.inf
-    rows = sat_pair_rows(timed, np.asarray(earlier), np.full(len(earlier), j), timed.resolve_distance_m(),
-                         x_sat, u_sat)
-    return float(np.min(rows["d3_min_m"]))
+def _closest_many(timed, x_sat, u_sat, c_sat, earlier, j, u_j, roes):
+    """Per candidate ROE [m] (6,) of satellite j released at ``u_j`` [rad] (``roes``), its smallest
+    nominal 3-D distance [m] to the ``earlier`` satellites (inf if none), from their ROE after
+    release ``x_sat`` (6, N) at their release u ``u_sat`` (N,); drag scales ``c_sat`` (N + 1,) [m]."""
+    earlier = np.asarray(earlier, dtype=int)
+    if earlier.size == 0:
+        return np.full(len(roes), np.inf)
+    n = x_sat.shape[1]
+    m = len(roes)
+    x = np.concatenate([x_sat, np.stack(roes, axis=1)], axis=1)  # the candidates as satellites n..n+m-1
+    u = np.concatenate([u_sat, np.full(m, u_j)])
+    c = np.concatenate([c_sat, np.full(m, c_sat[j + 1])])
+    first = np.tile(earlier, m)
+    later = np.repeat(n + np.arange(m), earlier.size)
+    rows = sat_pair_rows(timed, first, later, timed.resolve_distance_m(), x, u, c)
+    return np.min(rows["d3_min_m"].reshape(m, earlier.size), axis=1)
 
 
 def naive_schedule(campaign, duration_s=None):
@@ -222,7 +239,8 @@ def naive_schedule(campaign, duration_s=None):
 class SequenceDesign:
     """The designed sequence (per satellite, in the campaign's order: release time [s], unit
     direction (3,), spring speed [m/s]) and the naive one beside it, each judged on the nominal
-    release of every pair."""
+    release of every pair and on its separation under the dispersions (:func:`judge`); ``feasibility``
+    whether the design meets the limits at the required level, and if not which pairs fail and why."""
 
     release_t_s: list
     directions_rtn: list
@@ -231,50 +249,105 @@ class SequenceDesign:
     naive: dict
     designed: dict
     candidates: list
+    feasibility: dict
 
     def to_dict(self):
-        return {"method": "ladder of ordered drift (safesep.campaign.sequence): fastest springs first, alternating "
-                          "sides, steps of m sigma; each release at the shortest gap that keeps (1 + margin) "
-                          "min_distance_m from those out, nominally and at +/- 2 sigma of the pair's along-track error",
+        return {"method": "sigma ladder of ordered drift (safesep.campaign.sequence, safesep.campaign.ladder): "
+                          "neighbours k standard deviations of their separation at the identification time beyond "
+                          "separability_m (k the largest that fits the dispensers), slow springs near the stage, the "
+                          "top rungs released first, alternating sides; each release at the shortest gap that keeps "
+                          "(1 + margin) min_distance_m from those out, nominally and at +/- 2 sigma of the pair's "
+                          "along-track error",
                 "release_t_s": self.release_t_s, "directions_rtn": self.directions_rtn, "dv_m_s": self.dv_m_s,
-                "margin": self.margin, "naive": self.naive, "designed": self.designed, "candidates": self.candidates}
+                "margin": self.margin, "naive": self.naive, "designed": self.designed, "candidates": self.candidates,
+                "feasibility": self.feasibility}
 
 
-def judge(campaign):
-    """The nominal judgement of a schedule: violating pairs (total and by event), the smallest
-    margin of the satellite pairs (3-D distance over min_distance_m and separation at the
-    identification time over separability_m, less one) and the release span [s]."""
+def judge(campaign, max_probability=None):
+    """The judgement of a schedule: on the nominal release the violating pairs (total and by event),
+    the smallest margin of the satellite pairs (3-D distance over min_distance_m and separation at
+    the identification time over separability_m, less one) and the release span [s]; under the
+    dispersions (:func:`safesep.campaign.separation.pair_separation`, every pair) ``separation``:
+    the required level (``max_probability`` per pair, default ``[campaign] design_max_probability``),
+    the smallest level, the pairs below the required one, the largest probability of a pair losing
+    separability and its pair, and the expected number of pairs losing it."""
     rows = nominal_pair_rows(campaign, campaign.resolve_distance_m())
     ev = nominal_pair_events(campaign, rows)
     bad = violating_pairs(campaign, rows)
-    sats = np.array([i > 0 for i, _ in pair_list(len(campaign.sats) + 1)])
+    pairs = pair_list(len(campaign.sats) + 1)
+    sats = np.array([i > 0 for i, _ in pairs])
     margin = np.minimum(rows["d3_min_m"] / campaign.min_distance_m(), rows["sep_identification_m"] / campaign.separability_m())
     carrier_pass = ev["along_track_pass"] & ~sats
+    p_max = campaign.settings.design_max_probability if max_probability is None else float(max_probability)
+    k_req = required_level(p_max)
+    sep = pair_separation(campaign)
+    worst = int(np.argmax(sep["p_lost"]))
+    names = campaign.body_names
     return {"violating_pairs": int(np.count_nonzero(bad)),
             "close_approach_pairs": int(np.count_nonzero(ev["close_approach"])),
             "separability_lost_pairs": int(np.count_nonzero(ev["separability_lost"])),
             "carrier_returns": int(np.count_nonzero(carrier_pass)),
             "recontact_pairs": int(np.count_nonzero(ev["recontact"])),
             "smallest_margin": float(np.min(margin[sats]) - 1.0) if sats.any() else None,
-            "release_span_s": float(max(campaign.plan.release_t_s) - min(campaign.plan.release_t_s))}
+            "release_span_s": float(max(campaign.plan.release_t_s) - min(campaign.plan.release_t_s)),
+            "separation": {"max_probability_per_pair": p_max, "required_level": k_req,
+                           "smallest_level": float(np.min(sep["level"])),
+                           "pairs_below_level": int(np.count_nonzero(sep["level"] < k_req)),
+                           "largest_p_lost": float(sep["p_lost"][worst]),
+                           "largest_p_lost_pair": [names[pairs[worst][0]], names[pairs[worst][1]]],
+                           "expected_pairs_lost": float(np.sum(sep["p_lost"]))}}
+
+
+def _feasibility(campaign, t, d, v, ladder, judged):
+    """Whether the designed sequence meets the limits at the required level; if not, the pairs below
+    it (body, body, level, probability of losing separability, mean and sigma [m]) and why."""
+    sep_j = judged["separation"]
+    k_req = sep_j["required_level"]
+    ok = judged["violating_pairs"] == 0 and sep_j["pairs_below_level"] == 0
+    out = {"status": "feasible" if ok else "infeasible", "required_level": k_req,
+           "max_probability_per_pair": sep_j["max_probability_per_pair"], "ladder_level": ladder["level"],
+           "satellites": len(campaign.sats)}
+    if ok:
+        return {**out, "why": f"every pair separable at {k_req:.2f} sigma or more; no pair violates a constraint "
+                              "on the nominal release", "pairs_below": []}
+    fit = fitting_count(ladder["ladder"], k_req)
+    sep = pair_separation(campaign.with_schedule(t, d, v))
+    names, pairs = campaign.body_names, pair_list(len(campaign.sats) + 1)
+    below = np.nonzero(sep["level"] < k_req)[0]
+    below = below[np.argsort(sep["level"][below], kind="stable")]
+    why = []
+    if sep_j["pairs_below_level"]:
+        why.append(f"the dispensers' along-track speeds hold {fit} of the {len(campaign.sats)} satellites on ladders "
+                   f"{k_req:.2f} sigma apart (the stage's {len(ladder['ladder'].sides)} side(s), each satellite within "
+                   f"its dispenser's speeds); all of them fit at {ladder['level']:.2f} sigma: "
+                   f"{sep_j['pairs_below_level']} pairs below {k_req:.2f} sigma, the worst "
+                   f"{' - '.join(sep_j['largest_p_lost_pair'])} losing separability with probability "
+                   f"{sep_j['largest_p_lost']:.3g}")
+    if judged["violating_pairs"]:
+        why.append(f"{judged['violating_pairs']} pairs violate a constraint on the nominal release")
+    return {**out, "satellites_fitting_at_required_level": fit, "why": "; ".join(why),
+            "pairs_below_columns": ["body", "body", "level", "p_lost", "mean_separation_m", "sigma_m"],
+            "pairs_below": [[names[pairs[q][0]], names[pairs[q][1]], round(float(sep["level"][q]), 3),
+                             float(sep["p_lost"][q]), round(float(sep["mu_m"][q]), 1), round(float(sep["sigma_m"][q]), 1)]
+                            for q in below]}
 
 
 def design_sequence(campaign, margins=MARGINS) -> SequenceDesign:
-    """The ladder sequence of ``campaign`` for the first of ``margins`` (largest first) whose
-    sequence has no violating pair on the nominal release (else the one with the fewest), and the
-    naive sequence of the same release span beside it."""
+    """The sigma-ladder sequence of ``campaign`` for the first of ``margins`` (largest first) whose
+    sequence has no violating pair on the nominal release (else the one with the fewest), judged
+    under the dispersions, its feasibility, and the naive sequence of the same release span beside it."""
     best, cands = None, []
     for margin in margins:
-        t, d, v = ladder_schedule(campaign, margin)
+        t, d, v, ladder = ladder_schedule(campaign, margin)
         j = judge(campaign.with_schedule(t, d, v))
         cands.append({"margin": margin, **j})
         if best is None or j["violating_pairs"] < best[5]["violating_pairs"]:
-            best = (None, margin, t, d, v, j)
+            best = (ladder, margin, t, d, v, j)
         if j["violating_pairs"] == 0:
             break
-    _, margin, t, d, v, j = best
+    ladder, margin, t, d, v, j = best
     tn, dn, vn = naive_schedule(campaign, float(t.max() - t.min()))
     naive = judge(campaign.with_schedule(tn, dn, vn))
     return SequenceDesign([float(x) for x in t], [[float(y) for y in x] for x in d], [float(x) for x in v], margin,
                           {"schedule": f"every satellite along the axis at {float(np.median(vn)):.2f} m/s, equal gaps",
-                           **naive}, j, cands)
+                           **naive}, j, cands, _feasibility(campaign, t, d, v, ladder, j))

@@ -174,6 +174,11 @@ class CampaignSettings(_Entry):
     screening_sigma: float = Field(5.0, ge=0.5, le=10.0, json_schema_extra={"unit": "-"},
                                    description="the screening's dispersion envelope: every executed impulse within this "
                                    "many standard deviations of speed and attitude, every B within this many of its own")
+    design_max_probability: float = Field(1e-3, gt=0.0, le=0.5, json_schema_extra={"unit": "-"},
+                                          description="largest probability per pair that the designed sequence "
+                                          "(--design, 13 satellites and more) may lose separability at the "
+                                          "identification time: every pair's mean separation k = Phi^-1(1 - P) "
+                                          "standard deviations beyond separability_m (default 1e-3: 3.09)")
     close_pairs: int = Field(10, ge=1, le=1000, json_schema_extra={"unit": "-"},
                              description="closest pairs reported in full (geometry, truth model, collision probability)")
     od_sigma_rtn_m: Optional[list[float]] = Field(None, description="orbit-determination 1-sigma position uncertainty "
