@@ -343,6 +343,10 @@ def test_json_of_the_120_satellite_example_has_the_documented_keys(cli_120_desig
     assert scr["open_count"] == len(scr["open"]) == scr["pairs"] - scr["cleared_count"]
     assert scr["cleared_count"] > scr["pairs"] // 2  # most of the 7 260 pairs never come close
     assert len(s["close_pairs"]) == 10 and all(CLOSE_PAIR_KEYS <= set(p) for p in s["close_pairs"])
+    for p in s["close_pairs"]:  # issue 32's library: the 2-D Pc with its validity test, not a bare number
+        pc = p["conjunction_pc"]
+        assert pc["available"] and isinstance(pc["pc_2d_valid"], bool) and pc["recommendation"]
+        assert pc["pc_2d_valid"] or pc["pc_2d_invalid_because"]
     d = s["design"]
     assert set(d) == DESIGN_KEYS and JUDGE_KEYS <= set(d["naive"]) and JUDGE_KEYS <= set(d["designed"])
     assert len(d["release_t_s"]) == len(d["dv_m_s"]) == len(d["directions_rtn"]) == 120
@@ -381,3 +385,149 @@ def test_report_page_has_the_pair_map_the_proofs_and_both_sequences(subset_path,
     a, b, d3, along, sep = cleared[-1]
     assert f"<td>{a}</td>" in html and f"<td>{b}</td>" in html
     assert "Naive and designed sequences side by side" in html
+
+
+# --- (f) separability at its sigma level (the design's along-track separation under the dispersions) ----
+
+
+#: The closed form of :mod:`safesep.campaign.separation` is the first-order (linear Gaussian) model of
+#: the Monte Carlo's draws: Eq. (23)'s f [eps] dv product and the attitude's second order are left
+#: out; on these releases they move the mean and the standard deviation by under 2 % of sigma.
+linearisation_fraction = 0.02
+#: Standard errors of a Monte Carlo mean / standard deviation / frequency allowed (5: a false alarm
+#: about once in 10^6 runs of a deterministic seed, i.e. a tolerance, not a coin).
+standard_errors = 5.0
+DISPERSED_SAMPLES = 4000
+
+
+def naive_subset(count, tmp_path, replace=None):
+    """The first ``count`` entries of rideshare_120_naive.toml (``replace``: (old, new) in its header)."""
+    path = subset_file(NAIVE, count, tmp_path / f"naive_{count}.toml")
+    if replace is not None:
+        text = path.read_text(encoding="utf-8")
+        assert replace[0] in text
+        path.write_text(text.replace(*replace, 1), encoding="utf-8")
+    return path
+
+
+def signed_separations(campaign, samples, seed):
+    """Per pair the Monte Carlo's signed mean along-track separation [m] (P, S) at the identification time."""
+    from safesep.campaign.pairs import along_track_separation_m, body_events, pair_list, pair_segments
+
+    plan = campaign.plan
+    inputs = draw_inputs(campaign, seed, 0, samples)
+    hist = body_events(plan, inputs)
+    u_id = plan.u_of_t(plan.identification_t_s)
+    return np.array([along_track_separation_m(pair_segments(plan, inputs, i, j, hist), u_id)
+                     for i, j in pair_list(len(campaign.sats) + 1)])
+
+
+@pytest.mark.parametrize("which", ["naive", "designed"])
+def test_separation_in_closed_form_is_the_monte_carlos(which, subset, tmp_path):
+    """Mean, standard deviation and probability of lost separability of every pair, closed form
+    against the Monte Carlo's draws (the same samples the campaign Monte Carlo takes)."""
+    from safesep.campaign.separation import pair_separation
+
+    c = subset if which == "designed" else load_campaign(naive_subset(SUBSET_SATS, tmp_path))
+    s = pair_separation(c)
+    a = signed_separations(c, DISPERSED_SAMPLES, SEED)
+    n = DISPERSED_SAMPLES
+    mean_err = np.abs(a.mean(axis=1) - s["mu_m"]) / s["sigma_m"]
+    std_err = np.abs(a.std(axis=1) / s["sigma_m"] - 1.0)
+    assert np.all(mean_err <= standard_errors / np.sqrt(n) + linearisation_fraction), np.max(mean_err)
+    assert np.all(std_err <= standard_errors / np.sqrt(2 * n) + linearisation_fraction), np.max(std_err)
+    p_mc = np.mean(np.abs(a) < c.separability_m(), axis=1)
+    p = s["p_lost"]
+    assert np.all(np.abs(p_mc - p) <= standard_errors * np.sqrt(p * (1 - p) / n) + linearisation_fraction * 0.4)
+    if which == "naive":  # the naive sequence loses separability: the comparison has probabilities to compare
+        assert np.count_nonzero(p > 0.01) >= 20 and np.count_nonzero(p_mc > 0.01) >= 20
+
+
+@pytest.fixture(scope="module")
+def small_design(tmp_path_factory):
+    """The sequence designed for the first 8 satellites of rideshare_120_naive.toml (8 ISIPOD 3U)."""
+    c = load_campaign(naive_subset(8, tmp_path_factory.mktemp("small")))
+    return c, design_sequence(c)
+
+
+def old_ladder_spacing(campaign, d):
+    """The design ``d`` with each side's along-track parts in the old ladder's steps: from the side's
+    fastest, down by 2 separability_m / (3 t_id) each (its smallest step, the nominal separability
+    at the identification time t_id after the first release only), each at its fastest spring with
+    the rest cross-track (the old ladder's rule); the same release times and cross-track signs."""
+    from safesep.campaign.sequence import speed_ranges
+
+    dv = np.array(d.dv_m_s)[:, None] * np.array(d.directions_rtn)
+    plan = campaign.with_schedule(d.release_t_s, d.directions_rtn, d.dv_m_s).plan
+    step = 2.0 * campaign.separability_m() / (3.0 * (plan.identification_t_s - plan.release_t_s[0]))
+    top = speed_ranges(campaign)[:, 1]
+    out = dv.copy()
+    for sign in (-1.0, 1.0):
+        side = np.nonzero(np.sign(dv[:, 1]) == sign)[0]
+        side = side[np.argsort(-np.abs(dv[side, 1]), kind="stable")]
+        for k, j in enumerate(side):
+            x = abs(dv[side[0], 1]) - k * step
+            out[j] = [0.0, sign * x, np.copysign(np.sqrt(top[j] ** 2 - x * x), dv[j, 2] or 1.0)]
+    speeds = np.linalg.norm(out, axis=1)
+    return campaign.with_schedule(d.release_t_s, out / speeds[:, None], speeds)
+
+
+def test_designed_sequence_is_separable_at_its_sigma_level(small_design):
+    """Every pair of the designed sequence (stage pairs too) is separable at the identification time
+    by the required k sigma (P <= [campaign] design_max_probability, default 1e-3: k = 3.09), no pair
+    violates a limit nominally, and the Monte Carlo on the same releases loses no pair's separability."""
+    from safesep.campaign.separation import pair_separation, required_level
+
+    c, d = small_design
+    designed = c.with_schedule(d.release_t_s, d.directions_rtn, d.dv_m_s)
+    k_req = required_level(c.settings.design_max_probability)
+    assert k_req == pytest.approx(3.0902, abs=1e-4) and d.feasibility["status"] == "feasible"
+    s = pair_separation(designed)
+    assert np.all(s["level"] >= k_req) and np.all(s["p_lost"] <= c.settings.design_max_probability)
+    assert d.designed["violating_pairs"] == 0 and d.designed["separation"]["pairs_below_level"] == 0
+    assert all(lo - 1e-12 <= v <= hi + 1e-12 for v, (lo, hi) in zip(d.dv_m_s, _ranges(c)))
+    mc = run_campaign_mc(designed, samples=SAMPLES, seed=SEED)
+    assert mc.campaign["separability_lost"].count == 0 and mc.campaign["close_approach"].count == 0
+
+
+def test_the_old_ladder_spacing_fails_the_sigma_level(small_design):
+    """The same releases with the old ladder's steps of drift (0.012 m/s of along-track speed here,
+    below one standard deviation of a pair's along-track ejection error): nominally separable, but
+    pairs below the required level, and the Monte Carlo loses them in most samples."""
+    from safesep.campaign.separation import pair_separation, required_level
+
+    c, d = small_design
+    old = old_ladder_spacing(c, d)
+    judged = judge(old)
+    assert judged["separability_lost_pairs"] == 0  # nominally every pair is separable: the old ladder's claim
+    s = pair_separation(old)
+    below = np.count_nonzero(s["level"] < required_level(c.settings.design_max_probability))
+    assert below == judged["separation"]["pairs_below_level"] >= 6  # at least the 3 neighbours on each side
+    mc = run_campaign_mc(old, samples=SAMPLES, seed=SEED)
+    assert mc.campaign["separability_lost"].estimate > 0.5
+
+
+def test_infeasible_design_names_its_pairs_and_why(subset_path, tmp_path):
+    """With a spring-speed dispersion of 10 % (1 sigma) the dispensers cannot separate 20 satellites
+    at 3.09 sigma: the design says so, lists every pair below the level (worst first), and the
+    text says INFEASIBLE in one line; the design is still the best it can do (max-min level)."""
+    from safesep.campaign.separation import pair_separation
+
+    path = tmp_path / "loose.toml"
+    path.write_text(subset_path.read_text(encoding="utf-8").replace("sigma_f1 = 0.02", "sigma_f1 = 0.1", 1),
+                    encoding="utf-8")
+    c = load_campaign(path)
+    d = design_sequence(c)
+    f = d.feasibility
+    assert f["status"] == "infeasible" and f["ladder_level"] < f["required_level"]
+    assert f"of the {SUBSET_SATS} satellites on ladders 3.09 sigma apart" in f["why"]
+    assert 0 < f["satellites_fitting_at_required_level"] < SUBSET_SATS
+    s = pair_separation(c.with_schedule(d.release_t_s, d.directions_rtn, d.dv_m_s))
+    levels = [row[2] for row in f["pairs_below"]]
+    assert len(levels) == np.count_nonzero(s["level"] < f["required_level"]) == d.designed["separation"][
+        "pairs_below_level"] > 0
+    assert levels == sorted(levels) and f["pairs_below_columns"][:3] == ["body", "body", "level"]
+    code, out, err = run_cli("campaign", path, "--samples", 20, "--design")
+    assert code == 0, err
+    line = [x for x in out.splitlines() if "INFEASIBLE" in x]
+    assert len(line) == 1 and line[0].startswith("design INFEASIBLE: the dispensers' along-track speeds hold")

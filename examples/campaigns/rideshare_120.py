@@ -111,6 +111,7 @@ max_off_axis_deg = 180.0       # the stage slews between releases: any direction
 spacing_min_s = 20.0
 spacing_max_s = 600.0
 screening_sigma = 5.0          # the screening's envelope: 5 sigma in speed, attitude and B
+design_max_probability = 1e-3  # --design: each pair separable at the identification time but with P <= 0.1 % (3.09 sigma)
 close_pairs = 10
 od_sigma_rtn_m = [30.0, 200.0, 30.0]  # orbit determination after the first passes, 1 sigma (assumed)
 '''

@@ -8,9 +8,8 @@ minimum 3-D distance falls within the two hard-body radii (the pair's recontact 
 :data:`safesep.mission.events.PAIR_TABLE`, with its 95 % Wilson interval).
 
 The probability of collision of a conjunction as operators assess it (Foster's 2-D Pc with the
-orbit-determination covariances of both objects, ``[campaign] od_sigma_rtn_m``) comes from the
-conjunction library when it is installed (``safesep.conjunction.pc2d``, another branch's work):
-:func:`conjunction_pc` is the hook, and says "not available" without it.
+orbit-determination covariances of both objects, ``[campaign] od_sigma_rtn_m``, and its validity
+test) is :func:`conjunction_pc`, from the conjunction library (:mod:`safesep.conjunction`, issue 32).
 
 >>> from safesep.engine.stats import Probability
 >>> collision_probability({"probabilities": {"recontact": Probability.from_counts(0, 10000)}}, 0.6)["ci95"][1] < 4e-4
@@ -23,10 +22,7 @@ import math
 
 import numpy as np
 
-__all__ = ["close_pair_order", "collision_probability", "conjunction_pc", "CONJUNCTION_MODULE"]
-
-#: The conjunction library the hook uses when present.
-CONJUNCTION_MODULE = "safesep.conjunction.pc2d"
+__all__ = ["close_pair_order", "collision_probability", "conjunction_pc"]
 
 
 def close_pair_order(nominal_d3_m, mc_pairs, count):
@@ -64,34 +60,43 @@ def _states(campaign, i, j, t_s):
     return out
 
 
-def _rtn_covariance(r, v, sigma_rtn_m):
-    """The inertial 3 x 3 position covariance [m^2] of a diagonal RTN one (1-sigma ``sigma_rtn_m``)."""
-    rr = r / np.linalg.norm(r)
-    nn = np.cross(r, v)
-    nn /= np.linalg.norm(nn)
-    basis = np.stack([rr, np.cross(nn, rr), nn], axis=1)
-    return basis @ np.diag(np.square(sigma_rtn_m)) @ basis.T
+def _rtn_covariance(campaign):
+    """Every body's 6 x 6 RTN covariance [m^2, m^2/s^2]: ``[campaign] od_sigma_rtn_m`` in position,
+    the deployed satellite's ``[conjunction] deployed_sigma_rtn_m_s`` in velocity (None without the former)."""
+    sigma = campaign.settings.od_sigma_rtn_m
+    if sigma is None:
+        return None
+    vel = campaign.mission.conjunction.deployed_sigma_rtn_m_s
+    return np.diag(np.square(np.concatenate([np.asarray(sigma, dtype=float), np.asarray(vel, dtype=float)])))
 
 
 def conjunction_pc(campaign, i, j, tca_s, hard_body_sum_m):
-    """HOOK for the conjunction library (issue 34; ``safesep.conjunction``, built on its own
-    branch): Foster's 2-D Pc of pair (i, j) at its nominal closest approach ``tca_s`` [s after the
-    first release] with both bodies' orbit-determination covariances (``[campaign] od_sigma_rtn_m``,
-    diagonal in each body's RTN frame) and the combined hard-body radius; a dict saying why not
-    when the library or the covariances are missing. The library's 2-D method assumes a short
-    encounter, which two bodies released from one stage seldom have: its own validity test says so."""
-    sigma = campaign.settings.od_sigma_rtn_m
-    if sigma is None:
+    """The conjunction-grade Pc of pair (i, j) at its nominal closest approach ``tca_s`` [s after the
+    first release] (issue 32's library, :func:`safesep.conjunction.assess.assess_conjunction`): both
+    bodies' orbit-determination covariances (:func:`_rtn_covariance`, in each body's RTN frame,
+    rotated into the inertial one), the combined hard-body radius, Foster's 2-D Pc with its validity
+    test (Coppola's bounds in the window and the offset-time variation; two bodies released from one
+    stage meet slowly, and the test says when the short-encounter 2-D method does not hold), Alfano's
+    largest Pc over covariance scale and the recommendation against NASA CARA's 1e-4; a dict saying
+    why not without ``od_sigma_rtn_m``."""
+    cov = _rtn_covariance(campaign)
+    if cov is None:
         return {"available": False, "why": "no [campaign] od_sigma_rtn_m (orbit-determination covariances)"}
-    try:
-        from importlib import import_module
+    from ..conjunction.assess import assess_conjunction
+    from ..conjunction.encounter import covariance_to_inertial
 
-        pc2d = import_module(CONJUNCTION_MODULE).pc2d
-    except (ImportError, AttributeError):
-        return {"available": False, "why": f"the conjunction library ({CONJUNCTION_MODULE}) is not installed: "
-                                           "the collision probability is the Monte Carlo's"}
     r1, v1, r2, v2 = _states(campaign, i, j, tca_s)
-    c1, c2 = _rtn_covariance(r1, v1, sigma), _rtn_covariance(r2, v2, sigma)
-    pc = float(np.asarray(pc2d(r1, v1, c1, r2, v2, c2, hard_body_sum_m)).reshape(-1)[0])
-    return {"available": True, "method": "Foster 2-D Pc at the nominal closest approach (safesep.conjunction)",
-            "pc": None if not math.isfinite(pc) else pc, "tca_s": float(tca_s), "od_sigma_rtn_m": list(sigma)}
+    a = assess_conjunction(r1, v1, covariance_to_inertial(cov, r1, v1), r2, v2, covariance_to_inertial(cov, r2, v2),
+                           hard_body_sum_m, method="2d")
+    d = a.to_dict()
+
+    def num(x):
+        return None if x is None or not math.isfinite(x) else float(x)
+
+    return {"available": True, "method": "Foster 2-D Pc at the nominal closest approach with its validity test "
+                                         "(safesep.conjunction.assess, method 2d)",
+            "pc": num(a.pc_2d), "pc_2d_valid": bool(a.validity.valid), "pc_2d_invalid_because": list(a.validity.reasons),
+            "max_pc_over_covariance_scale": num(a.max_pc), "miss_distance_m": num(a.miss_distance_m),
+            "relative_speed_m_s": num(a.relative_speed_m_s), "recommendation": d["recommendation"],
+            "tca_s": float(tca_s), "od_sigma_rtn_m": list(campaign.settings.od_sigma_rtn_m),
+            "od_sigma_rtn_m_s": list(campaign.mission.conjunction.deployed_sigma_rtn_m_s)}

@@ -181,6 +181,18 @@ def _design_text(design):
     for label, k in rows:
         out.append(f"  {label:<26}{design['naive'][k]:>10.0f}{design['designed'][k]:>10.0f}")
     out.append(f"  naive: {design['naive']['schedule']}")
+    sn, sd = design["naive"].get("separation"), design["designed"].get("separation")
+    if sn and sd:
+        out += [f"separability at the identification time under the dispersions (closed form; required "
+                f"{sd['required_level']:.2f} sigma, P <= {sd['max_probability_per_pair']:g} per pair):",
+                f"  {'pairs below the level':<26}{sn['pairs_below_level']:>10d}{sd['pairs_below_level']:>10d}",
+                f"  {'smallest level [sigma]':<26}{sn['smallest_level']:>10.2f}{sd['smallest_level']:>10.2f}",
+                f"  {'largest P per pair':<26}{sn['largest_p_lost']:>10.3f}{sd['largest_p_lost']:>10.3f}",
+                f"  {'expected pairs lost':<26}{sn['expected_pairs_lost']:>10.1f}{sd['expected_pairs_lost']:>10.1f}"]
+    f = design.get("feasibility")
+    if f:
+        out.append(("design FEASIBLE: " if f["status"] == "feasible" else "design INFEASIBLE: ") + f["why"]
+                   + ("" if f["status"] == "feasible" else " (the pairs: --json design.feasibility.pairs_below)"))
     return out
 
 
