@@ -14,9 +14,16 @@ Prints, all measured in this run:
    first): on a subset of the first ``--subset`` satellites at the same samples, and on all 120
    satellites at ``--full-samples`` samples; wall and CPU time and their ratio, and that both
    give the same counts pair for pair;
-3. the load average before and after (the machine is shared: the CPU times are the comparable numbers).
+3. with ``--compare FILE ...``: the Monte Carlo of each campaign file (and of the example) at the same
+   samples and seed, and its separability at the identification time: the pairs that lose it in at
+   least one sample, the worst pair and its probability (95 % interval), the expected number of
+   pairs losing it per sample, beside the closed form of :mod:`safesep.campaign.separation` (e.g.
+   ``--compare examples/campaigns/rideshare_120_naive.toml old.toml``, old.toml the example before
+   the sigma ladder: ``git show ea5f00c:examples/campaigns/rideshare_120.toml > old.toml``);
+4. the load average before and after (the machine is shared: the CPU times are the comparable numbers).
 
-Run: ``nice .venv/bin/python benchmarks/bench_rideshare.py [--samples N] [--subset K] [--full-samples M]``.
+Run: ``nice .venv/bin/python benchmarks/bench_rideshare.py [--samples N] [--subset K] [--full-samples M]
+[--compare FILE ...]``.
 """
 
 import argparse
@@ -104,11 +111,36 @@ def mc_violations(summary):
             "most_separability_lost": [worst["pair"], worst["probabilities"]["separability_lost"]["estimate"]]}
 
 
+def separability(path, samples, seed):
+    """The Monte Carlo's separability of campaign file ``path`` against the closed form (item 3)."""
+    from safesep.campaign.separation import pair_separation
+
+    campaign = load_campaign(path)
+    wall, cpu, r = timed(lambda: run_campaign_mc(campaign, samples=samples, seed=seed))
+    counts = [p["probabilities"]["separability_lost"].count for p in r.pairs]
+    worst = max(range(len(counts)), key=counts.__getitem__)
+    close = [p["probabilities"]["close_approach"].count for p in r.pairs]
+    closed = pair_separation(campaign)
+    level = judge(campaign)["separation"]
+    return {"file": str(path), "samples": samples, "wall_s": round(wall, 1), "cpu_s": round(cpu, 1),
+            "pairs_separability_lost_in_some_sample": sum(c > 0 for c in counts),
+            "worst_pair": r.pairs[worst]["pair"],
+            "worst_pair_p_separability_lost": r.pairs[worst]["probabilities"]["separability_lost"].to_dict(),
+            "expected_pairs_lost_per_sample_mc": round(sum(counts) / samples, 3),
+            "expected_pairs_lost_per_sample_closed_form": round(float(closed["p_lost"].sum()), 3),
+            "worst_pair_p_closed_form": round(float(closed["p_lost"].max()), 4),
+            "smallest_level_closed_form": round(level["smallest_level"], 3),
+            "pairs_below_required_level": level["pairs_below_level"],
+            "pairs_close_approach_in_some_sample": sum(c > 0 for c in close),
+            "campaign_probabilities": {k: round(v.estimate, 4) for k, v in r.campaign.items()}}
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--samples", type=int, default=10_000)
     ap.add_argument("--subset", type=int, default=20)
     ap.add_argument("--full-samples", type=int, default=1_000, help="samples of the 120-satellite unscreened run")
+    ap.add_argument("--compare", nargs="*", default=[], help="campaign files whose separability to measure")
     args = ap.parse_args()
     out = {"load_average_before": [round(x, 2) for x in os.getloadavg()], "cpus": os.cpu_count()}
 
@@ -129,6 +161,8 @@ def main():
         "violating_pairs_naive_same_span": d["naive"]["violating_pairs"],
         "naive_same_span": d["naive"]["schedule"],
         "violating_pairs_naive_file": naive_file["violating_pairs"],
+        "feasibility": {k: v for k, v in d["feasibility"].items() if k not in ("pairs_below", "pairs_below_columns")},
+        "separation_designed": d["designed"]["separation"], "separation_naive_same_span": d["naive"]["separation"],
         "campaign_probabilities": {k: round(v["estimate"], 4) for k, v in s["campaign"].items()},
         **mc_violations(s)}
 
@@ -139,6 +173,8 @@ def main():
         run_campaign_mc(sub, samples=200, seed=1)  # compiled code loaded outside the timings
         out["subset"] = compare(sub, args.samples, seed)
     out["all_120"] = compare(load_campaign(RIDESHARE), args.full_samples, seed)
+    if args.compare:
+        out["separability"] = [separability(Path(f), args.samples, seed) for f in [RIDESHARE, *args.compare]]
     out["load_average_after"] = [round(x, 2) for x in os.getloadavg()]
     print(json.dumps(out, indent=1))
 

@@ -206,16 +206,20 @@ def check_proof_at_corners(subset, s, count=400):
     assert closest_sep < 1.0  # the corners reach the separation bound: it is tight, not loose
 
 
-#: Two carrier burns between the releases (the stage's own manoeuvres): they enter the ROE of
-#: every pair released on either side of them, and the screening's envelope.
-BURNS = "\n[[carrier_burn]]\ntime_s = 900.0\ndv_rtn_m_s = [0.0, 0.3, 0.05]\n" \
-        "\n[[carrier_burn]]\ntime_s = 1500.0\ndv_rtn_m_s = [0.02, -0.2, 0.0]\n"
+#: Two carrier burns between the releases (the stage's own manoeuvres, at a third and two thirds
+#: of the releases): they enter the ROE of every pair released on either side of them, and the
+#: screening's envelope.
+BURNS = "\n[[carrier_burn]]\ntime_s = {:.1f}\ndv_rtn_m_s = [0.0, 0.3, 0.05]\n" \
+        "\n[[carrier_burn]]\ntime_s = {:.1f}\ndv_rtn_m_s = [0.02, -0.2, 0.0]\n"
 
 
-def test_screening_with_carrier_burns_between_the_releases(subset_path, tmp_path):
+def test_screening_with_carrier_burns_between_the_releases(subset, subset_path, tmp_path):
     head, rest = subset_path.read_text(encoding="utf-8").split("\n[[deployed]]\n", 1)
     path = tmp_path / "burns.toml"
-    path.write_text(head + BURNS + "\n[[deployed]]\n" + rest, encoding="utf-8")
+    t = np.sort(subset.plan.release_t_s)
+    third = len(t) // 3
+    burns = BURNS.format(0.5 * (t[third - 1] + t[third]), 0.5 * (t[2 * third - 1] + t[2 * third]))
+    path.write_text(head + burns + "\n[[deployed]]\n" + rest, encoding="utf-8")
     c = load_campaign(path)
     unscreened = run_campaign_mc(c, samples=SAMPLES, seed=SEED, screening=False)
     for sigma in (None, TIGHT_SIGMA):
@@ -253,18 +257,34 @@ def test_designed_sequence_has_no_violating_pair_and_the_naive_ones_have_many(cl
             naive_file["recontact_pairs"]) == (1617, 1138, 737, 13)
     d = cli_120_design["design"]
     assert d["designed"]["violating_pairs"] == 0 and d["margin"] == 2.0
-    # the naive sequence of the design's own release span (6.8 h, all at 2.40 m/s): 390 pairs. (The
-    # design of rideshare_120_naive.toml, the one the example holds, spans 6.75 h and its naive 395
-    # pairs: the ladder's floor takes the identification time of the file it designs, 24 h after its
-    # last release, and the designed file's is later.)
-    assert d["naive"]["violating_pairs"] == 390 > d["designed"]["violating_pairs"]
+    # the naive sequence of the design's own release span (12.4 h, all at 2.40 m/s): 285 pairs. (The
+    # design of rideshare_120_naive.toml, the one the example holds, has the same span and naive.)
+    assert d["naive"]["violating_pairs"] == 285 > d["designed"]["violating_pairs"]
     assert d["naive"]["release_span_s"] == pytest.approx(d["designed"]["release_span_s"])
+
+
+def test_the_120_satellite_design_is_reported_infeasible_at_its_sigma_level(cli_120_design):
+    """Under the dispersions the dispensers cannot hold 120 satellites 3.09 sigma apart at the
+    identification time (56 fit): the design says so, names every pair below the level, and is the
+    best max-min ladder: every pair at 1.32 sigma or more (the old ladder: 0.30), the largest
+    probability of a pair losing separability 0.093 (the old ladder's 0.31), 6.6 pairs expected to
+    lose it (12.1), against 565 for rideshare_120_naive.toml (closed form,
+    :func:`safesep.campaign.separation.pair_separation`; README's table has the Monte Carlo's)."""
+    d = cli_120_design["design"]
+    f, sep = d["feasibility"], d["designed"]["separation"]
+    assert f["status"] == "infeasible" and f["satellites_fitting_at_required_level"] == 56
+    assert f["required_level"] == pytest.approx(3.0902, abs=1e-4) and f["ladder_level"] == pytest.approx(1.33, abs=0.01)
+    assert len(f["pairs_below"]) == sep["pairs_below_level"] == 218
+    assert all(row[2] < f["required_level"] for row in f["pairs_below"])
+    assert sep["smallest_level"] == pytest.approx(1.33, abs=0.01) and sep["largest_p_lost"] < 0.1
+    assert sep["expected_pairs_lost"] < 7.0 < 500.0 < judge(load_campaign(NAIVE))["separation"]["expected_pairs_lost"]
+    assert d["naive"]["separation"]["pairs_below_level"] > 10 * sep["pairs_below_level"]
 
 
 def test_the_example_holds_the_design_of_the_naive_file():
     """rideshare_120.toml is what rideshare_120.py writes: the design of rideshare_120_naive.toml."""
     d = design_sequence(load_campaign(NAIVE))
-    assert d.designed["violating_pairs"] == 0 and d.naive["violating_pairs"] == 395
+    assert d.designed["violating_pairs"] == 0 and d.naive["violating_pairs"] == 285
     plan = load_campaign(RIDESHARE).plan
     assert np.max(np.abs(np.array(d.release_t_s) - plan.release_t_s)) <= file_rounding_s
     dv = np.array(d.dv_m_s)[:, None] * np.array(d.directions_rtn)
@@ -291,12 +311,14 @@ BAD_INPUTS = [
      "dispenser 'ISIPOD 3U': dv_max_m_s = 1.5 m/s: must be >= dv_min_m_s = 2.5 m/s"),
     ('dispenser = "ISIPOD 3U"', 'dispenser = "ISIPOD 9U"',
      "[[deployed]] entry 1 (3U-001): dispenser = 'ISIPOD 9U': must name a [[campaign.dispenser]] entry"),
-    ("dv_m_s = 2.5000", "dv_m_s = 3.0000",
+    ("dv_m_s = 1.5000", "dv_m_s = 3.0000",
      "[[deployed]] entry 1 (3U-001): dv_m_s = 3 m/s: must be in [1.5, 2.5] m/s (what dispenser 'ISIPOD 3U' offers)"),
-    ('dispenser = "ISIPOD 3U"\ndv_m_s = 2.5000\n', 'dispenser = "separation ring"\n',  # flies [deployer] dv_m_s
+    ('dispenser = "ISIPOD 3U"\ndv_m_s = 1.5000\n', 'dispenser = "separation ring"\n',  # flies [deployer] dv_m_s
      "[[deployed]] entry 1 (3U-001): dv_m_s (default [deployer] dv_m_s = 1.5 m/s): must be in [0.3, 1] m/s"),
     ("screening_sigma = 5.0", "screening_sigma = 20.0", "[campaign]: screening_sigma = 20.0: must be in [0.5, 10]"),
     ("close_pairs = 10", "close_pairs = 0", "[campaign]: close_pairs = 0: must be in [1, 1000]"),
+    ("design_max_probability = 1e-3", "design_max_probability = 0.7",
+     "[campaign]: design_max_probability = 0.7: must be in (0, 0.5]"),
     ("resolve_distance_m = 500.0", "resolve_distance_m = 50.0",
      "campaign.resolve_distance_m = 50 m: must be >= the minimum distance 100 m"),
     ("od_sigma_rtn_m = [30.0, 200.0, 30.0]", "od_sigma_rtn_m = [30.0, 200.0]",
@@ -326,9 +348,14 @@ def test_bad_rideshare_input_is_one_line_naming_the_field(subset_path, tmp_path,
 SCREENING_KEYS = {"method", "distance_m", "separability_m", "envelope", "pairs", "cleared_count",
                   "distance_cleared_count", "open_count", "cleared_columns", "cleared", "open_columns", "open"}
 ENVELOPE_KEYS = {"sigma", "dv_box_rtn_m_s", "burn_box_rtn_m_s", "drag_halfwidth_m"}
-DESIGN_KEYS = {"method", "release_t_s", "directions_rtn", "dv_m_s", "margin", "naive", "designed", "candidates"}
+DESIGN_KEYS = {"method", "release_t_s", "directions_rtn", "dv_m_s", "margin", "naive", "designed", "candidates",
+               "feasibility"}
 JUDGE_KEYS = {"violating_pairs", "close_approach_pairs", "separability_lost_pairs", "carrier_returns",
-              "recontact_pairs", "smallest_margin", "release_span_s"}
+              "recontact_pairs", "smallest_margin", "release_span_s", "separation"}
+SEPARATION_KEYS = {"max_probability_per_pair", "required_level", "smallest_level", "pairs_below_level",
+                   "largest_p_lost", "largest_p_lost_pair", "expected_pairs_lost"}
+FEASIBILITY_KEYS = {"status", "required_level", "max_probability_per_pair", "ladder_level", "satellites", "why",
+                    "pairs_below"}
 CLOSE_PAIR_KEYS = {"pair", "bodies", "min_distance_3d_m", "min_distance_3d_mc_m", "probabilities",
                    "collision_probability", "conjunction_pc"}
 
@@ -349,6 +376,7 @@ def test_json_of_the_120_satellite_example_has_the_documented_keys(cli_120_desig
         assert pc["pc_2d_valid"] or pc["pc_2d_invalid_because"]
     d = s["design"]
     assert set(d) == DESIGN_KEYS and JUDGE_KEYS <= set(d["naive"]) and JUDGE_KEYS <= set(d["designed"])
+    assert set(d["designed"]["separation"]) == SEPARATION_KEYS and FEASIBILITY_KEYS <= set(d["feasibility"])
     assert len(d["release_t_s"]) == len(d["dv_m_s"]) == len(d["directions_rtn"]) == 120
     assert s["monte_carlo"]["samples"] == 100 and s["monte_carlo"]["resolve_distance_m"] == scr["distance_m"] == 500.0
 

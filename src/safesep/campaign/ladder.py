@@ -26,9 +26,9 @@ the largest in [0, :data:`K_MAX`] at which every satellite's x stays within its 
 >>> lad = Ladder(np.zeros(3), np.array([-3e5, -3e5]), np.zeros(2), np.zeros((3, 1)), np.array([0.5, 0.5]),
 ...              np.array([2.0, 2.0]), np.zeros(2), np.array([0.02, 0.02]), np.array([0.0, 0.0]),
 ...              ((-1.0, (0, 1)),), 2000.0, np.zeros(2), 0.0)
->>> x, ok = place(lad, 3.0)
+>>> x, ok = place(lad, 3.0)  # 3e5 x0 = 2000 + 3 (6000 x0); 3e5 (x1 - x0) = 2000 + 3 (6000 |(x0, x1)|)
 >>> [round(float(v), 4) for v in x], bool(ok.all())
-[0.0071, 0.0077]
+([0.0071, 0.0147], True)
 """
 
 from __future__ import annotations

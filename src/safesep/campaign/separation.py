@@ -30,7 +30,7 @@ every pair. Tested against the Monte Carlo (its mean, standard deviation and cou
 ...     {"name": "B", "direction_rtn": [0, 1, 0], "release_time_s": 600.0}], "campaign": {"window_h": 6.0}})
 >>> s = pair_separation(c)
 >>> [round(float(x)) for x in s["mu_m"]], [round(float(x)) for x in s["sigma_m"]], round(required_level(1e-3), 3)
-([55744, -52148, -107892], [1246, 1253, 1766], 3.09)
+([372971, -360579, -733550], [36836, 36581, 51909], 3.09)
 """
 
 from __future__ import annotations

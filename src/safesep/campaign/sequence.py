@@ -57,6 +57,8 @@ ROBUST_SIGMA = 2.0
 #: The margins over min_distance_m a release keeps from those already out, tried largest first.
 MARGINS = (2.0, 1.0, 0.5, 0.25, 0.0)
 DESIGN_MARGIN = MARGINS[0]
+#: The cross-track part of every ejection, in units of (1 + margin) min_distance_m n (:func:`e_i_speeds`).
+CROSS_TRACK_FACTOR = 2.0
 #: Passes of ladder and releases: the first ladder on guessed release times, the second on the
 #: first pass's (the level is judged on the last pass's times, :func:`judge`).
 LADDER_PASSES = 2
@@ -94,13 +96,13 @@ def _direction(sign, x, s, north, settings):
     return axis, s
 
 
-def _release(campaign, x, speeds, signs, order, margin):
+def _release(campaign, x, speeds, signs, order, margin, prefer):
     """Release times [s] (N,), unit directions (N, 3), speeds [m/s] (N,) and cross-track signs (N,)
     of satellites with along-track parts ``x`` and ``speeds`` on sides ``signs``, released in
     ``order``: each at the shortest gap (:func:`gaps`) that keeps it (1 + ``margin``) min_distance_m
     from every satellite already out, nominally and with its along-track ejection error at
-    +/- :data:`ROBUST_SIGMA` pair standard deviations, the north cross-track sign unless only the
-    south keeps the margin (where none does: the gap and sign that keep it farthest)."""
+    +/- :data:`ROBUST_SIGMA` pair standard deviations, the cross-track sign ``prefer`` (N,) unless
+    only the other keeps the margin (where none does: the gap and sign that keep it farthest)."""
     settings = campaign.settings
     n_sat = len(order)
     sat_sig, _ = campaign.sigmas()
@@ -122,7 +124,7 @@ def _release(campaign, x, speeds, signs, order, margin):
             u_j = float(plan.u_of_t(t + gap))
             carrier = roe_at(hist, inputs, 0, u_j)[:, 0]
             cands = []  # (north, corner): nominal, and the pair's along-track error at ROBUST_SIGMA
-            for north in (1.0, -1.0):
+            for north in (prefer[j], -prefer[j]):
                 d, v = _direction(signs[j], x[j], speeds[j], north, settings)
                 for corner in (0.0, 1.0, -1.0):
                     dv = d * v + np.array([0.0, corner * ROBUST_SIGMA * math.sqrt(2.0) * sig_t[j], 0.0])
@@ -149,7 +151,7 @@ def e_i_speeds(campaign, margin):
     r / n, its relative inclination vector (Eq. 3), is (1 + margin) min_distance_m: two neighbours
     of opposite cross-track signs are twice that apart in N when they pass along track."""
     d = (1.0 + margin) * campaign.min_distance_m() * campaign.plan.n_rad_s
-    return d / math.sqrt(16.0 + 9.0 * math.pi ** 2), d
+    return d / math.sqrt(16.0 + 9.0 * math.pi ** 2), CROSS_TRACK_FACTOR * d
 
 
 def _ladder_x(campaign, times, ranges, sides, margin):
@@ -179,12 +181,13 @@ def ladder_schedule(campaign, margin=DESIGN_MARGIN):
     n = len(campaign.sats)
     sides = side_assignment(ranges, _sides(settings))
     signs = _side_signs(sides, n)
+    prefer = np.ones(n)  # north first: neighbours on a side with parallel relative e and i vectors
     guess = np.arange(n) * float(np.median(gaps(settings)))  # release times for the first ladder
     times = guess[np.argsort(np.argsort(-ranges[:, 1], kind="stable"))]
     for _ in range(LADDER_PASSES):  # the ladder on the last pass's release times, then the releases again
         k, x, ok, speeds, lad = _ladder_x(campaign, times, ranges, sides, margin)
         order = np.argsort(-x, kind="stable")  # the top rungs first: no later satellite catches an earlier one
-        times, dirs, out_v, norths = _release(campaign, x, speeds, signs, order, margin)
+        times, dirs, out_v, norths = _release(campaign, x, speeds, signs, order, margin, prefer)
     # the ladder once more on the release times found (the releases kept): taken if no worse nominally
     k2, x2, ok2, speeds2, lad2 = _ladder_x(campaign, times, ranges, sides, margin)
     again = [_direction(signs[j], x2[j], speeds2[j], norths[j], settings) for j in range(n)]
