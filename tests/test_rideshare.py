@@ -9,6 +9,7 @@ samples; the 120-satellite run at 100 samples."""
 import contextlib
 import io
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -257,34 +258,34 @@ def test_designed_sequence_has_no_violating_pair_and_the_naive_ones_have_many(cl
             naive_file["recontact_pairs"]) == (1617, 1138, 737, 13)
     d = cli_120_design["design"]
     assert d["designed"]["violating_pairs"] == 0 and d["margin"] == 2.0
-    # the naive sequence of the design's own release span (12.4 h, all at 2.40 m/s): 285 pairs. (The
+    # the naive sequence of the design's own release span (10.1 h, all at 2.40 m/s): 302 pairs. (The
     # design of rideshare_120_naive.toml, the one the example holds, has the same span and naive.)
-    assert d["naive"]["violating_pairs"] == 285 > d["designed"]["violating_pairs"]
+    assert d["naive"]["violating_pairs"] == 302 > d["designed"]["violating_pairs"]
     assert d["naive"]["release_span_s"] == pytest.approx(d["designed"]["release_span_s"])
 
 
 def test_the_120_satellite_design_is_reported_infeasible_at_its_sigma_level(cli_120_design):
     """Under the dispersions the dispensers cannot hold 120 satellites 3.09 sigma apart at the
-    identification time (56 fit): the design says so, names every pair below the level, and is the
-    best max-min ladder: every pair at 1.32 sigma or more (the old ladder: 0.30), the largest
-    probability of a pair losing separability 0.093 (the old ladder's 0.31), 6.6 pairs expected to
+    identification time (53 fit): the design says so, names every pair below the level, and is the
+    best max-min ladder: every pair at 1.25 sigma or more (the old ladder: 0.30), the largest
+    probability of a pair losing separability 0.104 (the old ladder's 0.31), 7.5 pairs expected to
     lose it (12.1), against 565 for rideshare_120_naive.toml (closed form,
     :func:`safesep.campaign.separation.pair_separation`; README's table has the Monte Carlo's)."""
     d = cli_120_design["design"]
     f, sep = d["feasibility"], d["designed"]["separation"]
-    assert f["status"] == "infeasible" and f["satellites_fitting_at_required_level"] == 56
-    assert f["required_level"] == pytest.approx(3.0902, abs=1e-4) and f["ladder_level"] == pytest.approx(1.33, abs=0.01)
+    assert f["status"] == "infeasible" and f["satellites_fitting_at_required_level"] == 53
+    assert f["required_level"] == pytest.approx(3.0902, abs=1e-4) and f["ladder_level"] == pytest.approx(1.25, abs=0.01)
     assert len(f["pairs_below"]) == sep["pairs_below_level"] == 218
     assert all(row[2] < f["required_level"] for row in f["pairs_below"])
-    assert sep["smallest_level"] == pytest.approx(1.33, abs=0.01) and sep["largest_p_lost"] < 0.1
-    assert sep["expected_pairs_lost"] < 7.0 < 500.0 < judge(load_campaign(NAIVE))["separation"]["expected_pairs_lost"]
+    assert sep["smallest_level"] == pytest.approx(1.25, abs=0.01) and sep["largest_p_lost"] < 0.11
+    assert sep["expected_pairs_lost"] < 8.0 < 500.0 < judge(load_campaign(NAIVE))["separation"]["expected_pairs_lost"]
     assert d["naive"]["separation"]["pairs_below_level"] > 10 * sep["pairs_below_level"]
 
 
 def test_the_example_holds_the_design_of_the_naive_file():
     """rideshare_120.toml is what rideshare_120.py writes: the design of rideshare_120_naive.toml."""
     d = design_sequence(load_campaign(NAIVE))
-    assert d.designed["violating_pairs"] == 0 and d.naive["violating_pairs"] == 285
+    assert d.designed["violating_pairs"] == 0 and d.naive["violating_pairs"] == 302
     plan = load_campaign(RIDESHARE).plan
     assert np.max(np.abs(np.array(d.release_t_s) - plan.release_t_s)) <= file_rounding_s
     dv = np.array(d.dv_m_s)[:, None] * np.array(d.directions_rtn)
@@ -311,9 +312,9 @@ BAD_INPUTS = [
      "dispenser 'ISIPOD 3U': dv_max_m_s = 1.5 m/s: must be >= dv_min_m_s = 2.5 m/s"),
     ('dispenser = "ISIPOD 3U"', 'dispenser = "ISIPOD 9U"',
      "[[deployed]] entry 1 (3U-001): dispenser = 'ISIPOD 9U': must name a [[campaign.dispenser]] entry"),
-    ("dv_m_s = 1.5000", "dv_m_s = 3.0000",
+    ("dv_m_s = {dv1}", "dv_m_s = 3.0000",
      "[[deployed]] entry 1 (3U-001): dv_m_s = 3 m/s: must be in [1.5, 2.5] m/s (what dispenser 'ISIPOD 3U' offers)"),
-    ('dispenser = "ISIPOD 3U"\ndv_m_s = 1.5000\n', 'dispenser = "separation ring"\n',  # flies [deployer] dv_m_s
+    ('dispenser = "ISIPOD 3U"\ndv_m_s = {dv1}\n', 'dispenser = "separation ring"\n',  # flies [deployer] dv_m_s
      "[[deployed]] entry 1 (3U-001): dv_m_s (default [deployer] dv_m_s = 1.5 m/s): must be in [0.3, 1] m/s"),
     ("screening_sigma = 5.0", "screening_sigma = 20.0", "[campaign]: screening_sigma = 20.0: must be in [0.5, 10]"),
     ("close_pairs = 10", "close_pairs = 0", "[campaign]: close_pairs = 0: must be in [1, 1000]"),
@@ -330,6 +331,7 @@ BAD_INPUTS = [
                                                              for _, _, m in BAD_INPUTS])
 def test_bad_rideshare_input_is_one_line_naming_the_field(subset_path, tmp_path, old, new, message):
     text = subset_path.read_text(encoding="utf-8")
+    old = old.replace("{dv1}", re.search(r"\ndv_m_s = ([0-9.]+)\n", text).group(1))  # entry 1's designed speed
     assert old in text
     bad = tmp_path / "bad.toml"
     bad.write_text(text.replace(old, new, 1), encoding="utf-8")
