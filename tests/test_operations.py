@@ -214,6 +214,24 @@ def test_deadlines(plan):
             assert e.reaction_s is not None
 
 
+def test_a_tipoff_recovery_starts_from_the_worst_azimuth(plan):
+    """The plan's recovery of a tip-off case is safesep contingency's: propagated from the worst of the
+    four tip-off azimuths the case found (the built-in mission's 15 deg case: 180 deg), not from azimuth 0
+    (the plan once passed the case as configured, whose parameters name no worst azimuth)."""
+    from safesep.studies.failuremodes import mode_cases, run_case
+    from safesep.studies.recovery import recovery
+
+    case = next(c for c in mode_cases(plan.mission, plan.nm) if c.mode == "deployer_tipoff"
+                and c.parameters["angle_deg"] == 15.0)
+    result = run_case(plan.mission, plan.nm, case, 0, plan.mission.montecarlo.seed, plan.nm.p_m_s)
+    assert result.case.parameters["worst_azimuth_deg"] == 180.0
+    mine = next(r for mode, r, label in plan.recoveries if label == case.label)
+    starts = [c.start_s - plan.t_release_s for c in plan.contacts if c.start_s >= plan.t_release_s]
+    t3 = next(e for e in plan.timeline if e.event == "third maneuver").start_s - plan.t_release_s
+    assert mine == recovery(plan.mission, plan.nm, result.case, result, starts, t3)
+    assert mine != recovery(plan.mission, plan.nm, case, result, starts, t3)
+
+
 def test_the_drag_alternative_is_stated(plan):
     alt = plan.drag_alternative
     assert alt["assessed"] and not alt["drag_only_feasible"]  # the carrier cannot out-drag the picosatellite

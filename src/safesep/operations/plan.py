@@ -285,7 +285,9 @@ def failure_recoveries(mission, nm, contacts, t_release_s, t3_s):
     for case in mode_cases(mission, nm):
         if case.mode in modes:
             result = run_case(mission, nm, case, 0, mission.montecarlo.seed, nm.p_m_s)
-            out.append((case.mode, recovery(mission, nm, case, result, starts, t3_s, memo), case.label))
+            # result.case, not case: it carries the worst variant found (the tip-off azimuth), which the
+            # recovery propagates from, as safesep contingency's does
+            out.append((case.mode, recovery(mission, nm, result.case, result, starts, t3_s, memo), case.label))
     return out
 
 
