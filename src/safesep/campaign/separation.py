@@ -35,7 +35,6 @@ every pair. Tested against the Monte Carlo (its mean, standard deviation and cou
 
 from __future__ import annotations
 
-import math
 from statistics import NormalDist
 
 import numpy as np
@@ -44,7 +43,7 @@ from scipy.special import ndtr
 from .pairs import Inputs, body_events, nominal_inputs, pair_list, roe_at
 
 __all__ = ["required_level", "body_along_track", "impulse_covariance", "input_covariance", "whitened", "pair_separation",
-           "level_of", "combined_probability_bound"]
+           "level_of"]
 
 
 def required_level(max_probability):
@@ -128,8 +127,3 @@ def pair_separation(campaign, pairs=None):
         p_lost = np.where(sigma > 0.0, ndtr((s - mu) / sigma) - ndtr((-s - mu) / sigma),
                           (np.abs(mu) < s).astype(float))
     return {"mu_m": mu, "sigma_m": sigma, "level": level_of(mu, sigma, s), "p_lost": np.clip(p_lost, 0.0, 1.0)}
-
-
-def combined_probability_bound(p_lost):
-    """An upper bound of the probability that any pair loses separability (Boole: the sum, at most 1)."""
-    return float(min(1.0, math.fsum(np.asarray(p_lost, dtype=float))))

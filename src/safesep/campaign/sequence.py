@@ -5,26 +5,30 @@ that every pair meets the campaign's limits on the nominal release, with a margi
 dispersions; beside it the naive sequence (every satellite along the axis at one speed: all
 with the same drift).
 
-The construction is the ordered drift of :mod:`safesep.campaign.design`, made a ladder. A
-satellite's along-track drift is set by the along-track part x of its ejection (a da = 2 dv_T / n,
-Eq. 3; drift 3 x per second, Eq. 2); two satellites on the same side never pass each other when
-the earlier one drifts faster, so the sequence releases the fastest springs first (as SpaceX's
-Rideshare Payload User's Guide asks of multiple deployments: "the fastest deployment is first"),
-alternating the sides the cone allows (ahead, behind), each side a ladder of decreasing x whose
-steps are m standard deviations of the difference of two neighbours' x (the spring-speed
-dispersion on x, the attitude error on the rest of the speed), with the largest m that fits the
-side's satellites above a floor (:func:`x_floor`: separable from the stage at the identification
-time, e/i-separated from it, its drift not reversed by the attitude error). Each satellite flies
-its dispenser's fastest speed, the rest of it cross-track (no radial part: no along-track
-offset, and relative e and i vectors parallel to the stage's, Eq. 3 of T and N parts at one u);
-a direction outside the cone loses its cross-track part until inside. The releases come one by
-one: each at the shortest gap (:func:`gaps`, within the spacing limits) at which it stays
-(1 + margin) min_distance_m from every satellite already out on the nominal release and with its
-along-track ejection error at plus and minus :data:`ROBUST_SIGMA` pair standard deviations
-(:func:`safesep.campaign.nominal.sat_pair_rows`), with the common cross-track sign (north: the
-neighbours on one side then have parallel relative e and i vectors) unless only the other keeps
-the margin. The margin is searched from :data:`MARGINS`' largest down to the first sequence whose
-every pair meets the limits on the nominal release (:func:`safesep.campaign.nominal.violating_pairs`).
+The construction is the ordered drift of :mod:`safesep.campaign.design`, made a ladder at the
+sigma level of the separation (:mod:`safesep.campaign.ladder`). A satellite's along-track drift is
+set by the along-track part x of its ejection (a da = 2 dv_T / n, Eq. 3; drift 3 x per second,
+Eq. 2); two satellites on the same side never pass each other when the earlier one drifts faster,
+so the top rungs are released first (as SpaceX's Rideshare Payload User's Guide asks of multiple
+deployments: "the fastest deployment is first"), the sides the cone allows (ahead, behind) each a
+ladder from the stage outward whose neighbours are k standard deviations of their separation at the
+identification time beyond separability_m (:mod:`safesep.campaign.separation`: both satellites'
+speed and pointing errors and their B), k the largest the dispensers allow; the required k is
+``[campaign] design_max_probability``'s (:func:`safesep.campaign.separation.required_level`), and a
+design below it is reported infeasible with its pairs and why (:class:`SequenceDesign`'s
+``feasibility``). Each satellite flies the slowest spring its dispenser allows for its x with a
+cross-track part of :data:`CROSS_TRACK_FACTOR` (1 + margin) min_distance_m n (:func:`e_i_speeds`:
+no radial part, relative e and i vectors parallel, Eq. 3 of T and N parts at one u), and x at least
+the floor that keeps its return to the stage's plane half a revolution later (1 + margin)
+min_distance_m away; a direction outside the cone loses its cross-track part until inside. The
+releases come one by one: each at the shortest gap (:func:`gaps`, within the spacing limits) at
+which it stays (1 + margin) min_distance_m from every satellite already out on the nominal release
+and with its along-track ejection error at plus and minus :data:`ROBUST_SIGMA` pair standard
+deviations (:func:`safesep.campaign.nominal.sat_pair_rows`), with the common cross-track sign
+(north) unless only the other keeps the margin; the ladder is built on guessed release times, then
+again on those found (:data:`LADDER_PASSES`). The margin is searched from :data:`MARGINS`' largest
+down to the first sequence whose every pair meets the limits on the nominal release
+(:func:`safesep.campaign.nominal.violating_pairs`).
 
 >>> from safesep.campaign.plan import campaign_from_dict
 >>> sats = [{"name": f"S{k}", "direction_rtn": [0, -1, 0], "release_time_s": 60.0 * k} for k in range(6)]
