@@ -1,8 +1,10 @@
 """Rideshare-scale campaigns (issue 34): the screening before the Monte Carlo (its result equals
 the unscreened one pair for pair, every cleared pair carries its proof and the proof holds on
 every sample of the envelope), the designed sequence against the naive one on the 120-satellite
-example, the one-line errors of the dispensers and the screening's settings, and the keys of
-``safesep campaign --json`` the README documents. Small inputs: a 20-satellite subset of
+example, the one-line errors of the dispensers and the screening's settings, the keys of
+``safesep campaign --json`` the README documents, and the separability at its sigma level (the
+closed form against the Monte Carlo's draws, a designed sequence that meets it, the old ladder's
+spacing that does not, an infeasible design reported with its pairs). Small inputs: a 20-satellite subset of
 ``examples/campaigns/rideshare_120.toml`` (written in a temporary folder) and a few hundred
 samples; the 120-satellite run at 100 samples."""
 

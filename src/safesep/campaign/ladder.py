@@ -104,9 +104,10 @@ def ladder_of(trial, ranges, sides, max_off_axis_deg, x_floor_m_s=0.0, cross_m_s
         for j in sats:
             dr[j] = float(np.sum(np.square(rest[j + 1] - rest[prev])))
             prev = j + 1
-    return Ladder(a0, own[:, 1], own[:, 0], rest, ranges[:, 0].copy(), ranges[:, 1].copy(),
-                  np.maximum(ranges[:, 0] * cos_lim, x_floor_m_s), np.array([s[0] for s in sat_sig]),
-                  np.array([s[1] for s in sat_sig]), tuple(sides), float(trial.separability_m()), dr, float(cross_m_s))
+    x_min = np.minimum(np.maximum(ranges[:, 0] * cos_lim, x_floor_m_s), ranges[:, 1])
+    return Ladder(a0, own[:, 1], own[:, 0], rest, ranges[:, 0].copy(), ranges[:, 1].copy(), x_min,
+                  np.array([s[0] for s in sat_sig]), np.array([s[1] for s in sat_sig]), tuple(sides),
+                  float(trial.separability_m()), dr, float(cross_m_s))
 
 
 def speed_of(lad, j, x):

@@ -335,8 +335,8 @@ def _feasibility(campaign, t, d, v, ladder, judged):
     return {**out, "satellites_fitting_at_required_level": fit, "why": "; ".join(why),
             "pairs_below_columns": ["body", "body", "level", "p_lost", "mean_separation_m", "sigma_m"],
             "pairs_below": [[names[pairs[q][0]], names[pairs[q][1]], round(float(sep["level"][q]), 3),
-                             float(sep["p_lost"][q]), round(float(sep["mu_m"][q]), 1), round(float(sep["sigma_m"][q]), 1)]
-                            for q in below]}
+                             float(sep["p_lost"][q]), round(float(sep["mu_m"][q]), 1),
+                             round(float(sep["sigma_m"][q]), 1)] for q in below]}
 
 
 def design_sequence(campaign, margins=MARGINS) -> SequenceDesign:
