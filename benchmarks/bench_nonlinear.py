@@ -3,7 +3,7 @@ deployer impulse at t = 0 and carrier burn 2 at the carrier's mean u1 + 3 pi, pr
 
 Prints, all measured in this run:
 - the truth engine's candidates (:data:`CANDIDATES`, issue 31; :func:`safesep.truth.engine.run_truth`):
-  each in its own process, the present engine (the code of ``--baseline-ref``, default ``main``,
+  each in its own process, the present engine (the code of ``--baseline-ref``, default main before the expansion,
   exported by ``git archive``) first, on the same ``--truth-samples`` releases of the Monte Carlo
   (10^5 by default) propagated to E24 (about 26.5 h after the release) with every physical field
   (mean ROE, R-N and 3-D minima and their times, camera fractions; the linear fields, which a run
@@ -186,6 +186,7 @@ def orekit_release(r0, v0, dv1_rtn, t2, dv2_rtn, b_c, b_d, rho):
 #: potential, main's right-hand side).
 CANDIDATES = {
     "present engine (main: 32 nodes, 1e-8, 8 lanes)": ("main", "potential", 32, 1e-8, 8),
+    "present engine (--baseline-ref: SAFETY_CASE, every release propagated)": ("main", "written", 32, 1e-8, 32),
     "this branch, main's right-hand side (copies saved)": ("branch", "potential", 32, 1e-8, 8),
     "written J2 gradient (c), 32 nodes, 1e-8, 8 lanes": ("branch", "written", 32, 1e-8, 8),
     "written, 4 lanes (a)": ("branch", "written", 32, 1e-8, 4),
@@ -195,7 +196,17 @@ CANDIDATES = {
     "written, tol 1e-7 (a)": ("branch", "written", 32, 1e-7, 8),
     "written, 24 nodes (b)": ("branch", "written", 24, 1e-8, 8),
     "written, 28 nodes, 32 lanes (b)": ("branch", "written", 28, 1e-8, 32),
+    "propagated in full (32 lanes, no expansion)": ("branch", "written", 32, 1e-8, 32, 0),
+    "cubic expansion, 32 nodes, 1e-8: SAFETY_CASE": ("branch", "written", 32, 1e-8, 32, 3),
 }
+
+#: The present engine's code: main before the expansion (issue 31).
+BASELINE_REF = "3fc686b"
+
+#: The candidates run by default (``--candidates`` names others by index): the present engine
+#: first, then this branch without and with the expansion (issue 31).
+DEFAULT_CANDIDATES = ("present engine (--baseline-ref: SAFETY_CASE, every release propagated)", "propagated in full (32 lanes, no expansion)",
+                      "cubic expansion, 32 nodes, 1e-8: SAFETY_CASE")
 
 #: The accuracy contract of the truth engine (issue 31): every physical field within these of
 #: REFERENCE (64 nodes per revolution, tol 1e-13); the camera fractions' 1 s is of the window.
@@ -209,7 +220,7 @@ FRACTION_FIELDS = ("cam_fov_out_frac", "cam_range_out_frac", "cam_out_frac")
 def candidate_child(spec, n, workers, out_path):
     """One candidate in this process (``--candidate``): warm-up, then the truth engine on n
     releases of the mission's seed; saves every physical field and the timing to ``out_path``."""
-    code, gradient, nodes, tol, lanes = spec
+    code, gradient, nodes, tol, lanes = spec[:5]
     import safesep
     if code == "branch":
         import functools
@@ -220,6 +231,8 @@ def candidate_child(spec, n, workers, out_path):
     from safesep.truth.nonlinear import NonlinearModel, TruthSettings
     mission = default_mission()
     settings = TruthSettings(nodes_per_rev=nodes, tol=tol, lanes=lanes)
+    if len(spec) > 5:  # the expansion's degree (issue 31), where the code has it
+        settings = TruthSettings(nodes_per_rev=nodes, tol=tol, lanes=lanes, expansion=spec[5])
     nm = NonlinearModel.from_mission(mission, "j2+drag")
     seed = mission.montecarlo.seed
     linear = linear_physical_fields(mission, samples=n, seed=seed, workers=workers)  # not timed, as a run has them
@@ -280,7 +293,7 @@ def contract_differences(fields, reference, window_s):
     return out
 
 
-def truth_section(mission, n, workers, baseline_ref="main", candidates=None):
+def truth_section(mission, n, workers, baseline_ref=None, candidates=None):
     """The truth engine's candidates on n releases each (every one in its own process, the present
     engine among them): CPU time per release, the 10^5 estimate on the cores, and the accuracy
     contract's largest differences from REFERENCE on the contract's releases."""
@@ -292,10 +305,10 @@ def truth_section(mission, n, workers, baseline_ref="main", candidates=None):
     from safesep.truth.nonlinear import REFERENCE, SAFETY_CASE, NonlinearModel
 
     cores = os.cpu_count()
-    names = list(CANDIDATES) if candidates is None else candidates
+    names = list(DEFAULT_CANDIDATES) if candidates is None else candidates
     runs = {}
     with tempfile.TemporaryDirectory() as tmp:
-        main_src = _baseline_source(baseline_ref, os.path.join(tmp, "main")) if any(
+        main_src = _baseline_source(baseline_ref or BASELINE_REF, os.path.join(tmp, "main")) if any(
             CANDIDATES[k][0] == "main" for k in names) else None
         for name in names:
             spec = CANDIDATES[name]
@@ -346,8 +359,8 @@ def main(argv=None):
     parser.add_argument("--orekit", type=int, default=3, help="releases propagated by Orekit")
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--seed", type=int, default=2015)
-    parser.add_argument("--baseline-ref", default="main", help="git ref of the present truth engine")
-    parser.add_argument("--candidates", default=None, help="comma-separated indices into CANDIDATES (default all)")
+    parser.add_argument("--baseline-ref", default=BASELINE_REF, help="git ref of the present truth engine")
+    parser.add_argument("--candidates", default=None, help="comma-separated indices into CANDIDATES (default DEFAULT_CANDIDATES)")
     parser.add_argument("--candidate", default=None, help=argparse.SUPPRESS)  # a child: one candidate
     parser.add_argument("--candidate-out", default=None, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)

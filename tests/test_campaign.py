@@ -169,7 +169,7 @@ def test_campaign_monte_carlo_is_the_same_whatever_the_chunks_and_workers(local_
     assert json.dumps(a, sort_keys=True) == json.dumps(b, sort_keys=True) == json.dumps(p, sort_keys=True)
     distributed = pytest.importorskip("distributed")
     with local_cluster(n_workers=1, threads_per_worker=2, processes=False,
-                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
+                                  dashboard_address=":0") as cluster, distributed.Client(cluster) as client:
         d = run_campaign_mc(c, samples=2000, seed=4, chunk_size=1500, scheduler=client).to_dict()
     assert json.dumps(a, sort_keys=True) == json.dumps(d, sort_keys=True)
 

@@ -199,7 +199,7 @@ def test_bit_identical_on_a_dask_local_cluster(mission, local_cluster):
     kw = dict(samples=4, seed=SEED, forces="j2+drag", chunk_size=2)
     local = run_nonlinear(mission, **kw)
     with local_cluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  dashboard_address=None) as cluster:
+                                  dashboard_address=":0") as cluster:
         on_dask = run_nonlinear(mission, scheduler=cluster.scheduler_address, **kw)
     assert dumps(local.to_dict()) == dumps(on_dask.to_dict())
     for k in local.per_sample:
@@ -218,7 +218,7 @@ def test_nominal_tn_crossing_is_figure_9s(point_mass, design):
 def test_a_failed_propagation_gives_nan_and_its_status_not_an_exception(point_mass, monkeypatch):
     """A sample the propagator cannot integrate (NaN states and a status) leaves the others
     untouched and gets NaN outcomes and that status; its events do not count."""
-    import safesep.truth.engine as engine
+    import safesep.truth.releases as engine  # the one call of the propagator
 
     good = simulate_nonlinear(point_mass, SEED, 0, 3)
     real = engine.propagate

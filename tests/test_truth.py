@@ -177,7 +177,7 @@ def test_same_bits_whatever_the_chunking_the_workers_or_dask(nm, local_cluster):
     runs = [run_truth(samples=4, seed=SEED, model=nm, chunk_size=1),
             run_truth(samples=4, seed=SEED, model=nm, chunk_size=3, workers=2)]
     with local_cluster(n_workers=1, threads_per_worker=2, processes=False,
-                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
+                                  dashboard_address=":0") as cluster, distributed.Client(cluster) as client:
         runs.append(run_truth(samples=4, seed=SEED, model=nm, chunk_size=2, scheduler=client))
     for other in runs:
         for k in PHYSICAL_FIELDS:

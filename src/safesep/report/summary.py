@@ -240,6 +240,7 @@ def build_summary(bundle, evidence=None, context=None, case=None) -> dict:
                               "unit": c["unit"], "relative_margin": c["relative_margin"]}
                              for c in smallest_margins(checks)]
     v["open_differences"] = known["open"]
+    v["truth_expansion"] = truth_expansion_text((case.get("truth_run") or {}).get("expansion"))
     v.update(status_note=None, envelope=[], envelope_source=None, envelope_schedule=None, failure_modes=[],
              passive_safety_horizon=None)  # issue 30: filled by the run's envelope and failure modes
     ep = mission.early_phase
@@ -393,3 +394,21 @@ def differences_text(rows):
         known = " (a known difference of the model, section Known differences)" if r["known_difference"] else ""
         out.append(f"{r['where']}: the paper says {r['statement']}; this run gives {model}{by}{known}")
     return out
+
+
+def truth_expansion_text(rec):
+    """The verdict's line on how the truth model carried its releases (issue 31: the expansion's
+    counts and its error bound measured in the run), or None (every release propagated in full)."""
+    if not rec:
+        return None
+    lg = rec["largest"]
+    how = (f"{rec['expanded']} of {rec['expanded'] + rec['propagated']} releases carried by the truth model's "
+           f"cubic expansion about the undispersed release ({rec['terms']} terms fitted to {rec['design_releases']} "
+           f"releases propagated in full), the others propagated in full")
+    if not rec["checked"]:
+        return how + "."
+    bound = (f"its error on {rec['checked']} of them propagated in full in this run: at most {lg['distance_m'] * 1e3:.3g} "
+             f"mm ({lg['distance_m_field']}) and {lg['time_s']:.2g} s ({lg['time_s_field']})")
+    if rec.get("fell_back"):
+        return how + f"; {bound}, outside the accuracy contract (1 cm, 1 s): every release was propagated in full."
+    return how + f"; {bound}, within the accuracy contract (1 cm, 1 s)."

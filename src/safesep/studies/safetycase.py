@@ -254,7 +254,8 @@ def run_case(mission, design, *, samples, seed, p_m_s, model="nonlinear", worker
             nm = NonlinearModel.from_mission(mission, "j2+drag", p_m_s, design=design)  # the design, not again
             res = engine.run_truth(mission, scheduler=scheduler, model=nm, **common)
         linear, nonlinear = res.linear_fields, res.fields
-        extra = {"tol": float(res.tol), "timing": dict(res.timing), "difference_bound": dict(res.difference_bound)}
+        extra = {"tol": float(res.tol), "timing": dict(res.timing), "difference_bound": dict(res.difference_bound),
+                 "expansion": getattr(res, "expansion", None)}
     else:
         linear, nonlinear = fields.linear_physical_fields(mission, model=linear_model, **common), None
     th = thresholds_of(mission, design.bounds_m["ade"][1], design.bounds_m["adi"][1])

@@ -46,11 +46,11 @@ from ..engine.outcomes import EVENTS, event_flag_dict, quantity_values
 from ..engine.stats import Probability
 from ..physics.pathevents import guard_after_release_s, nearest_tn_crossing, trajectory_minimum
 from ..physics.safety import min_rn_distance
-from ..dynamics.relative import curvilinear_path, finite_samples, stand_in
-from .fields import (PHYSICAL_FIELDS, CameraSetup, _concat, _drift_fields, _linear_chunk, _options, _ranges,
-                     _with_status, camera_setup, trajectory_fields)
+from .expansion import Expansion
+from .fields import PHYSICAL_FIELDS, CameraSetup, _concat, _linear_chunk, _options, _ranges, camera_setup
 from .nonlinear import (REFERENCE, ROE_NAMES, SAFETY_CASE, NonlinearModel, TruthSettings, executed_impulses,
-                        linear_epochs, mean_aroe_m)
+                        linear_epochs)
+from .releases import _expanded, _fields, _physical, _propagated, _trajectory, check_expansion, expansion_of, merge_checks, propagate
 
 __all__ = ["BUDGET_FIELDS", "TruthResult", "TruthRuns", "propagate", "truth_chunk", "truth_fields_of_samples",
            "run_truth", "simulate_nonlinear",
@@ -71,34 +71,6 @@ DEFAULT_TOL = SAFETY_CASE.tol
 #: Samples times nodes per revolution of a chunk by default (its memory): 512 samples at 32 nodes
 #: per revolution, 256 at 64 (the chunking changes no bit of a sample).
 CHUNK_NODE_SAMPLES = 16384
-
-
-def propagate(nm: NonlinearModel, dv1, dv2_carrier, b_deployed, t, settings: TruthSettings):
-    """Both bodies of each sample at times ``t``: states ``(r_c, v_c, r_d, v_d)`` each
-    ``(3, N, T)`` and a status ``(N,)``, each sample with its own executed impulses ``(3, N)``
-    [m/s] and deployed B [m^2/kg] ``(N,)``, at the tolerance and lanes of ``settings``. A
-    negative B (the SPEC's dispersion of dB can give one when dB_nom is close to -B_carrier) is
-    not propagated: NaN and :data:`safesep.status.NEGATIVE_B`. The one call of the propagator by
-    the truth engine (the place to swap the integrator)."""
-    from ..dynamics.propagation import propagate_release  # here: heyoka loads with the first propagation
-    size = dv1.shape[1]
-    r0 = np.broadcast_to(np.asarray(nm.r0_m)[:, None], (3, size))
-    v0 = np.broadcast_to(np.asarray(nm.v0_m_s)[:, None], (3, size))
-    b = np.asarray(b_deployed, dtype=float) if nm.drag else np.full(size, nm.b_carrier_m2_kg)
-    st = np.where(b >= 0.0, status.OK, status.NEGATIVE_B).astype(np.uint8)
-    good = np.flatnonzero(st == status.OK)  # lanes step on their own: leaving samples out changes no other
-    if good.size == 0:
-        return tuple(np.full((3, size, t.size), np.nan) for _ in range(4)), st
-    res = propagate_release(r0[:, good], v0[:, good], dv1[:, good], np.full(good.size, nm.t2_s),
-                            dv2_carrier[:, good], t, nm.force_model(nm.b_carrier_m2_kg),
-                            b_deployed_m2_kg=b[good], batch_size=int(settings.lanes), tol=float(settings.tol))
-    st[good] = np.asarray(getattr(res, "status", np.zeros(good.size, dtype=np.uint8)), dtype=np.uint8)
-    if good.size == size:  # every sample propagated: the propagator's arrays as they are (no copy)
-        return tuple(np.asarray(res[k], dtype=float) for k in range(4)), st
-    states = [np.full((3, size, t.size), np.nan) for _ in range(4)]
-    for k in range(4):
-        states[k][:, good] = np.asarray(res[k], dtype=float)
-    return tuple(states), st
 
 
 def _budget_rows(nm, lin, seed, start, stop, t, states, path, aroe, releases, budget):
@@ -132,47 +104,34 @@ def _budget_rows(nm, lin, seed, start, stop, t, states, path, aroe, releases, bu
     return out
 
 
-def _propagated(nm: NonlinearModel, dv1, dv2, db, settings: TruthSettings):
-    """Both bodies of executed releases (impulses ``(3, N)`` [m/s], dB ``(N,)``) at the nodes of
-    ``settings``: nodes, the index of burn 2, states, status (the one rule: not OK where the
-    propagation failed or a state is not finite) and the finite samples."""
-    t = nm.output_times_s(settings)
-    i2 = int(np.flatnonzero(t == nm.t2_s)[0])
-    states, st = propagate(nm, dv1, -dv2, db + nm.b_carrier_m2_kg, t, settings)
-    finite = finite_samples(states)
-    st = np.where(st != status.OK, st, np.where(finite, status.OK, status.NON_FINITE)).astype(np.uint8)
-    return t, i2, states, st, finite
-
-
-def _physical(nm: NonlinearModel, t, i2, states, st, finite, camera, keep_trajectory=False):
-    """The physical fields (with ``status``) of propagated states, the mean ROE at E2 and E24 (and
-    at every node with ``keep_trajectory``) and the curvilinear trajectory."""
-    sr_c, sv_c, sr_d, sv_d = stand_in(states, finite)  # harmless states for the conversions, NaN results
-    pick = slice(None) if keep_trajectory else [i2, t.size - 1]
-    aroe_t = mean_aroe_m(sr_d[..., pick], sv_d[..., pick], sr_c[..., pick], sv_c[..., pick], nm.zonal_degree,
-                         nm.mu_m3_s2)
-    aroe_t = np.where(finite[None, :, None], aroe_t, np.nan)
-    aroe = (aroe_t[:, :, i2], aroe_t[:, :, -1]) if keep_trajectory else (aroe_t[:, :, 0], aroe_t[:, :, 1])
-    path = curvilinear_path(nm.force_model(nm.b_carrier_m2_kg), states, finite)
-    phys = _drift_fields(*aroe) | trajectory_fields(t, *path, nm.t2_s, nm.te24_s, camera, nm.linear.n_rad_s)
-    return _with_status(phys, st), aroe, aroe_t, path
-
-
 def truth_chunk(nm: NonlinearModel, seed, start, stop, settings: TruthSettings = SAFETY_CASE,
-                camera: CameraSetup | None = None, nominal=False, keep_trajectory=False, budget=True):
+                camera: CameraSetup | None = None, nominal=False, keep_trajectory=False, budget=True,
+                expansion: Expansion | None = None):
     """Every field of samples start..stop-1 of ``seed`` on the truth model (or, with ``nominal``,
     of the undispersed release): dict of ``(N,)`` arrays (the module docstring); ``camera`` the
     camera of the physical fields (None: their fractions NaN); ``budget``: with the fidelity
     budget's trajectory fields (:data:`BUDGET_TRAJECTORY`, else NaN). With ``keep_trajectory``
-    also ``t_s``, the mean ROE at every node ``aroe_t`` (6, N, T) and both bodies' positions."""
+    also ``t_s``, the mean ROE at every node ``aroe_t`` (6, N, T) and both bodies' positions.
+    ``expansion`` (:func:`expansion_of` the model at ``settings``) carries the releases where it
+    holds (with ``budget`` they are also propagated in full for the budget's trajectory fields; with
+    ``keep_trajectory`` or ``nominal`` every release is propagated in full)."""
     lin = nm.linear
     if nominal:
         lin = replace(lin, sigma_f1=0.0, sigma_f2=0.0, sigma_att_rad=0.0, delta_b_sigma=0.0)
         start, stop = 0, 1
     releases = executed_impulses(lin, seed, start, stop, nm.p_m_s)
     dv1, dv2, _, _, db = releases
-    t, i2, states, st, finite = _propagated(nm, dv1, dv2, db, settings)
-    out, aroe, aroe_t, path = _physical(nm, t, i2, states, st, finite, camera, keep_trajectory)
+    if expansion is not None and not (nominal or keep_trajectory):
+        # the budget's trajectory fields from the releases propagated in full, every other field expanded
+        full = _propagated(nm, dv1, dv2, db, replace(settings, expansion=0)) if budget else None
+        t, i2, aroe, path, st = _expanded(nm, expansion, dv1, dv2, db, settings, full)
+        out = _fields(nm, t, aroe, path, st, camera)
+        states = None if full is None else full[2]
+        if full is not None:
+            path = _trajectory(nm, t, i2, states, full[4])[2]
+    else:
+        t, i2, states, st, finite = _propagated(nm, dv1, dv2, db, replace(settings, expansion=0))
+        out, aroe, aroe_t, path = _physical(nm, t, i2, states, st, finite, camera, keep_trajectory)
     out.update(_budget_rows(nm, lin, seed, start, stop, t, states, path, aroe, releases, budget))
     out["min_rn_trajectory"] = out["rn_min_after_burn2_m"]  # R-N from E2 to E24: the same minimum
     out["status"] = st
@@ -203,11 +162,37 @@ def truth_fields_of_samples(nm: NonlinearModel, camera: CameraSetup, seed, indic
     idx = np.asarray(indices, dtype=np.int64).reshape(-1)
     if idx.size == 0:
         return {k: np.zeros(0, dtype=np.uint8 if k == "status" else float) for k in PHYSICAL_FIELDS}
-    parts = [executed_impulses(nm.linear, seed, int(i), int(i) + 1, p_m_s) for i in idx]
-    dv1, dv2, db = (np.concatenate([q[j] for q in parts], axis=-1) for j in (0, 1, 4))
-    t, i2, states, st, finite = _propagated(nm, dv1, dv2, db, _settings(tol, settings))
-    out = _physical(nm, t, i2, states, st, finite, camera)[0]
+    dv1, dv2, db = _releases_of(nm, seed, idx, p_m_s)
+    settings = _settings(tol, settings)
+    exp = expansion_of(nm, settings, p_m_s)
+    if exp is None:
+        t, i2, states, st, finite = _propagated(nm, dv1, dv2, db, replace(settings, expansion=0))
+        out = _physical(nm, t, i2, states, st, finite, camera)[0]
+    else:
+        t, i2, aroe, path, st = _expanded(nm, exp, dv1, dv2, db, settings)
+        out = _fields(nm, t, aroe, path, st, camera)
     return {k: out[k] for k in PHYSICAL_FIELDS}
+
+
+#: Widest span of sample numbers drawn at once for :func:`truth_fields_of_samples` (its memory).
+_SPAN = 65536
+
+
+def _releases_of(nm: NonlinearModel, seed, idx, p_m_s):
+    """Executed impulses dv1, dv2 ``(3, N)`` and dB ``(N,)`` of the releases ``idx`` (sample
+    numbers, any order): drawn a span at a time (a sample's draws are the same whatever range
+    holds it), not one call per sample."""
+    dv1, dv2, db = np.empty((3, idx.size)), np.empty((3, idx.size)), np.empty(idx.size)
+    order = np.argsort(idx, kind="stable")
+    a = 0
+    while a < idx.size:
+        lo = int(idx[order[a]])
+        b = int(np.searchsorted(idx[order], lo + _SPAN, side="left"))
+        take = order[a:b]
+        r = executed_impulses(nm.linear, seed, lo, int(idx[order[b - 1]]) + 1, p_m_s)
+        dv1[:, take], dv2[:, take], db[take] = r[0][:, idx[take] - lo], r[1][:, idx[take] - lo], r[4][idx[take] - lo]
+        a = b
+    return dv1, dv2, db
 
 
 def simulate_nonlinear(nm: NonlinearModel, seed, start, stop, nominal=False, keep_trajectory=False,
@@ -218,8 +203,8 @@ def simulate_nonlinear(nm: NonlinearModel, seed, start, stop, nominal=False, kee
 
 
 def _task(args):
-    nm, settings, camera, seed, a, b, with_linear, budget = args
-    out = {"truth": truth_chunk(nm, seed, a, b, settings, camera, budget=budget)}
+    nm, settings, camera, seed, a, b, with_linear, budget, exp = args
+    out = {"truth": truth_chunk(nm, seed, a, b, settings, camera, budget=budget, expansion=exp)}
     if with_linear:
         out["linear"] = _linear_chunk(nm.linear, nm.p_m_s, camera, seed, a, b)
     return out
@@ -231,7 +216,8 @@ def _rows(nm, settings, camera, seed, start, stop, chunk, with_linear, workers, 
     ``scheduler``; the bits depend on neither."""
     ranges = [(start + a, start + b) for a, b in _ranges(stop - start, chunk)]
     ranges = [r for a, b in ranges for r in ((a, min(b, budget)), (max(a, budget), b)) if r[0] < r[1]]
-    tasks = {i: (nm, settings, camera, seed, a, b, with_linear, a < budget) for i, (a, b) in enumerate(ranges)}
+    exp = expansion_of(nm, settings)  # fitted once, before the chunks
+    tasks = {i: (nm, settings, camera, seed, a, b, with_linear, a < budget, exp) for i, (a, b) in enumerate(ranges)}
     parts = {}
     run_tasks(_task, tasks, parts.__setitem__, workers=workers, scheduler=scheduler)
     rows = _concat([parts[i]["truth"] for i in range(len(tasks))])
@@ -270,6 +256,9 @@ class TruthResult:
     camera: CameraSetup | None = None
     linear_fields: dict | None = None
     timing: dict = field(default_factory=dict)
+    #: How the releases were carried (:func:`safesep.truth.releases.check_expansion`: the expansion's
+    #: counts and its error bound in the run; None: every release propagated in full).
+    expansion: dict | None = None
 
     @property
     def tol(self) -> float:
@@ -323,7 +312,7 @@ class TruthResult:
                 "failed": int(np.count_nonzero(status.failed(self.rows["status"]))),
                 "probabilities": {k: v.to_dict() for k, v in self.probabilities.items()},
                 "event_definitions": dict(EVENTS), "summaries_m": self.summaries,
-                "difference_bound": self.difference_bound}
+                "difference_bound": self.difference_bound, "expansion": self.expansion}
 
 
 #: The result of :func:`run_nonlinear`: the one result type of the truth engine.
@@ -365,10 +354,16 @@ def run_truth(mission: Mission | None = None, *, samples=None, seed=None, p_m_s=
         raise InputError("linear_fields", "shape", "-", f"the PHYSICAL_FIELDS of the same {samples} samples")
     rows, linear = _rows(nm, settings, camera, seed, int(start), int(start) + samples, chunk, linear_fields is None,
                          workers, scheduler, int(budget))
+    exp = expansion_of(nm, settings)
+    check = None if exp is None else check_expansion(nm, exp, settings, camera, seed, int(start), rows, int(budget))
+    if check is not None and not check["within_contract"]:  # not met in this run: every release in full
+        rows, linear = _rows(nm, replace(settings, expansion=0), camera, seed, int(start), int(start) + samples, chunk,
+                             linear_fields is None, workers, scheduler, int(budget))
+        check["fell_back"] = True
     timing = {"wall_s": time.perf_counter() - wall, "cpu_s": time.process_time() - cpu, "setup_s": setup_s,
               "load_average": os.getloadavg()[0]}
     return TruthResult(mission.name, samples, seed, nm.p_m_s, nm.preset, chunk, settings, nm, rows, camera,
-                       linear_fields if linear_fields is not None else linear, timing)
+                       linear_fields if linear_fields is not None else linear, timing, check)
 
 
 def run_nonlinear(mission: Mission | None = None, *, samples=None, seed=None, forces="j2+drag", p_m_s=None,
@@ -441,4 +436,5 @@ def _join(parts):
                        for k in getattr(parts[0], key)}
     timing = {k: sum(p.timing.get(k, 0.0) for p in parts) for k in parts[-1].timing}
     return replace(parts[-1], samples=sum(p.samples for p in parts), rows=cat("rows"),
-                   linear_fields=cat("linear_fields"), timing=timing)
+                   linear_fields=cat("linear_fields"), timing=timing,
+                   expansion=merge_checks([p.expansion for p in parts]))

@@ -64,17 +64,20 @@ class TruthSettings:
     truth model is integrated.
 
     >>> SAFETY_CASE.key, REFERENCE.key
-    ((32, 1e-08), (64, 1e-13))
+    ((32, 1e-08, 3), (64, 1e-13, 0))
     """
 
     nodes_per_rev: int
     tol: float
     lanes: int = 8
+    #: Degree of the expansion that carries the releases (:mod:`safesep.truth.expansion`; 0: every
+    #: release propagated in full).
+    expansion: int = 0
 
     @property
     def key(self):
-        """What a sample's numbers depend on: (nodes per revolution, tolerance)."""
-        return (int(self.nodes_per_rev), float(self.tol))
+        """What a sample's numbers depend on: (nodes per revolution, tolerance, expansion degree)."""
+        return (int(self.nodes_per_rev), float(self.tol), int(self.expansion))
 
 
 #: The safety case's truth model (``safesep run``: every release of the verdict, and the first
@@ -92,7 +95,7 @@ class TruthSettings:
 #: camera fractions within 1e-6. On the 200 releases of the Fidelity section the fidelity budget
 #: moves by at most 1.7 mm from :data:`REFERENCE` (mean a dlambda at E24; every other ROE component
 #: 0.07 mm; the same events).
-SAFETY_CASE = TruthSettings(nodes_per_rev=32, tol=1e-8, lanes=32)
+SAFETY_CASE = TruthSettings(nodes_per_rev=32, tol=1e-8, lanes=32, expansion=3)
 
 #: ``safesep validate`` and the optimizer's confirmation: the propagator's default tolerance
 #: (:data:`safesep.dynamics.integrators.DEFAULT_TOL`, 1e-13) and 64 nodes per revolution.

@@ -1,0 +1,208 @@
+"""The truth engine's releases (issue 31): both bodies of each release propagated in full
+(:func:`propagate`, the one call of the propagator) or carried by the model's expansion
+(:mod:`safesep.truth.expansion`) where it holds, and the mean ROE and curvilinear trajectory that
+every physical field is computed from. :mod:`safesep.truth.engine` runs them in chunks."""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+from dataclasses import replace
+
+import numpy as np
+
+from .. import status
+from ..dynamics.relative import curvilinear_path, finite_samples, stand_in
+from .expansion import DESIGN_POINTS, Expansion, contract_check, fit_expansion, parameters
+from .fields import _drift_fields, _with_status, trajectory_fields
+from .nonlinear import NonlinearModel, TruthSettings, mean_aroe_m
+
+__all__ = ["propagate", "expansion_of", "check_expansion", "merge_checks", "CHECK_SAMPLES", "CONTRACT"]
+
+def propagate(nm: NonlinearModel, dv1, dv2_carrier, b_deployed, t, settings: TruthSettings):
+    """Both bodies of each sample at times ``t``: states ``(r_c, v_c, r_d, v_d)`` each
+    ``(3, N, T)`` and a status ``(N,)``, each sample with its own executed impulses ``(3, N)``
+    [m/s] and deployed B [m^2/kg] ``(N,)``, at the tolerance and lanes of ``settings``. A
+    negative B (the SPEC's dispersion of dB can give one when dB_nom is close to -B_carrier) is
+    not propagated: NaN and :data:`safesep.status.NEGATIVE_B`. The one call of the propagator by
+    the truth engine (the place to swap the integrator)."""
+    from ..dynamics.propagation import propagate_release  # here: heyoka loads with the first propagation
+    size = dv1.shape[1]
+    r0 = np.broadcast_to(np.asarray(nm.r0_m)[:, None], (3, size))
+    v0 = np.broadcast_to(np.asarray(nm.v0_m_s)[:, None], (3, size))
+    b = np.asarray(b_deployed, dtype=float) if nm.drag else np.full(size, nm.b_carrier_m2_kg)
+    st = np.where(b >= 0.0, status.OK, status.NEGATIVE_B).astype(np.uint8)
+    good = np.flatnonzero(st == status.OK)  # lanes step on their own: leaving samples out changes no other
+    if good.size == 0:
+        return tuple(np.full((3, size, t.size), np.nan) for _ in range(4)), st
+    res = propagate_release(r0[:, good], v0[:, good], dv1[:, good], np.full(good.size, nm.t2_s),
+                            dv2_carrier[:, good], t, nm.force_model(nm.b_carrier_m2_kg),
+                            b_deployed_m2_kg=b[good], batch_size=int(settings.lanes), tol=float(settings.tol))
+    st[good] = np.asarray(getattr(res, "status", np.zeros(good.size, dtype=np.uint8)), dtype=np.uint8)
+    if good.size == size:  # every sample propagated: the propagator's arrays as they are (no copy)
+        return tuple(np.asarray(res[k], dtype=float) for k in range(4)), st
+    states = [np.full((3, size, t.size), np.nan) for _ in range(4)]
+    for k in range(4):
+        states[k][:, good] = np.asarray(res[k], dtype=float)
+    return tuple(states), st
+
+
+
+def _propagated(nm: NonlinearModel, dv1, dv2, db, settings: TruthSettings):
+    """Both bodies of executed releases (impulses ``(3, N)`` [m/s], dB ``(N,)``) at the nodes of
+    ``settings``: nodes, the index of burn 2, states, status (the one rule: not OK where the
+    propagation failed or a state is not finite) and the finite samples."""
+    t = nm.output_times_s(settings)
+    i2 = int(np.flatnonzero(t == nm.t2_s)[0])
+    states, st = propagate(nm, dv1, -dv2, db + nm.b_carrier_m2_kg, t, settings)
+    finite = finite_samples(states)
+    st = np.where(st != status.OK, st, np.where(finite, status.OK, status.NON_FINITE)).astype(np.uint8)
+    return t, i2, states, st, finite
+
+
+def _trajectory(nm: NonlinearModel, t, i2, states, finite, keep_trajectory=False):
+    """The mean ROE at E2 and E24 ``(a2, a24)`` (and at every node, ``aroe_t``, with
+    ``keep_trajectory``) and the curvilinear trajectory of propagated states."""
+    sr_c, sv_c, sr_d, sv_d = stand_in(states, finite)  # harmless states for the conversions, NaN results
+    pick = slice(None) if keep_trajectory else [i2, t.size - 1]
+    aroe_t = mean_aroe_m(sr_d[..., pick], sv_d[..., pick], sr_c[..., pick], sv_c[..., pick], nm.zonal_degree,
+                         nm.mu_m3_s2)
+    aroe_t = np.where(finite[None, :, None], aroe_t, np.nan)
+    aroe = (aroe_t[:, :, i2], aroe_t[:, :, -1]) if keep_trajectory else (aroe_t[:, :, 0], aroe_t[:, :, 1])
+    return aroe, aroe_t, curvilinear_path(nm.force_model(nm.b_carrier_m2_kg), states, finite)
+
+
+def _fields(nm: NonlinearModel, t, aroe, path, st, camera):
+    """The physical fields (with ``status``) of the mean ROE at E2 and E24 and the trajectory."""
+    phys = _drift_fields(*aroe) | trajectory_fields(t, *path, nm.t2_s, nm.te24_s, camera, nm.linear.n_rad_s)
+    return _with_status(phys, st)
+
+
+def _physical(nm: NonlinearModel, t, i2, states, st, finite, camera, keep_trajectory=False):
+    """The physical fields (with ``status``) of propagated states, the mean ROE at E2 and E24 (and
+    at every node with ``keep_trajectory``) and the curvilinear trajectory."""
+    aroe, aroe_t, path = _trajectory(nm, t, i2, states, finite, keep_trajectory)
+    return _fields(nm, t, aroe, path, st, camera), aroe, aroe_t, path
+
+
+#: Fitted expansions of the latest models (about 3 MB each): (id of the model, settings' key, p) -> (model,
+#: Expansion or None).
+_EXPANSIONS: OrderedDict = OrderedDict()
+
+
+def expansion_of(nm: NonlinearModel, settings: TruthSettings, p_m_s=None):
+    """The fitted expansion (:mod:`safesep.truth.expansion`) of ``nm`` at ``settings`` about its
+    undispersed release with burn 2 at ``p_m_s`` (default the model's p): None where the settings
+    ask for none, a design release fails or the fit misses its validation releases; fitted once per
+    model, settings and p."""
+    if not settings.expansion:
+        return None
+    p_m_s = nm.p_m_s if p_m_s is None else float(p_m_s)
+    key = (id(nm), settings.key, p_m_s)
+    hit = _EXPANSIONS.get(key)
+    if hit is not None and hit[0] is nm:
+        _EXPANSIONS.move_to_end(key)
+        return hit[1]
+    full = replace(settings, expansion=0)
+
+    def trajectories(dv1, dv2, db):
+        t, i2, states, st, finite = _propagated(nm, dv1, dv2, db, full)
+        aroe, _, path = _trajectory(nm, t, i2, states, finite)
+        return path, aroe[0], aroe[1], st == status.OK
+
+    exp = fit_expansion(nm.linear, p_m_s, trajectories, settings.expansion)
+    _EXPANSIONS[key] = (nm, exp)
+    while len(_EXPANSIONS) > 32:
+        _EXPANSIONS.popitem(last=False)
+    return exp
+
+
+def _expanded(nm: NonlinearModel, exp: Expansion, dv1, dv2, db, settings: TruthSettings, full=None):
+    """Releases by the expansion where it holds, the others propagated in full (or taken from
+    ``full``, :func:`_propagated` of the same releases when the caller has it): nodes, the index of
+    burn 2, the mean ROE at E2 and E24, the trajectory and the status."""
+    t = nm.output_times_s(settings)
+    i2 = int(np.flatnonzero(t == nm.t2_s)[0])
+    n = dv1.shape[1]
+    z, inside = exp.coordinates(parameters(dv1, dv2, db))
+    if nm.drag:  # a negative B is the propagator's to flag
+        inside &= db + nm.b_carrier_m2_kg >= 0.0
+    p, v = np.empty((3, n, t.size)), np.empty((3, n, t.size))
+    a2, a24, st = np.empty((6, n)), np.empty((6, n)), np.zeros(n, dtype=np.uint8)
+    i = np.flatnonzero(inside)
+    if i.size:
+        p[:, i], v[:, i], a2[:, i], a24[:, i] = exp.evaluate(z[:, i])
+    o = np.flatnonzero(~inside)
+    if o.size and full is not None:
+        states = tuple(x[:, o] for x in full[2])
+        st[o], finite = full[3][o], full[4][o]
+        (a2[:, o], a24[:, o]), _, (p[:, o], v[:, o]) = _trajectory(nm, t, i2, states, finite)
+    elif o.size:
+        _, _, states, st[o], finite = _propagated(nm, dv1[:, o], dv2[:, o], db[o], replace(settings, expansion=0))
+        (a2[:, o], a24[:, o]), _, (p[:, o], v[:, o]) = _trajectory(nm, t, i2, states, finite)
+    return t, i2, (a2, a24), (p, v), st
+
+
+#: Releases of a run propagated in full to bound the expansion's error in that run: half the
+#: expanded releases farthest from the centre, half spread evenly over the run.
+CHECK_SAMPLES = 64
+
+#: The accuracy contract (issue 31): every physical field within 1 cm (distances and mean ROE) and
+#: 1 s (times of the minima; camera fractions times the camera window) of the full propagation.
+CONTRACT = {"distance_m": 0.01, "time_s": 1.0, "fraction_s": 1.0}
+
+
+def check_expansion(nm: NonlinearModel, exp: Expansion, settings: TruthSettings, camera, seed, start, fields,
+                    budget=0):
+    """The expansion's error bound in a run: the run's physical ``fields`` (samples start.. of
+    ``seed``) of :data:`CHECK_SAMPLES` expanded releases against the same releases propagated in
+    full at ``settings`` (not among the samples below ``budget``, propagated in full for the
+    fidelity budget's trajectory fields already). A dict: counts, the largest differences
+    (:func:`contract_check`) and whether they meet :data:`CONTRACT` with the same status."""
+    from .fields import PHYSICAL_FIELDS
+    from .nonlinear import executed_impulses
+
+    n = int(np.size(fields["status"]))
+    dv1, dv2, _, _, db = executed_impulses(nm.linear, seed, start, start + n, nm.p_m_s)
+    z, inside = exp.coordinates(parameters(dv1, dv2, db))
+    if nm.drag:
+        inside &= db + nm.b_carrier_m2_kg >= 0.0
+    expanded = int(np.count_nonzero(inside))
+    idx = np.flatnonzero(inside & (np.arange(start, start + n) >= budget))  # not those propagated already
+    out = {"degree": int(settings.expansion), "terms": exp.terms, "design_releases": DESIGN_POINTS,
+           "radius_sigma": exp.radius, "fit_residual_m": exp.fit_residual, "validation_m": exp.validation_m,
+           "expanded": expanded,
+           "propagated": n - expanded, "checked": 0, "largest": contract_check({}, {}, 0.0),
+           "within_contract": True}
+    if idx.size == 0:
+        return out
+    r = np.sum(z[:, idx] ** 2, axis=0)
+    far = idx[np.argsort(-r, kind="stable")[:CHECK_SAMPLES // 2]]
+    even = idx[np.linspace(0, idx.size - 1, min(idx.size, CHECK_SAMPLES // 2)).astype(int)]
+    pick = np.unique(np.concatenate([far, even]))
+    t, i2, states, st, finite = _propagated(nm, dv1[:, pick], dv2[:, pick], db[pick], replace(settings, expansion=0))
+    full = _physical(nm, t, i2, states, st, finite, camera)[0]
+    window = 0.0 if camera is None else float(camera.window_s[1] - camera.window_s[0])
+    mine = {k: np.asarray(fields[k])[pick] for k in PHYSICAL_FIELDS}
+    d = contract_check(mine, {k: full[k] for k in PHYSICAL_FIELDS}, window)
+    same = bool(np.array_equal(mine["status"], full["status"]))
+    out.update(checked=int(pick.size), largest=d, same_status=same,
+               within_contract=same and all(d[k] <= CONTRACT[k] for k in CONTRACT))
+    return out
+
+
+def merge_checks(checks):
+    """One record of consecutive runs' expansion records (None where none used an expansion)."""
+    checks = [c for c in checks if c is not None]
+    if not checks:
+        return None
+    out = dict(checks[-1])
+    for k in ("expanded", "propagated", "checked"):
+        out[k] = sum(c[k] for c in checks)
+    out["within_contract"] = all(c["within_contract"] for c in checks)
+    out["fell_back"] = any(c.get("fell_back", False) for c in checks)
+    largest = {}
+    for kind in CONTRACT:
+        worst = max(checks, key=lambda c: c["largest"][kind])
+        largest[kind], largest[kind + "_field"] = worst["largest"][kind], worst["largest"][kind + "_field"]
+    out["largest"] = largest
+    return out
