@@ -140,7 +140,7 @@ class NominalPath:
         if t.ndim == 1 and not before.any() or before.all():  # one side of burn 2 only
             x = self.x1[:, None, None] if before.all() else self.x2[:, :, None]
             u0 = self.u1_rad if before.all() else self.u2_rad
-            r, _ = relative_rtn(x, u0, self.u1_rad + self.n_rad_s * t, self.n_rad_s, self.c_m)
+            r, _ = relative_rtn(x, u0, self.u1_rad + self.n_rad_s * t, self.n_rad_s, self.c_m, velocity=False)
             return np.broadcast_to(r, shape)
         if t.ndim == 1:  # a grid across burn 2: each side from its own ROE
             out = np.empty(shape)
@@ -148,8 +148,8 @@ class NominalPath:
             out[..., ~before] = self.rtn(t[~before])
             return out
         u = self.u1_rad + self.n_rad_s * t
-        r1, _ = relative_rtn(self.x1[:, None, None], self.u1_rad, u, self.n_rad_s, self.c_m)
-        r2, _ = relative_rtn(self.x2[:, :, None], self.u2_rad, u, self.n_rad_s, self.c_m)
+        r1, _ = relative_rtn(self.x1[:, None, None], self.u1_rad, u, self.n_rad_s, self.c_m, velocity=False)
+        r2, _ = relative_rtn(self.x2[:, :, None], self.u2_rad, u, self.n_rad_s, self.c_m, velocity=False)
         return np.where(before, np.broadcast_to(r1, shape), np.broadcast_to(r2, shape))
 
     def subset(self, index):

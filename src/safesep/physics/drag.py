@@ -12,7 +12,7 @@ gives, from the separation u0 on (Eqs. 24-25):
 
 import numpy as np
 
-from .roe import propagate_keplerian, roe_to_rtn
+from .roe import propagate_keplerian, roe_to_rtn, roe_to_rtn_position
 
 __all__ = ["ballistic_drag_coefficient", "drag_scale_m", "drag_terms_m", "drag_roe_m", "relative_rtn"]
 
@@ -51,12 +51,13 @@ def drag_roe_m(drag_scale, u_rad, u0_rad):
     return np.stack(np.broadcast_arrays(*drag_terms_m(c, du)))
 
 
-def relative_rtn(aroe_s_m, u_s_rad, u_rad, n_rad_s, drag_scale_m=0.0):
+def relative_rtn(aroe_s_m, u_s_rad, u_rad, n_rad_s, drag_scale_m=0.0, velocity=True):
     """RTN position [m] and velocity [m/s] at ``u_rad`` of the deployed satellite relative to
     the carrier, from dimensional ROE ``aroe_s_m`` ``(6, ...)`` at ``u_s_rad`` with no
     maneuver in between: Eq. (2) drift, Eqs. (24)-(25) drag from u_s with scale ``drag_scale_m``
     [m], mapped by :func:`safesep.physics.roe.roe_to_rtn`; the velocity includes the drag rate of a da
-    (Eq. 25, -n c in r_R'). ``u_rad`` broadcasts against the samples ``...``.
+    (Eq. 25, -n c in r_R'). ``u_rad`` broadcasts against the samples ``...``. ``velocity=False``:
+    the position alone (the velocity None).
 
     >>> import numpy as np
     >>> r, v = relative_rtn(np.zeros(6), 0.0, 2.0, 1e-3, drag_scale_m=0.7)
@@ -67,6 +68,8 @@ def relative_rtn(aroe_s_m, u_s_rad, u_rad, n_rad_s, drag_scale_m=0.0):
     c = np.asarray(drag_scale_m, dtype=float)
     drag = drag_roe_m(c, u_rad, u_s_rad)
     roe = np.stack(np.broadcast_arrays(kep[0] + drag[0], kep[1] + drag[1], *kep[2:]))
+    if not velocity:
+        return roe_to_rtn_position(roe, u_rad), None
     r, v = roe_to_rtn(roe, u_rad, n_rad_s)
     v = np.stack(np.broadcast_arrays(v[0] - n_rad_s * c, v[1], v[2]))
     return r, v

@@ -75,17 +75,27 @@ def roe_to_rtn(aroe_m, u_rad, n_rad_s):
     """
     da, dl, dex, dey, dix, diy = np.asarray(aroe_m, dtype=float)
     c, s = np.cos(u_rad), np.sin(u_rad)
-    r = np.stack(np.broadcast_arrays(
-        da - dex * c - dey * s,
-        dl + 2.0 * (dex * s - dey * c),
-        dix * s - diy * c,
-    ))
+    r = _rtn_position(da, dl, dex, dey, dix, diy, c, s)
     v = n_rad_s * np.stack(np.broadcast_arrays(
         dex * s - dey * c,
         -1.5 * da + 2.0 * (dex * c + dey * s),
         dix * c + diy * s,
     ))
     return r, v
+
+
+def roe_to_rtn_position(aroe_m, u_rad):
+    """The position part of :func:`roe_to_rtn` alone [m] (the camera's searches need no velocity)."""
+    da, dl, dex, dey, dix, diy = np.asarray(aroe_m, dtype=float)
+    return _rtn_position(da, dl, dex, dey, dix, diy, np.cos(u_rad), np.sin(u_rad))
+
+
+def _rtn_position(da, dl, dex, dey, dix, diy, c, s):
+    return np.stack(np.broadcast_arrays(
+        da - dex * c - dey * s,
+        dl + 2.0 * (dex * s - dey * c),
+        dix * s - diy * c,
+    ))
 
 
 def rtn_to_roe(r_m, v_m_s, u_rad, n_rad_s):
