@@ -188,6 +188,8 @@ def _prepare(t_s, p_m, v_m_s):
     p = np.asarray(p_m, dtype=float)
     v = np.asarray(v_m_s, dtype=float)
     finite = np.all(np.isfinite(p) & np.isfinite(v), axis=(0, 2))
+    if finite.all():  # the usual case: no copy of a contiguous trajectory
+        return t, np.ascontiguousarray(p), np.ascontiguousarray(v), finite
     p = np.ascontiguousarray(np.where(finite[None, :, None], p, 0.0))
     v = np.ascontiguousarray(np.where(finite[None, :, None], v, 0.0))
     return t, p, v, finite
