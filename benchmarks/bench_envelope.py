@@ -15,8 +15,8 @@ import sys
 import time
 
 from safesep.mission.files import default_mission
-from safesep.studies.envelope import run_envelope
-from safesep.studies.safetycase import camera_window_s
+from safesep.studies.envelopes.envelope import run_envelope
+from safesep.studies.acceptance.safetycase import camera_window_s
 from safesep.studies.study import Study
 from safesep.truth.engine import run_truth
 

@@ -23,8 +23,8 @@ from safesep.mission.files import default_mission
 from safesep.engine.model import Model
 from safesep.engine.montecarlo import run_montecarlo
 from safesep.mission.design import design_separation
-from safesep.studies.confirm import confirm_result
-from safesep.studies.optimize import CrnEvaluator, optimize_design
+from safesep.studies.design.confirm import confirm_result
+from safesep.studies.design.optimize import CrnEvaluator, optimize_design
 from safesep.engine.reference import rows_dict
 from safesep.engine.rng import draw_dispersions
 from safesep.engine.sweep import mission_p_grid, sweep_counts

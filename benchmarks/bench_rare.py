@@ -25,7 +25,7 @@ import time
 
 from safesep.mission.files import default_mission
 from safesep.engine.montecarlo import run_montecarlo
-from safesep.studies.rare import conditional_estimate, hard_body_radii_m, importance_estimate
+from safesep.studies.risk.rare import conditional_estimate, hard_body_radii_m, importance_estimate
 
 SEED = 2015
 

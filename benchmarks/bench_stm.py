@@ -11,7 +11,7 @@ Run: ``.venv/bin/python benchmarks/bench_stm.py [--samples N] [--repeats R]``.
 
 import argparse
 
-from safesep.studies.horizon import safety_horizon
+from safesep.studies.envelopes.horizon import safety_horizon
 from safesep.mission.files import default_mission
 from safesep.engine.montecarlo import run_montecarlo
 from safesep.dynamics.releasearc import mission_arc

@@ -23,7 +23,7 @@ import time
 
 from safesep.mission.files import default_mission, load_mission
 from safesep.report.contingency import contingency
-from safesep.studies.safetycase import run_case
+from safesep.studies.acceptance.safetycase import run_case
 from safesep.studies.study import Study
 from safesep.truth.fidelity import run_validation
 from safesep.truth.nonlinear import NonlinearModel

@@ -5,14 +5,14 @@ Run: PYTHONPATH=src python docs/make_optimize_figures.py  (about two minutes on 
 
 from pathlib import Path
 
-from safesep.studies.designchart import design_chart_data
+from safesep.studies.design.designchart import design_chart_data
 from safesep.report.figures_sections import figure_design_chart
 from safesep.mission.files import default_mission
-from safesep.studies.optimize import optimize_design
-from safesep.io.optimizetext import optimize_text
+from safesep.studies.design.optimize import optimize_design
+from safesep.io.text.optimizetext import optimize_text
 from safesep.report.figures_sections import figure_trade
-from safesep.io.textout_studies import trade_text
-from safesep.studies.trade import run_trade
+from safesep.io.text.textout_studies import trade_text
+from safesep.studies.design.trade import run_trade
 
 HERE = Path(__file__).parent
 SAMPLES, SEED = 50_000, 2015

@@ -14,7 +14,7 @@ from safesep.dynamics.atmosphere import (geodetic_from_gcrs, msis_density_at_gcr
 from safesep.dynamics.propagation import carrier_initial_state
 from safesep.errors import InputError
 from safesep.io.invocation import command_mission
-from safesep.io.spaceweather import space_weather_indices
+from safesep.io.formats.spaceweather import space_weather_indices
 from safesep.mission.files import default_mission, load_mission
 from safesep.physics.atmosphere import msis_density_kg_m3
 

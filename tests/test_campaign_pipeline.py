@@ -198,13 +198,13 @@ def test_json_on_a_full_disk_is_one_line(capsys):
 
 def test_oem_without_the_ccsds_extra_and_a_bad_carrier_are_refused_before_the_monte_carlo(tmp_path, monkeypatch):
     import safesep.campaign.summary as summary
-    import safesep.io.ccsds
+    import safesep.io.formats.ccsds
 
-    monkeypatch.setattr(safesep.io.ccsds, "ndm_available", lambda: False)
+    monkeypatch.setattr(safesep.io.formats.ccsds, "ndm_available", lambda: False)
     monkeypatch.setattr(summary, "run_campaign_mc", lambda *a, **k: pytest.fail("the Monte Carlo ran"))
     err = one_line_error(*run_cli("campaign", OTV, "--oem", tmp_path / "x.oem"))
     assert err == "campaign --oem needs ccsds-ndm, which is not installed: pip install 'safesep[ccsds]' (ccsds-ndm, GPL-3.0)"
-    # the carrier's OPM is read without the extra (safesep.io.opm), and before the Monte Carlo too
+    # the carrier's OPM is read without the extra (safesep.io.formats.opm), and before the Monte Carlo too
     err = one_line_error(*run_cli("campaign", OTV, "--carrier-opm", tmp_path / "carrier.opm"))
     assert err == f"{tmp_path / 'carrier.opm'}: no such OPM file"
     assert list(tmp_path.iterdir()) == []

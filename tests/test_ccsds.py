@@ -12,7 +12,7 @@ import pytest
 
 import safesep
 
-from safesep.io import ccsds, opm
+from safesep.io.formats import ccsds, opm
 from safesep.cli import main
 from safesep.constants import DEG_RAD, MU_EARTH_M3_S2
 from safesep.mission.design import design_separation

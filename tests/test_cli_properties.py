@@ -23,7 +23,7 @@ from hypothesis import event, given, settings, strategies as st
 
 from pydantic import BaseModel
 
-from safesep.io import ccsds, opm
+from safesep.io.formats import ccsds, opm
 from safesep.cli import main
 from safesep.io.invocation import NOT_WITH_ESTIMATOR, NOT_WITH_SCHEDULER
 from safesep.physics.timescales import leap_seconds, tai_s_to_utc_iso, utc_iso_to_tai_s
@@ -282,11 +282,13 @@ def _stub(*args, **kwargs):
 def _stubbed():
     """Every command's computation replaced by :func:`_stub` (undone on exit); the modules that
     bind these functions at import are imported first, so that none binds a stub."""
-    import safesep.api, safesep.campaign.plan, safesep.studies.designchart, safesep.studies.pipeline  # noqa: E401, F401
+    import safesep.api, safesep.campaign.plan, safesep.studies.design.designchart, safesep.studies.pipeline  # noqa: E401, F401
     from safesep.campaign import summary as campaigncli
     from safesep.mission import design
     from safesep.io import export
-    from safesep.studies import horizon, j2design, optimize, rare, trade
+    from safesep.studies.envelopes import horizon
+    from safesep.studies.design import j2design, optimize, trade
+    from safesep.studies.risk import rare
     from safesep.engine import montecarlo
     from safesep.report import run as report
     from safesep.report import contingency

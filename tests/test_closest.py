@@ -10,7 +10,7 @@ from safesep.physics.drag import relative_rtn
 from safesep.physics.impulses import impulse_roe_change
 from safesep.physics.execution import executed_impulse
 from safesep.engine.model import Model
-from safesep.studies.rare import base_normals, sample_closest, sample_fields
+from safesep.studies.risk.rare import base_normals, sample_closest, sample_fields
 
 one_millimetre = 1e-3
 one_micrometre = 1e-6

@@ -11,7 +11,7 @@ import pytest
 
 import safesep.api as api
 from safesep.cli import main
-from safesep.io.cdm import COVARIANCE_KEYS
+from safesep.io.formats.cdm import COVARIANCE_KEYS
 
 DATA = Path(__file__).parent / "data" / "cara"
 CASE1 = DATA / "AlfanoTestCase01.cdm"

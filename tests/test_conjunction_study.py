@@ -10,7 +10,7 @@ import pytest
 import safesep.api as api
 from safesep.mission.files import default_mission, mission_from_dict
 from safesep.report.conjunctions import _curve, approach_cdms, figure_pc_against_scale
-from safesep.studies.conjunctions import conjunction_study, nominal_states
+from safesep.studies.risk.conjunctions import conjunction_study, nominal_states
 from safesep.truth.nonlinear import NonlinearModel
 
 a_millimetre = 1e-3
@@ -113,7 +113,7 @@ def test_a_plan_without_close_approaches_gets_an_empty_section(tmp_path):
     figure, no CDM, and the page still renders (the report's Jinja2 is strict about undefined names)."""
     from safesep.report.conjunctions import write_cdms
     from safesep.report.htmlreport import environment
-    from safesep.studies.conjunctions import ConjunctionStudy
+    from safesep.studies.risk.conjunctions import ConjunctionStudy
 
     cs = ConjunctionStudy(default_mission(), [], [], release_tai_s=0.0)
     d = {**cs.to_dict(), "title": "t", "_cdm_texts": {}, "scale_curve": None}

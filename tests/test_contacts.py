@@ -305,10 +305,10 @@ def test_the_built_in_mission_keeps_u1_88_with_its_station():
 
 
 def test_the_optimizer_searches_u1_only_inside_the_contacts():
-    from safesep.studies.contactwindows import contact_u1_windows
-    from safesep.studies.optimize import optimize_design
+    from safesep.studies.design.contactwindows import contact_u1_windows
+    from safesep.studies.design.optimize import optimize_design
 
-    # recontact at 1e-3: the built-in 1e-4 needs 38 411 samples (the search's rule, studies.chance)
+    # recontact at 1e-3: the built-in 1e-4 needs 38 411 samples (the search's rule, studies.acceptance.chance)
     m = _mission_with(optimize={"u1_free": True, "u1_in_contacts": True, "candidates": 12}, contact={"search_days": 0.3},
                       acceptance={"recontact_max": 0.001})
     windows = contact_u1_windows(m)
@@ -327,7 +327,7 @@ def test_the_optimizer_searches_u1_only_inside_the_contacts():
     assert c.start_s + margin - one_millisecond <= rel["release_s"] <= c.end_s - margin + one_millisecond
     resolved = m.replace(deployer={"u1_deg": rel["u1_deg"], "release_revolution": rel["release_revolution"]})
     assert carrier_release_time_s(resolved) == pytest.approx(rel["release_s"], abs=one_microsecond)
-    from safesep.io.optimizetext import optimize_text
+    from safesep.io.text.optimizetext import optimize_text
 
     assert f"the best u1 is released in the contact with Svalbard {rel['contact_start']}" in optimize_text(r)
     with pytest.raises(InputError, match="optimize.u1_in_contacts"):

@@ -109,7 +109,7 @@ a_picometre_per_second = 1e-12
 
 
 def test_design_json_gives_the_commanded_burn_of_carrier_opm(capsys, tmp_path):
-    from safesep.io.opm import read_opm
+    from safesep.io.formats.opm import read_opm
 
     assert main(["design", "--json"]) == 0
     d = json.loads(capsys.readouterr().out)
@@ -131,9 +131,9 @@ def test_design_json_gives_the_commanded_burn_of_carrier_opm(capsys, tmp_path):
 # --- ccsds-ndm (GPL-3.0) is an optional extra --------------------------------------------------------
 
 def test_export_without_the_ccsds_extra_says_how_to_enable_it(capsys, tmp_path, monkeypatch):
-    import safesep.io.ccsds
+    import safesep.io.formats.ccsds
 
-    monkeypatch.setattr(safesep.io.ccsds, "ndm_available", lambda: False)
+    monkeypatch.setattr(safesep.io.formats.ccsds, "ndm_available", lambda: False)
     assert main(["export", "-o", str(tmp_path / "plan")]) == 2
     out, err = capsys.readouterr()
     assert out == "" and err == ("safesep: error: safesep export needs ccsds-ndm, which is not installed: "
@@ -142,10 +142,10 @@ def test_export_without_the_ccsds_extra_says_how_to_enable_it(capsys, tmp_path, 
 
 
 def test_run_without_the_ccsds_extra_writes_the_report_and_says_so(capsys, tmp_path, monkeypatch):
-    import safesep.io.ccsds
+    import safesep.io.formats.ccsds
     import safesep.report.run
 
-    monkeypatch.setattr(safesep.io.ccsds, "ndm_available", lambda: False)
+    monkeypatch.setattr(safesep.io.formats.ccsds, "ndm_available", lambda: False)
     seen = {}
 
     def fake_run(mission, out_dir, **kw):

@@ -12,10 +12,10 @@ from missionfile import write_mission
 from safesep.cli import main
 from safesep.mission.files import default_mission, load_mission
 from safesep.mission.schema import MissionError
-from safesep.studies import pband
-from safesep.studies.envelope import _choose, intervals, run_envelope, sigma_with_forecast
-from safesep.studies.recovery import mode_samples, reaction_time_s
-from safesep.studies.safetycase import camera_window_s, thresholds_of
+from safesep.studies.envelopes import pband
+from safesep.studies.envelopes.envelope import _choose, intervals, run_envelope, sigma_with_forecast
+from safesep.studies.failures.recovery import mode_samples, reaction_time_s
+from safesep.studies.acceptance.safetycase import camera_window_s, thresholds_of
 from safesep.studies.study import Study
 from safesep.truth.engine import run_truth
 from safesep.truth.fields import camera_setup

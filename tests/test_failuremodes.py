@@ -11,11 +11,11 @@ from missionfile import write_mission
 from safesep.cli import main
 from safesep.mission.contingency import MODE_NAMES
 from safesep.physics.drag import drag_roe_m
-from safesep.studies.failuremodes import run_failure_modes
+from safesep.studies.failures.failuremodes import run_failure_modes
 from safesep.physics.impulses import impulse_roe_change
 from safesep.mission.files import default_mission, mission_from_dict
 from safesep.truth.nonlinear import NonlinearModel
-from safesep.studies.recontact import release_recontact
+from safesep.studies.failures.recontact import release_recontact
 from safesep.physics.roe import propagate_keplerian, roe_to_rtn
 
 #: Linear against nonlinear over a revolution or two at 515 km (J2, mean vs osculating elements,
@@ -146,8 +146,8 @@ def test_cli_contingency_json_lists_each_mode(tmp_path, capsys):
 
 
 def test_a_tail_shift_with_one_effective_sample_is_reported_as_a_plain_bound():
-    from safesep.studies.collision import collision_probability
-    from safesep.studies.rarecheck import check_importance, verdict_text
+    from safesep.studies.risk.collision import collision_probability
+    from safesep.studies.risk.rarecheck import check_importance, verdict_text
 
     c = collision_probability(None, samples=2000, seed=2015)
     chk = check_importance(None, "contact", c["importance"], c["probability"], 2015, replica_samples=1000)

@@ -21,7 +21,7 @@ from safesep.mission.design import design_separation
 from safesep.mission.files import default_mission, load_mission
 from safesep.mission.schema import MissionError
 from safesep.physics.roe import roe_to_rtn
-from safesep.studies.horizon import j2_arc
+from safesep.studies.envelopes.horizon import j2_arc
 from safesep.truth.fields import linear_epochs_s, linear_trajectory
 from safesep.truth.nonlinear import executed_impulses, linear_epochs
 

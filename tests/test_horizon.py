@@ -1,4 +1,4 @@
-"""The safety horizon (safesep.studies.horizon): the crossing search, the nominal horizon against an
+"""The safety horizon (safesep.studies.envelopes.horizon): the crossing search, the nominal horizon against an
 independent root of Eq. (26) for a rotating e vector, sample statistics and the errors."""
 
 import math
@@ -11,9 +11,9 @@ from safesep.constants import DEG_RAD, J2_EARTH, MU_EARTH_M3_S2, R_EARTH_M, SECO
 from safesep.mission.design import design_separation
 from safesep.errors import InputError
 from safesep.report.figures_sections import figure_rn_distance_history
-from safesep.studies.horizon import camera_margin_m, first_time_below, j2_arc, rn_distance_history, safety_horizon
+from safesep.studies.envelopes.horizon import camera_margin_m, first_time_below, j2_arc, rn_distance_history, safety_horizon
 from safesep.physics.safety import min_rn_distance
-from safesep.io.textout_studies import horizon_text, j2_design_text
+from safesep.io.text.textout_studies import horizon_text, j2_design_text
 from safesep.dynamics.stm import j2_secular_rates
 
 one_minute_s = 60.0
@@ -121,7 +121,7 @@ def test_bad_input(mission):
 def test_phased_design_turns_the_e_vector_only(mission):
     """The phase offset turns the final e vector by exactly the offset (Eq. 3 with du = 3 pi),
     keeping a de_F, a di_F, da_F = 0 and the deployer magnitude."""
-    from safesep.studies.j2design import phased_design
+    from safesep.studies.design.j2design import phased_design
     from safesep.dynamics.fastdynamics import KEPLERIAN
     from safesep.dynamics.releasearc import mission_arc
 
@@ -142,7 +142,7 @@ def test_design_under_j2_never_worse_than_the_papers_phase(mission):
     """On the same samples the search keeps the paper's design (mission u1, offset 0) among its
     candidates, so the chosen one has a p01 horizon at least as long; turning the e vector
     against the J2 rotation lengthens it."""
-    from safesep.studies.j2design import design_under_j2
+    from safesep.studies.design.j2design import design_under_j2
 
     r = design_under_j2(mission, u1_step_deg=360.0, offsets_deg=[-12.0, 0.0, 12.0, 24.0], samples=200,
                         search_samples=200, seed=5)

@@ -21,7 +21,7 @@ from safesep.dynamics.integrators import acceleration
 from safesep.dynamics.meanelements import cartesian_from_mean_elements
 from safesep.dynamics.propagation import carrier_initial_state, carrier_mean_elements, carrier_release_time_s
 from safesep.errors import InputError
-from safesep.io.spaceweather import resolve_atmosphere
+from safesep.io.formats.spaceweather import resolve_atmosphere
 from safesep.mission.files import default_mission
 
 #: The fit's error along the BIROS orbit at F10.7 = F10.7a = 150 sfu, Ap = 4 over 30 h, measured:
@@ -97,7 +97,7 @@ def test_compiled_right_hand_side_is_the_field(field_forces):
 
 
 def test_validate_density_at_release_is_pymsis(msis_mission):
-    from safesep.io.textout_studies import budget_text
+    from safesep.io.text.textout_studies import budget_text
     from safesep.truth.fidelity import run_validation
 
     v = run_validation(msis_mission, samples=1, forces="j2+drag")

@@ -19,7 +19,7 @@ from safesep.mission.events import EVENT
 from safesep.mission.files import default_mission
 from safesep.physics.drag import relative_rtn
 from safesep.physics.pathevents import event_nodes, guard_after_release_s, trajectory_events
-from safesep.studies.verdict import checks_with_status
+from safesep.studies.acceptance.verdict import checks_with_status
 from missionfile import to_toml, write_mission
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
@@ -230,8 +230,8 @@ def test_a_mission_without_a_waiver_needs_no_authority(tmp_path):
 # --- the design search under the verdict's rule -----------------------------------------------------
 
 def test_the_search_has_the_verdicts_events_and_roles():
-    from safesep.studies.chance import event_roles
-    from safesep.studies.safetycase import engine_case
+    from safesep.studies.acceptance.chance import event_roles
+    from safesep.studies.acceptance.safetycase import engine_case
 
     m = default_mission()
     roles = event_roles(m)
@@ -241,7 +241,7 @@ def test_the_search_has_the_verdicts_events_and_roles():
 
 
 def test_too_few_samples_for_the_verdicts_thresholds_is_said():
-    from safesep.studies.optimize import optimize_design
+    from safesep.studies.design.optimize import optimize_design
 
     r = optimize_design(default_mission(), samples=5000, candidates=10)
     assert r.best is None and "recontact" in r.binding
@@ -249,8 +249,8 @@ def test_too_few_samples_for_the_verdicts_thresholds_is_said():
 
 
 def test_an_infeasible_baseline_keeps_its_numbers_and_says_why():
-    from safesep.studies.candidates import design_dict
-    from safesep.studies.optimize import optimize_design
+    from safesep.studies.design.candidates import design_dict
+    from safesep.studies.design.optimize import optimize_design
 
     m = default_mission().replace(montecarlo={"p_m_s": 0.0}, acceptance={"recontact_max": 0.001})  # p = 0: approach
     r = optimize_design(m, samples=4000, candidates=10)
@@ -262,8 +262,8 @@ def test_an_infeasible_baseline_keeps_its_numbers_and_says_why():
 
 def test_a_knife_edge_margin_is_flagged():
     from safesep.mission.design import Check
-    from safesep.studies.candidates import Candidate
-    from safesep.studies.searchrule import KNIFE_EDGE_FRACTION, knife_edge, smallest_margins
+    from safesep.studies.design.candidates import Candidate
+    from safesep.studies.design.searchrule import KNIFE_EDGE_FRACTION, knife_edge, smallest_margins
 
     checks = [Check("safety 6", "drift direction", True, 0.1413, 0.1410, 0.0003, "m/s"),
               Check("safety 1", "radar", True, 8000.0, 5000.0, 3000.0, "m"),

@@ -25,7 +25,7 @@ from safesep.operations.plan import operations_plan
 from safesep.operations.timeline import DEADLINE_PENDING, failure_recovery_deadline, in_contact
 from safesep.physics.drag import drag_terms_m
 from safesep.physics.kepler import keplerian_to_cartesian
-from safesep.studies.failuremodes import ROE_EVERY
+from safesep.studies.failures.failuremodes import ROE_EVERY
 
 from missionfile import write_mission
 
@@ -200,7 +200,7 @@ def test_deadlines(plan):
     assert failure_recovery_deadline("burn 2") == (None, DEADLINE_PENDING, [])
     pending = plan.with_recoveries([])
     assert {e.event: e.deadline_what for e in pending.timeline}["burn 2"] == DEADLINE_PENDING
-    from safesep.studies.thirdburn import third_maneuver
+    from safesep.studies.failures.thirdburn import third_maneuver
 
     m3 = by["third maneuver"]
     without = third_maneuver(plan.mission, samples=0, window_days=2.5).data["without"]

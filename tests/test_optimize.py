@@ -12,7 +12,7 @@ from safesep.mission.design import design_separation
 from safesep.errors import InputError
 from safesep.mission.files import default_mission
 from safesep.engine.montecarlo import run_montecarlo
-from safesep.studies.optimize import CrnEvaluator, mcnemar_exact, optimize_design, pareto_front, parse_objective
+from safesep.studies.design.optimize import CrnEvaluator, mcnemar_exact, optimize_design, pareto_front, parse_objective
 from missionfile import write_mission
 
 SAMPLES = 8000  # small: every test here runs in a few seconds
@@ -168,7 +168,7 @@ def test_bad_objective_is_one_line_exit_2(capsys):
 
 
 def test_design_chart_marks_the_active_constraint_and_the_designs():
-    from safesep.studies.designchart import design_chart_data, design_chart_section
+    from safesep.studies.design.designchart import design_chart_data, design_chart_section
     from safesep.report.figures_sections import figure_design_chart
     m = mission_small().replace(constraints={"camera_half_fov_r_deg": 5.88})
     r = optimize_design(m, samples=4000, candidates=10)

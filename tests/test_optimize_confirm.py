@@ -6,11 +6,11 @@ import json
 import numpy as np
 import pytest
 
-from safesep.studies.chance import acceptance_status, event_roles, max_count, min_samples
+from safesep.studies.acceptance.chance import acceptance_status, event_roles, max_count, min_samples
 from safesep.cli import main
-from safesep.studies.confirm import FRESH_FIRST_SAMPLE, confirm_result
+from safesep.studies.design.confirm import FRESH_FIRST_SAMPLE, confirm_result
 from safesep.mission.files import default_mission
-from safesep.studies.optimize import CrnEvaluator, optimize_design
+from safesep.studies.design.optimize import CrnEvaluator, optimize_design
 from safesep.engine.rng import SOURCES, draw_normals
 from safesep.engine.stats import wilson_interval
 
@@ -151,7 +151,7 @@ def test_bad_confirmation_sample_counts_are_one_line_exit_2(capsys):
 
 
 def test_report_section_shows_the_confirmation_and_both_fronts(confirmed):
-    from safesep.studies.designchart import design_chart_section
+    from safesep.studies.design.designchart import design_chart_section
     from safesep.report.htmlreport import environment
 
     _, r = confirmed

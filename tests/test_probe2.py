@@ -20,7 +20,7 @@ import pytest
 
 from childproc import interrupt, interruptible, python_child, safesep_child_code, wait_for
 from missionfile import write_mission
-from safesep.io import ccsds
+from safesep.io.formats import ccsds
 from safesep.cli import main
 from safesep.constants import MU_EARTH_M3_S2, R_EARTH_M
 from safesep.mission.schema import HardBody, MissionError
@@ -61,12 +61,13 @@ class Reached(Exception):
 def reach(monkeypatch, seen):
     """Replace every command's computation by a stub that records its mission in ``seen``. The
     modules that bind these functions at import are imported first: none binds a stub."""
-    import safesep.api, safesep.campaign.plan, safesep.studies.designchart, safesep.studies.pipeline  # noqa: E401, F401
+    import safesep.api, safesep.campaign.plan, safesep.studies.design.designchart, safesep.studies.pipeline  # noqa: E401, F401
     from safesep.campaign import summary as campaigncli
     from safesep.mission import design
     from safesep.io import export
     from safesep.engine import montecarlo
-    from safesep.studies import optimize, rare, trade
+    from safesep.studies.design import optimize, trade
+    from safesep.studies.risk import rare
     from safesep.report import run as report
     from safesep.truth import fidelity as validate
 

@@ -25,8 +25,8 @@ from childproc import interruptible, python_child
 from missionfile import ORBIT_KEYS, write_mission
 from safesep.cli import main
 from safesep.constants import MU_EARTH_M3_S2, R_EARTH_M
-from safesep.io.frames import to_inertial
-from safesep.io.opm import read_opm_text
+from safesep.io.formats.frames import to_inertial
+from safesep.io.formats.opm import read_opm_text
 from safesep.physics.timescales import leap_seconds, utc_iso_to_tai_s
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -290,7 +290,7 @@ def test_an_object_id_too_long_for_the_carrier_names_the_object_id(tmp_path, cap
 
 
 def test_a_unit_with_a_huge_power_is_no_unit():
-    from safesep.io.opm import parse_unit
+    from safesep.io.formats.opm import parse_unit
 
     assert parse_unit("km^99999") is None and parse_unit("km**3/s**2") == (1e9, {"m": 3, "s": -2})
 
@@ -346,11 +346,11 @@ def test_truth_samples_above_the_samples_is_refused(tmp_path, capsys):
 
 
 def test_run_without_the_ccsds_extra_says_nothing_before_an_error(tmp_path, monkeypatch, capsys):
-    import safesep.io.ccsds
+    import safesep.io.formats.ccsds
     import safesep.report.run
     from safesep.errors import OutputError
 
-    monkeypatch.setattr(safesep.io.ccsds, "ndm_available", lambda: False)
+    monkeypatch.setattr(safesep.io.formats.ccsds, "ndm_available", lambda: False)
 
     def failing(study, out_dir, **kw):
         raise OutputError("--output: the disk is full")

@@ -13,8 +13,8 @@ from safesep.engine.montecarlo import EVENTS, run_montecarlo, simulate
 from safesep.engine.model import Model
 from safesep.engine.outcomes import event_flags
 from safesep.report.figures_sections import figure_min_distance
-from safesep.studies.collision import collision_probability
-from safesep.studies.rare import (ESTIMATOR_EVENTS, NORMAL_DIMS, NORMAL_ROWS, base_normals,
+from safesep.studies.risk.collision import collision_probability
+from safesep.studies.risk.rare import (ESTIMATOR_EVENTS, NORMAL_DIMS, NORMAL_ROWS, base_normals,
                           dispersions_from_normals,
                           conditional_estimate, design_point, estimate, event_margin,
                           hard_body_radii_m, importance_estimate, sample_fields)
@@ -268,8 +268,8 @@ def test_cli_bad_hard_body_file(capsys, tmp_path):
 
 def test_report_numbers(mission):
     """The report's numbers name, for each event, its estimator and relative error."""
-    from safesep.studies.collision import report_numbers
-    from safesep.studies.rare import hard_body_radii_m
+    from safesep.studies.risk.collision import report_numbers
+    from safesep.studies.risk.rare import hard_body_radii_m
     nums = report_numbers(mission, samples=3000, seed=4, rare_samples=3000)
     assert set(nums["events"]) == set(ESTIMATOR_EVENTS["importance"])
     assert nums["events"]["approach_e2"]["estimator"] == "conditional"

@@ -17,9 +17,9 @@ from safesep.mission.events import EVENT, EVENT_TABLE, Event
 from safesep.report.htmlreport import environment
 from safesep.mission.files import default_mission
 from safesep.studies.pipeline import run_all
-from safesep.studies.safetycase import run_case, safety_case, thresholds_of
+from safesep.studies.acceptance.safetycase import run_case, safety_case, thresholds_of
 from safesep.report.summary import build_summary
-from safesep.studies.verdict import verdict
+from safesep.studies.acceptance.verdict import verdict
 
 SAMPLES = 2000
 

@@ -19,12 +19,12 @@ from safesep.cli import main
 from safesep.constants import SOLAR_ACTIVITY_ECSS
 from safesep.dynamics.atmosphere import orbit_averaged_density_kg_m3
 from safesep.io.numfmt import fmt_num, fmt_pct
-from safesep.io.spaceweather import resolve_atmosphere
+from safesep.io.formats.spaceweather import resolve_atmosphere
 from safesep.report.solar import SKIPPED_NO_DRAG, SOLAR_TITLE
 from safesep.mission.files import default_mission, load_mission
 from safesep.mission.schema import Drag, MissionError
 from safesep.mission.solar import AP_RANGE, F107_RANGE_SFU, Scenario, SolarScenarios, lognormal_nodes
-from safesep.studies.solar import run_solar_scenarios
+from safesep.studies.envelopes.solar import run_solar_scenarios
 from safesep.studies.study import Study
 
 from missionfile import write_mission

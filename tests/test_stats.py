@@ -78,7 +78,7 @@ def test_grid_any_counts_from_the_samples_slopes():
     import numpy as np
 
     from safesep.mission.design import design_separation
-    from safesep.studies.evidence import grid_any_counts
+    from safesep.studies.acceptance.evidence import grid_any_counts
     from safesep.mission.files import default_mission
     from safesep.engine.model import Model
 

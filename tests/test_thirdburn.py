@@ -8,7 +8,7 @@ import pytest
 from safesep.mission.files import default_mission
 from safesep.truth.nonlinear import ROE_NAMES, NonlinearModel, mean_aroe_m
 from safesep.dynamics.propagation import rtn_to_inertial
-from safesep.studies.thirdburn import third_maneuver
+from safesep.studies.failures.thirdburn import third_maneuver
 
 #: Mean ROE of two propagators from the same states through the same burns (issue 23).
 ONE_METRE = 1.0

@@ -21,9 +21,9 @@ from safesep.cli import main
 from safesep.constants import R_EARTH_M
 from safesep.dynamics.meanelements import mean_elements_from_cartesian
 from safesep.constants import J2_EARTH
-from safesep.io.carrier import carrier_from_omm, carrier_from_tle
-from safesep.io.omm import OmmError, read_omm, read_omm_text
-from safesep.io.tle import TleError, check_tle, gcrs_state, tle_elements
+from safesep.io.formats.carrier import carrier_from_omm, carrier_from_tle
+from safesep.io.formats.omm import OmmError, read_omm, read_omm_text
+from safesep.io.formats.tle import TleError, check_tle, gcrs_state, tle_elements
 from safesep.mission.files import default_mission, load_mission
 from safesep.physics.timescales import leap_seconds, utc_iso_to_tai_s
 
@@ -213,7 +213,7 @@ def _with(line, col, text):
 
 
 def _fix_checksum(line):
-    from safesep.io.tle import checksum
+    from safesep.io.formats.tle import checksum
 
     return line[:68] + str(checksum(line))
 

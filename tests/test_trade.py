@@ -9,12 +9,12 @@ from safesep.cli import main
 from safesep.constants import DEG_RAD
 from safesep.errors import InputError
 from safesep.mission.files import default_mission
-from safesep.studies.trade import TRADE_FIELDS, parse_vary, run_trade
+from safesep.studies.design.trade import TRADE_FIELDS, parse_vary, run_trade
 
 from missionfile import write_mission
 
 #: The built-in mission with recontact judged at 1e-3: its 1e-4 needs 38 411 samples at least (the
-#: search's rule, safesep.studies.chance), these trades run 4000.
+#: search's rule, safesep.studies.acceptance.chance), these trades run 4000.
 RECONTACT_1E3 = "[acceptance]\nrecontact_max = 0.001\n"
 
 

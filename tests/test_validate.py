@@ -13,7 +13,7 @@ from safesep.engine.montecarlo import EVENTS
 from safesep.truth.nonlinear import ROE_NAMES
 from safesep.report.figures_sections import (FIDELITY_FIGURES, fidelity_figures, figure_fidelity_nominal,
                                       figure_fidelity_scatter)
-from safesep.io.textout_studies import budget_text
+from safesep.io.text.textout_studies import budget_text
 from safesep.truth.fidelity import fidelity_summary, linear_nominal_series, run_validation
 
 #: Tolerances with physical names.

@@ -6,9 +6,9 @@ import pytest
 from safesep.mission.design import design_separation
 from safesep.mission.files import default_mission
 from safesep.studies.pipeline import run_all
-from safesep.studies.safetycase import run_case
+from safesep.studies.acceptance.safetycase import run_case
 from safesep.report.summary import build_summary
-from safesep.studies.verdict import checks_with_status, verdict
+from safesep.studies.acceptance.verdict import checks_with_status, verdict
 
 #: Small runs: the logic is under test, not the statistics.
 SAMPLES = 2000
@@ -58,7 +58,7 @@ def test_within_every_threshold_and_bound_the_verdict_passes():
 
 
 def _event(count, samples, threshold=0.001, advisory=False):
-    """A judged event of the safety case (safesep.studies.safetycase) with its Wilson interval."""
+    """A judged event of the safety case (safesep.studies.acceptance.safetycase) with its Wilson interval."""
     from safesep.engine.stats import wilson_interval
 
     upper = wilson_interval(count, samples)[1]

@@ -27,7 +27,7 @@ from .dynamics.stm import (j2_secular_rates, keplerian_stm, j2_stm, j2_drag_stm,
                            apply_stm)
 from .dynamics.fastdynamics import FastDynamics, fast_dynamics
 from .dynamics.releasearc import mean_impulse_matrix, ReleaseArc, release_arc, mission_arc
-from .studies.horizon import HorizonResult, safety_horizon
+from .studies.envelopes.horizon import HorizonResult, safety_horizon
 from .truth.nonlinear import NonlinearModel
 from .truth.engine import NonlinearResult, run_nonlinear
 from .dynamics.relative import distance_minima
@@ -37,18 +37,18 @@ from .dynamics.transitions import Propagation, keplerian_propagation
 from .engine.rng import draw_dispersions
 from .engine.model import Model
 from .physics.timescales import utc_iso_to_tai_s, tai_s_to_utc_iso, tai_minus_utc_s
-from .io.ccsds import Maneuver, OpmState, OemSegmentData, OpmError
-from .io.opm import read_opm
+from .io.formats.ccsds import Maneuver, OpmState, OemSegmentData, OpmError
+from .io.formats.opm import read_opm
 from .io.export import ReleasePlan, release_plan, write_ccsds, resolve_carrier
-from .io.carrier import carrier_from_state, carrier_from_opm, carrier_from_tle, carrier_from_omm
-from .io.tle import TleError, ElementSet, tle_elements, gcrs_state, MAX_TLE_AGE_DAYS
-from .io.omm import OmmError, read_omm
-from .studies.optimize import optimize_design
-from .studies.candidates import OptimizeResult
-from .studies.confirm import confirm_result, optimize_and_confirm
-from .studies.chance import event_roles, acceptance_status
-from .studies.trade import run_trade, TradeResult
-from .studies.designchart import design_chart_data, design_chart_section
+from .io.formats.carrier import carrier_from_state, carrier_from_opm, carrier_from_tle, carrier_from_omm
+from .io.formats.tle import TleError, ElementSet, tle_elements, gcrs_state, MAX_TLE_AGE_DAYS
+from .io.formats.omm import OmmError, read_omm
+from .studies.design.optimize import optimize_design
+from .studies.design.candidates import OptimizeResult
+from .studies.design.confirm import confirm_result, optimize_and_confirm
+from .studies.acceptance.chance import event_roles, acceptance_status
+from .studies.design.trade import run_trade, TradeResult
+from .studies.design.designchart import design_chart_data, design_chart_section
 from .report.figures_sections import figure_rn_distance_history, figure_design_chart, figure_min_distance
 from . import status
 
@@ -90,9 +90,9 @@ __all__ = [
 # Rare events and collision probability (issue 15).
 from .physics.closest import closest_approach  # noqa: E402
 from .physics.drag import relative_rtn  # noqa: E402
-from .studies.rare import (estimate, importance_estimate, conditional_estimate, plain_estimate,  # noqa: E402
+from .studies.risk.rare import (estimate, importance_estimate, conditional_estimate, plain_estimate,  # noqa: E402
                    design_point, hard_body_radii_m)
-from .studies.collision import collision_probability, report_numbers  # noqa: E402
+from .studies.risk.collision import collision_probability, report_numbers  # noqa: E402
 
 __all__ += [
     "closest_approach", "relative_rtn",
@@ -114,7 +114,7 @@ __all__ += [
 
 # The one table of events and the verdict as a safety case (issues 19, 21).
 from .mission.events import Event, EVENT_TABLE, EVENT, Thresholds  # noqa: E402
-from .studies.safetycase import safety_case, run_case, engine_case, thresholds_of  # noqa: E402
+from .studies.acceptance.safetycase import safety_case, run_case, engine_case, thresholds_of  # noqa: E402
 from .mission.acceptance import Acceptance, Camera  # noqa: E402
 
 __all__ += ["Event", "EVENT_TABLE", "EVENT", "Thresholds", "safety_case", "run_case", "engine_case",
@@ -152,12 +152,12 @@ __all__ += [
 ]
 
 # Failure modes, recontact at release and the third maneuver (issue 23).
-from .studies.failuremodes import run_failure_modes, FailureModesResult, mode_cases  # noqa: E402
-from .studies.recontact import release_recontact  # noqa: E402
-from .studies.thirdburn import third_maneuver, plan_double_burn, ThirdManeuverResult  # noqa: E402
+from .studies.failures.failuremodes import run_failure_modes, FailureModesResult, mode_cases  # noqa: E402
+from .studies.failures.recontact import release_recontact  # noqa: E402
+from .studies.failures.thirdburn import third_maneuver, plan_double_burn, ThirdManeuverResult  # noqa: E402
 from .dynamics.freeflight import propagate_states  # noqa: E402
 from .report.contingency import contingency  # noqa: E402
-from .studies.rarecheck import check_importance  # noqa: E402
+from .studies.risk.rarecheck import check_importance  # noqa: E402
 
 __all__ += [
     "run_failure_modes", "FailureModesResult", "mode_cases", "release_recontact", "third_maneuver",
@@ -167,7 +167,7 @@ __all__ += [
 # The NRLMSIS 2.1 atmosphere (issue 26).
 from .physics.atmosphere import msis_density_kg_m3  # noqa: E402
 from .dynamics.atmosphere import orbit_averaged_density_kg_m3, geodetic_from_gcrs, msis_density_at_gcrs  # noqa: E402
-from .io.spaceweather import space_weather_indices, resolve_atmosphere  # noqa: E402
+from .io.formats.spaceweather import space_weather_indices, resolve_atmosphere  # noqa: E402
 from .dynamics.atmosphere import fit_msis_field, with_msis_field, density_check  # noqa: E402
 from .dynamics.msisfield import MsisField, field_density_kg_m3  # noqa: E402
 from .dynamics.forces import model_density_kg_m3  # noqa: E402
@@ -178,7 +178,7 @@ __all__ += ["msis_density_kg_m3", "orbit_averaged_density_kg_m3", "geodetic_from
 
 # Solar-activity scenarios (issue 26): the Monte Carlo per scenario of [solar_scenarios].
 from .mission.solar import SolarScenarios, lognormal_nodes  # noqa: E402
-from .studies.solar import SolarStudy, run_solar_scenarios  # noqa: E402
+from .studies.envelopes.solar import SolarStudy, run_solar_scenarios  # noqa: E402
 
 __all__ += ["SolarScenarios", "lognormal_nodes", "SolarStudy", "run_solar_scenarios"]
 
@@ -187,7 +187,7 @@ from .mission.stations import GroundStation, ContactRelease  # noqa: E402
 from .dynamics.contacts import Contact, ground_contacts, carrier_track  # noqa: E402
 from .dynamics.contactrelease import resolve_contact_release, release_contact  # noqa: E402
 from .dynamics.propagation import carrier_mean_u_rate_rad_s  # noqa: E402
-from .io.windowstext import windows_dict  # noqa: E402
+from .io.text.windowstext import windows_dict  # noqa: E402
 
 __all__ += ["GroundStation", "ContactRelease", "Contact", "ground_contacts", "carrier_track",
             "resolve_contact_release", "release_contact", "carrier_mean_u_rate_rad_s", "windows_dict"]
@@ -201,11 +201,11 @@ from .conjunction.nc3d import Nc3D, nc3d  # noqa: E402
 from .conjunction.validity import Validity2D, validity_2d  # noqa: E402
 from .conjunction.track import Track, covariance_track  # noqa: E402
 from .conjunction.assess import Assessment, assess_conjunction, assess_cdm  # noqa: E402
-from .io.cdm import Cdm, CdmObject, CdmError, read_cdm, read_cdm_text  # noqa: E402
-from .io.cdmwrite import cdm_text  # noqa: E402
+from .io.formats.cdm import Cdm, CdmObject, CdmError, read_cdm, read_cdm_text  # noqa: E402
+from .io.formats.cdmwrite import cdm_text  # noqa: E402
 from .dynamics.window import propagate_window  # noqa: E402
 from .mission.conjunction import ConjunctionSettings  # noqa: E402
-from .studies.conjunctions import CloseApproach, ConjunctionStudy, close_approaches, conjunction_study  # noqa: E402
+from .studies.risk.conjunctions import CloseApproach, ConjunctionStudy, close_approaches, conjunction_study  # noqa: E402
 
 __all__ += ["ConjunctionSettings", "CloseApproach", "ConjunctionStudy", "close_approaches", "conjunction_study",
             "CARA_PC_THRESHOLD", "Encounter", "encounter", "covariance_to_inertial", "covariance_to_rtn", "pc2d",

@@ -3,7 +3,7 @@
 Every command takes an optional MISSION file (TOML; the built-in BIROS/AVANTI mission when
 omitted). Bad input gives one line on stderr and exit status 2; a failing check (``design``) or
 verdict (``run``) gives exit status 1 with the output still written, like a linter. The text each command prints
-is in :mod:`safesep.io.textout`.
+is in :mod:`safesep.io.text.textout`.
 
 Start-up is kept light: this module imports only the standard library,
 :mod:`safesep.errors` and :mod:`safesep.io.stdout` at the top (the package itself brings :mod:`safesep.api`: numpy and

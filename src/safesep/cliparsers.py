@@ -125,7 +125,7 @@ def add_campaign_parsers(sub):
 
 
 def add_optimize_parsers(sub, mission_parent, json_parent):
-    """The ``optimize`` and ``trade`` subcommands (:mod:`safesep.studies.optimize`, :mod:`safesep.studies.trade`)."""
+    """The ``optimize`` and ``trade`` subcommands (:mod:`safesep.studies.design.optimize`, :mod:`safesep.studies.design.trade`)."""
     for name, help_text in (("optimize", "search the safest aimed orbit, k, p (and u1 if free) on common samples"),
                             ("trade", "feasibility and optimized risk over a grid of one or two mission fields")):
         parents = [mission_parent, json_parent] + ([dynamics_parent()] if name == "optimize" else [])

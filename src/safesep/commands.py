@@ -25,8 +25,8 @@ def _mission(args):
 
 def cmd_optimize(args):
     from .io.jsonout import dumps
-    from .studies.confirm import check_confirm_options, confirmation_text, optimize_and_confirm
-    from .io.optimizetext import optimize_text
+    from .studies.design.confirm import check_confirm_options, confirmation_text, optimize_and_confirm
+    from .io.text.optimizetext import optimize_text
 
     mission = _mission(args)
     nl = check_confirm_options(mission, args.confirm_samples, args.nonlinear_samples)
@@ -39,8 +39,8 @@ def cmd_optimize(args):
 
 def cmd_trade(args):
     from .io.jsonout import dumps
-    from .io.textout_studies import trade_text
-    from .studies.trade import run_trade
+    from .io.text.textout_studies import trade_text
+    from .studies.design.trade import run_trade
 
     figure = _figure_file(args.figure)
     t = run_trade(_mission(args), args.vary, samples=args.samples, seed=args.seed,
@@ -65,7 +65,7 @@ def _figure_file(path):
 
 
 def cmd_export(args):
-    from .io.ccsds import require_ndm
+    from .io.formats.ccsds import require_ndm
     from .io.export import mission_sha256, write_ccsds
 
     require_ndm("safesep export")
@@ -85,21 +85,21 @@ def cmd_export(args):
 def cmd_design(args):
     from .mission.design import design_separation
     from .io.jsonout import dumps
-    from .io.textout import design_text
+    from .io.text.textout import design_text
 
     mission = _mission(args)
     d = design_separation(mission)
     h = j2d = None
     if args.horizon or args.j2_design:  # the J2 safety horizon (issue 10): numba and the J2 arc, on request
-        from .studies.horizon import DESIGN_SAMPLES, safety_horizon
+        from .studies.envelopes.horizon import DESIGN_SAMPLES, safety_horizon
 
         h = safety_horizon(mission, samples=DESIGN_SAMPLES, design=d)
     if args.j2_design:
-        from .studies.j2design import design_under_j2
+        from .studies.design.j2design import design_under_j2
 
         j2d = design_under_j2(mission)
     from .mission.advice import check_advice
-    from .studies.verdict import checks_with_status
+    from .studies.acceptance.verdict import checks_with_status
 
     checks = checks_with_status(d, mission)
     for c in checks:  # what to change, for a failing check (one sentence)
@@ -119,7 +119,7 @@ def cmd_design(args):
         if h is None:
             text += "safety horizon under J2: safesep design --horizon (and the report)"
         else:  # the studies' text imports the studies (numba): only when they ran
-            from .io.textout_studies import horizon_text, j2_design_text
+            from .io.text.textout_studies import horizon_text, j2_design_text
 
             text += horizon_text(h) + ("\n" + j2_design_text(j2d) if j2d is not None else "")
         print(text)
@@ -132,14 +132,14 @@ def cmd_design(args):
 
 def cmd_montecarlo(args):
     from .io.jsonout import dumps
-    from .io.textout import montecarlo_text
+    from .io.text.textout import montecarlo_text
     from .engine.montecarlo import run_montecarlo
     from .engine.samplesout import new_file_or_none
 
     mission = _mission(args)
     if args.estimator is not None or args.event:  # rare-event estimators (issue 15)
-        from .studies.rare import run_estimators
-        from .io.textout_studies import estimators_text
+        from .studies.risk.rare import run_estimators
+        from .io.text.textout_studies import estimators_text
         res = run_estimators(mission, args.estimator, args.event, samples=args.samples, seed=args.seed, p_m_s=args.p)
         print(dumps(res, indent=2) if args.json else estimators_text(res))
         return 0
@@ -157,7 +157,7 @@ def cmd_montecarlo(args):
 
 def cmd_sweep(args):
     from .io.jsonout import dumps
-    from .io.textout import sweep_text
+    from .io.text.textout import sweep_text
     from .engine.montecarlo import parse_p_grid, run_montecarlo
     from .engine.sweep import mission_p_grid
 
@@ -175,7 +175,7 @@ def cmd_sweep(args):
 
 def cmd_validate(args):
     from .io.jsonout import dumps
-    from .io.textout_studies import budget_text
+    from .io.text.textout_studies import budget_text
     from .truth.fidelity import run_validation
 
     v = run_validation(_mission(args), samples=args.samples, seed=args.seed, forces=args.forces,
@@ -187,7 +187,7 @@ def cmd_validate(args):
 def cmd_windows(args):
     from .dynamics.contacts import check_days, ground_contacts
     from .io.jsonout import dumps
-    from .io.windowstext import windows_dict, windows_text
+    from .io.text.windowstext import windows_dict, windows_text
 
     days = check_days(args.days)  # before the mission's own contact search, if any
     mission = _mission(args)
@@ -200,8 +200,8 @@ def cmd_windows(args):
 def cmd_conjunction(args):
     """``safesep conjunction CDM``: the CDM's conjunction assessed (issue 32)."""
     from .conjunction.assess import assess_cdm, check_conjunction_options
-    from .io.cdm import read_cdm
-    from .io.conjunctiontext import cdm_summary, conjunction_text
+    from .io.formats.cdm import read_cdm
+    from .io.text.conjunctiontext import cdm_summary, conjunction_text
     from .io.jsonout import dumps
 
     check_conjunction_options(args.samples, args.window_s, args.hbr_m)
@@ -218,7 +218,7 @@ def cmd_conjunction(args):
 
 def cmd_plan(args):
     from .io.jsonout import dumps
-    from .io.plantext import plan_problems, plan_text
+    from .io.text.plantext import plan_problems, plan_text
     from .operations.plan import check_days, operations_plan
 
     days = None if args.days is None else check_days(args.days)  # before the mission's own work
@@ -242,7 +242,7 @@ def _campaign_options(args):
     files = {k: check_output_file(k, v, args.force) for k, v in outputs.items()}
     check_distinct_outputs(outputs)
     if files["--oem"] is not None:
-        from .io.ccsds import require_ndm
+        from .io.formats.ccsds import require_ndm
 
         require_ndm("campaign --oem")  # the optional GPL-3.0 extra: refused now, not after the Monte Carlo
     return files
@@ -367,7 +367,7 @@ def _section_counts(args):
 def _write_plan(mission, folder, args, steps, design, operations):
     """The CCSDS files of the release plan (issue 11) and of the operations plan (issue 33) into
     ``folder``; skipped, with a note, without the optional GPL-3.0 extra (the report says so too)."""
-    from .io.ccsds import ENABLE_TEXT, ndm_available
+    from .io.formats.ccsds import ENABLE_TEXT, ndm_available
 
     if not ndm_available():  # said once the report is written (main prints the notes): never before an error
         args.notes = tuple(args.notes) + (f"the CCSDS release plan (ccsds/) is skipped: to write it, {ENABLE_TEXT}",)
@@ -416,7 +416,7 @@ def cmd_run(args):
                          "(--samples or montecarlo.samples): the safety case takes its samples from the report's")
     study = Study.from_mission(mission, samples=args.samples, seed=args.seed)
     folder = ReportFolder(args.output, force=args.force)  # the path is checked here, before computing
-    from .studies.envelope import envelope_scenarios
+    from .studies.envelopes.envelope import envelope_scenarios
 
     envelope_steps = 1 + len(envelope_scenarios(mission)) if mission.drag.enabled else 0
     steps = Steps(REPORT_STEPS + envelope_steps + mission.operations.planned,

@@ -4,7 +4,7 @@ pair meets the constraints: the minimum 3-D distance (release guard as in
 :mod:`safesep.physics.closest`) at least [campaign] min_distance_m, every pair radar separable at the
 identification time, no satellite passing the carrier along track (no return toward it).
 
-The search is that of :mod:`safesep.studies.optimize`: every candidate is evaluated on the same
+The search is that of :mod:`safesep.studies.design.optimize`: every candidate is evaluated on the same
 samples (common random numbers: the draws depend only on the seed and the sample index,
 :func:`safesep.campaign.montecarlo.draw_inputs`), first nominally, then the most promising by the
 Monte Carlo probability that any pair violates a constraint

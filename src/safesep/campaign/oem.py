@@ -19,7 +19,7 @@ import math
 
 import numpy as np
 
-from ..io.ccsds import OemSegmentData
+from ..io.formats.ccsds import OemSegmentData
 from ..io.export import release_epoch_tai_s, write_oem
 from ..physics.kepler import keplerian_to_cartesian
 from .geometry import kepler_at, kepler_histories
@@ -38,7 +38,7 @@ def _grid(t0, t1, step):
 
 
 def oem_segments(campaign, step_s=None):
-    """:class:`safesep.io.ccsds.OemSegmentData` of every body (carrier first), split at its events."""
+    """:class:`safesep.io.formats.ccsds.OemSegmentData` of every body (carrier first), split at its events."""
     from ..dynamics.propagation import carrier_mean_elements
 
     p, m = campaign.plan, campaign.mission

@@ -186,7 +186,7 @@ def check_conjunction_options(samples, window_s, hbr_m):
 
 
 def assess_cdm(cdm, hbr_m, window_s=None, method="auto", samples=10_000, seed=0, forces="auto") -> Assessment:
-    """:func:`assess_conjunction` of a CDM (:class:`safesep.io.cdm.Cdm`: its objects' inertial
+    """:func:`assess_conjunction` of a CDM (:class:`safesep.io.formats.cdm.Cdm`: its objects' inertial
     states and RTN covariances at TCA), ``forces`` one of :data:`FORCE_CHOICES`."""
     from ..dynamics.forces import ForceModel
     from .encounter import covariance_to_inertial

@@ -64,7 +64,7 @@ def release_contact(mission, contacts, forces=None):
 def release_at_u1(mission, contacts, u1_deg, forces=None):
     """``(contact, release time [s after the epoch])`` of the earliest allowed release
     (:func:`release_time_intervals`) where the carrier's mean argument of latitude is ``u1_deg``,
-    or None: where a design search's u1 is released (:mod:`safesep.studies.contactwindows`)."""
+    or None: where a design search's u1 is released (:mod:`safesep.studies.design.contactwindows`)."""
     rate = carrier_mean_u_rate_rad_s(mission, forces)
     for t_from, t_to, c in release_time_intervals(mission, contacts, forces):
         t = t_from + math.radians((u1_deg - mean_u_deg(mission, t_from, forces)) % 360.0) / rate

@@ -41,8 +41,8 @@ from ..mission.schema import Mission
 from ..mission.files import default_mission
 from ..status import describe
 from ..physics.timescales import utc_iso_to_tai_s, tai_s_to_utc_iso
-from . import ccsds
-from .carrier import carrier_from_opm, resolve_carrier, mean_j2 as _j2
+from .formats import ccsds
+from .formats.carrier import carrier_from_opm, resolve_carrier, mean_j2 as _j2
 from .ephemeris import nominal_segments, with_operations
 
 __all__ = ["ReleasePlan", "release_plan", "release_epoch_tai_s", "write_oem", "with_operations", "rocket_delta_mass_kg",
@@ -196,7 +196,7 @@ def release_epoch_tai_s(mission: Mission) -> float:
 
 def write_oem(path, segments, mission: Mission, comments=(), *, force=False, xml=False, option="--oem",
               creation_tai_s=None):
-    """Write the CCSDS OEM of ``segments`` (:class:`safesep.io.ccsds.OemSegmentData`, e.g. every body
+    """Write the CCSDS OEM of ``segments`` (:class:`safesep.io.formats.ccsds.OemSegmentData`, e.g. every body
     of a release campaign) to the file ``path``, the mission's ORIGINATOR, ``comments`` after the
     writer's line: whole or not at all, a file that exists only with ``force``
     (:func:`safesep.io.outdir.write_output_file`). Returns the path."""

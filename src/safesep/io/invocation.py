@@ -4,9 +4,9 @@ checked against the command before any computation (issue 20).
 :func:`command_mission` is the one way into a mission: the mission file (or the built-in
 one), the ``--dynamics`` and ``--rng`` choices, its carrier from an OPM, a TLE or an OMM
 (``--carrier-opm``/``--carrier-tle``/``--carrier-omm`` or the mission's ``carrier_opm``, ``carrier_tle``,
-``carrier_omm`` key, files relative to the mission file; :mod:`safesep.io.carrier`), the option overrides
+``carrier_omm`` key, files relative to the mission file; :mod:`safesep.io.formats.carrier`), the option overrides
 checked against the schema's bounds, ``--no-drag``, and the NRLMSIS density of ``[drag] model =
-"nrlmsis"`` (:func:`safesep.io.spaceweather.resolve_atmosphere`), and the release in a ground contact
+"nrlmsis"`` (:func:`safesep.io.formats.spaceweather.resolve_atmosphere`), and the release in a ground contact
 (``[deployer] u1_deg = "contact"``, :mod:`safesep.dynamics.contactrelease`). ``design``, ``montecarlo``,
 ``sweep``, ``run``, ``validate``, ``export``, ``optimize``, ``trade`` and ``campaign`` (:func:`command_campaign`:
 the same steps on a campaign's base mission) all start from it.
@@ -116,7 +116,7 @@ def _carrier_resolved(mission, mission_path, options):
     (or None)."""
     if all(v is None for v in options.values()) and all(getattr(mission, k) is None for k in options):
         return mission, (), None  # no carrier source: the machinery stays unimported (a quick design)
-    from .carrier import resolve_carrier_elements
+    from .formats.carrier import resolve_carrier_elements
 
     return resolve_carrier_elements(mission, mission_path, **options)
 
@@ -132,7 +132,7 @@ def _release_resolved(mission):
 
 def _near_table_end(mission):
     """Whether the mission's epoch is within 120 days of the leap-second table's expiry (its E24 may
-    then pass it), so that :func:`safesep.io.carrier.check_release_epoch` checks the window."""
+    then pass it), so that :func:`safesep.io.formats.carrier.check_release_epoch` checks the window."""
     import datetime as dt
 
     from ..physics.timescales import leap_seconds
@@ -148,7 +148,7 @@ def _orbit_resolved(mission, mission_path, carrier_files):
     mission, notes, elements = _carrier_resolved(mission, mission_path, options)
     mission, release_notes = _release_resolved(mission)
     if elements is not None or mission.deployer.release_revolution > 0 or _near_table_end(mission):
-        from .carrier import check_release_epoch
+        from .formats.carrier import check_release_epoch
 
         check_release_epoch(mission, elements)
     return mission, tuple(notes) + tuple(release_notes)
@@ -160,7 +160,7 @@ def _drag_resolved(mission, mission_path, no_drag):
         mission = mission.replace(drag={"enabled": False})
     if mission.drag.model != "nrlmsis":
         return mission, ()
-    from .spaceweather import resolve_atmosphere  # here: skyfield and pymsis only for NRLMSIS
+    from .formats.spaceweather import resolve_atmosphere  # here: skyfield and pymsis only for NRLMSIS
 
     return resolve_atmosphere(mission, mission_path)
 

@@ -1,7 +1,7 @@
 """The mission section ``[conjunction]`` (issue 32): the orbit-determination (OD) uncertainty of
 both bodies at each predicted close approach of the nominal plan, with where it comes from, and
 the settings of the collision-probability assessment of those approaches
-(:mod:`safesep.studies.conjunctions`).
+(:mod:`safesep.studies.risk.conjunctions`).
 
 Each body's uncertainty is a 1-sigma position and velocity in its own RTN frame (R radial, T
 along-track, N normal; a CDM's covariance frame), uncorrelated; ``*_source`` names the orbit

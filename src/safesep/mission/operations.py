@@ -3,7 +3,7 @@ needs that the release does not.
 
 - The command lead time (``command_lead_time_s`` with ``command_lead_source``): a command is ready
   that long after the data it is made from (a failure seen at a ground contact: issue 30's
-  recovery, :mod:`safesep.studies.recovery`; an orbit determination: issue 33's plan). Its default,
+  recovery, :mod:`safesep.studies.failures.recovery`; an orbit determination: issue 33's plan). Its default,
   1800 s, says in its source that it is assumed; the reports print both.
 - Issue 30's recovery: the contacts searched (``contact_days``), the collision-avoidance burn
   (``cam_dv_m_s``), the time a recovery must restore the limits (``recovery_horizon_h``).

@@ -1,4 +1,4 @@
-"""The design search's section of a mission file (``[optimize]``, :mod:`safesep.studies.optimize`):
+"""The design search's section of a mission file (``[optimize]``, :mod:`safesep.studies.design.optimize`):
 the weight of each Monte Carlo event in the risk (one field per engine event of the table of
 events), whether u1 is free and where it is searched, and the search budget.
 
@@ -27,7 +27,7 @@ _EventWeights = create_model("_EventWeights", __base__=Section, **{
 
 
 class Optimize(_EventWeights):
-    """Design search (``safesep optimize``, :mod:`safesep.studies.optimize`): the weight of each
+    """Design search (``safesep optimize``, :mod:`safesep.studies.design.optimize`): the weight of each
     Monte Carlo event in the risk (one field per engine event of the table of events),
     whether u1 is free, and the search budget."""
 

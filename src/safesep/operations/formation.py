@@ -6,7 +6,7 @@ planned.
 The release arc is the truth model's nominal release (:class:`safesep.truth.nonlinear.NonlinearModel`:
 the deployer impulse at t = 0, burn 2 at the carrier's mean u2). From the third maneuver on,
 each maneuver is a carrier double burn half a revolution apart (Eq. 7 with du = pi,
-:func:`safesep.studies.thirdburn.plan_double_burn`: two tangential halves, e and i unchanged),
+:func:`safesep.studies.failures.thirdburn.plan_double_burn`: two tangential halves, e and i unchanged),
 planned on the deployed satellite's mean ROE at its first burn
 (:func:`safesep.truth.nonlinear.mean_aroe_m`) and aimed by the guidance law of
 :mod:`safesep.operations.guidance`: the third maneuver stops the outward drift and sets the drift
@@ -39,7 +39,7 @@ from ..dynamics.burntime import argument_of_latitude
 from ..dynamics.freeflight import propagate_burns, propagate_states
 from ..dynamics.propagation import propagate_release
 from ..dynamics.relative import curvilinear_path, distance_minima
-from ..studies.thirdburn import plan_double_burn
+from ..studies.failures.thirdburn import plan_double_burn
 from ..truth.nonlinear import NonlinearModel, mean_aroe_m
 from .guidance import AIM_KINDS, aim_ada_m, along_track_targets_m
 

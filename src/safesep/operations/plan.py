@@ -273,10 +273,10 @@ def operations_plan(mission, days=None, *, scenarios=True, recoveries=None, nm=N
 def failure_recoveries(mission, nm, contacts, t_release_s, t3_s):
     """``[(mode, recovery, label), ...]``: the recovery of each case of the failure modes of the release
     and of burn 2 (:data:`safesep.operations.timeline.FAILURE_MODES_OF_EVENT`) on the undispersed
-    release (issue 30: :func:`safesep.studies.failuremodes.run_case`, :func:`safesep.studies.recovery.recovery`,
+    release (issue 30: :func:`safesep.studies.failures.failuremodes.run_case`, :func:`safesep.studies.failures.recovery.recovery`,
     the contacts' starts after the release), the same function and cases as ``safesep contingency``'s."""
-    from ..studies.failuremodes import mode_cases, run_case
-    from ..studies.recovery import recovery, recovery_memo
+    from ..studies.failures.failuremodes import mode_cases, run_case
+    from ..studies.failures.recovery import recovery, recovery_memo
     from .timeline import FAILURE_MODES_OF_EVENT
 
     modes = {m for ms in FAILURE_MODES_OF_EVENT.values() for m in ms}
@@ -381,7 +381,7 @@ def _drag_statement(out, base):
 def _scenarios(plan, t3):
     """The budget per solar scenario, and where the scenarios come from."""
     from ..dynamics.atmosphere import orbit_averaged_density_kg_m3  # here: skyfield and pymsis only for scenarios
-    from ..studies.solar import scenario_mission
+    from ..studies.envelopes.solar import scenario_mission
 
     m = plan.mission
     given = m.solar_scenarios.scenarios()

@@ -49,7 +49,7 @@ def failure_recovery_deadline(event, recoveries=None):
     """``(deadline_s, source, no_recovery)``: the shortest recovery deadline [s after the event's failure] of the
     failure modes of ``event`` (:data:`FAILURE_MODES_OF_EVENT`) in ``recoveries``, ``{mode: recovery}``
     or ``[(mode, recovery[, label]), ...]`` (one per case): the ``recovery`` of a mode's case
-    (:func:`safesep.studies.recovery.recovery`, issue 30: ``deadline_s`` after the failure, the release
+    (:func:`safesep.studies.failures.recovery.recovery`, issue 30: ``deadline_s`` after the failure, the release
     for a deployer mode, burn 2's planned time for a burn-2 mode; None for a case that needs none); the
     source names its case; ``no_recovery`` the cases whose recovery restores the limits at no time
     (an on-board response). ``(None, DEADLINE_PENDING, [])`` without recoveries. The one place the

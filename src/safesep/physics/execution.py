@@ -42,7 +42,7 @@ def dispersions_of_normals(z_f1, z_f2, z_att1, z_att2, z_db, sigma_f1, sigma_f2,
     f2 = 1 + sigma_f2 z, eps = sigma_att z per axis of either maneuver [rad] and
     dB = dB_nom (1 + sigma_dB z) [m^2/kg], as ``(f1, f2, eps1, eps2, dB)``. Always the same
     IEEE operations in the same order, (z sigma) + 1, so every engine gets the same bits:
-    numpy arrays in :func:`safesep.engine.rng.draw_dispersions` and :mod:`safesep.studies.rare`, scalars in
+    numpy arrays in :func:`safesep.engine.rng.draw_dispersions` and :mod:`safesep.studies.risk.rare`, scalars in
     the compiled kernel.
 
     >>> [round(float(x), 6) for x in dispersions_of_normals(1.0, -1.0, 2.0, 0.0, 1.0, 0.1, 0.01, 1e-3, 0.015, 0.1)]

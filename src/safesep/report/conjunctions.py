@@ -1,7 +1,7 @@
 """The report's section on the collision probability of the nominal plan's close approaches
 (issue 32): each approach's Pc, its method and NASA CARA's 1e-4 threshold
-(:func:`safesep.studies.conjunctions.conjunction_study`), one CCSDS CDM per approach in the
-report folder's ``cdm/`` (:mod:`safesep.io.cdmwrite`), and the figure a CARA analyst draws: the
+(:func:`safesep.studies.risk.conjunctions.conjunction_study`), one CCSDS CDM per approach in the
+report folder's ``cdm/`` (:mod:`safesep.io.formats.cdmwrite`), and the figure a CARA analyst draws: the
 Pc of the closest approach against a common scale of both covariances (Alfano 2005).
 
 The section's data is ``summary["sections"]["conjunctions"]``; its CDM texts travel under
@@ -17,10 +17,10 @@ import numpy as np
 from ..constants import CARA_PC_THRESHOLD
 from ..conjunction.nc3d import nc3d
 from ..conjunction.pc2d import pc_against_scale
-from ..io.cdm import Cdm, CdmObject
-from ..io.cdmwrite import cdm_text
+from ..io.formats.cdm import Cdm, CdmObject
+from ..io.formats.cdmwrite import cdm_text
 from ..physics.timescales import utc_iso_to_tai_s
-from ..studies.conjunctions import ConjunctionStudy, conjunction_study
+from ..studies.risk.conjunctions import ConjunctionStudy, conjunction_study
 from .figurestyle import FIG_WIDTH_IN, LIMIT
 
 __all__ = ["conjunction_section", "approach_cdms", "write_cdms", "figure_pc_against_scale", "SCALES", "NC_SCALES"]

@@ -14,13 +14,13 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import InputError
-from ..studies.failuremodes import FailureModesResult, mode_cases, run_case
-from ..studies.recovery import mode_risk, mode_samples, recovery, recovery_memo
+from ..studies.failures.failuremodes import FailureModesResult, mode_cases, run_case
+from ..studies.failures.recovery import mode_risk, mode_samples, recovery, recovery_memo
 from ..mission.schema import Mission
 from ..mission.files import default_mission
 from ..truth.nonlinear import NonlinearModel
-from ..studies.recontact import release_recontact
-from ..studies.thirdburn import third_maneuver
+from ..studies.failures.recontact import release_recontact
+from ..studies.failures.thirdburn import third_maneuver
 from ..io.invocation import command_mission
 from ..io.jsonout import dumps
 
@@ -75,7 +75,7 @@ def contingency(mission: Mission | None = None, *, samples=None, seed=None, p_m_
     figure) and of the third maneuver; ``design``: the mission's, if already made; ``model``: the
     mission's truth model (:attr:`safesep.studies.study.Study.truth_model`), if already made. Each mode's
     dispersed samples: ``samples`` if given, else sized by its probability
-    (:func:`safesep.studies.recovery.mode_samples`)."""
+    (:func:`safesep.studies.failures.recovery.mode_samples`)."""
     mission = default_mission() if mission is None else mission
     nm = NonlinearModel.from_mission(mission, "j2+drag", p_m_s, design=design) if model is None else model
     fmc = mission.failure_modes

@@ -28,7 +28,7 @@ def _entry(s):
 
 
 def apply_envelope(summary, env, mission):
-    """The verdict of ``summary`` with the envelope ``env`` (:class:`safesep.studies.envelope.EnvelopeResult`):
+    """The verdict of ``summary`` with the envelope ``env`` (:class:`safesep.studies.envelopes.envelope.EnvelopeResult`):
     ``verdict["envelope"]`` (one entry per scenario: name, density, scheduled ``p_m_s``, status,
     model), and a reason naming each scenario that fails."""
     v = summary["verdict"]

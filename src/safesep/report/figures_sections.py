@@ -1,6 +1,6 @@
 """The figures of the report's added sections (the safety horizon under J2, collision
 probability and rare events, Fidelity, the design chart), drawn from their modules' results:
-:mod:`safesep.studies.horizon`, :mod:`safesep.studies.rare`, :mod:`safesep.truth.fidelity`, :mod:`safesep.studies.designchart`.
+:mod:`safesep.studies.envelopes.horizon`, :mod:`safesep.studies.risk.rare`, :mod:`safesep.truth.fidelity`, :mod:`safesep.studies.design.designchart`.
 
 matplotlib and :mod:`safesep.report.figures` (which imports it) are imported inside each function:
 the computing modules and the API stay free of matplotlib until a figure is drawn.
@@ -13,8 +13,8 @@ import math
 import numpy as np
 
 from ..constants import SECONDS_PER_DAY
-from ..studies.designchart import ChartData
-from ..studies.horizon import HorizonResult
+from ..studies.design.designchart import ChartData
+from ..studies.envelopes.horizon import HorizonResult
 from ..truth.fidelity import Validation, linear_nominal_series
 from .figurestyle import FIG_WIDTH_IN, LABEL, LIMIT, VISIBILITY, WINDOW, _figure, wrapped_title
 
@@ -29,7 +29,7 @@ def figure_rn_distance_history(h: HorizonResult):
     window: the nominal release, the 1-99 % band and the median over the samples, and the
     minimum R-N distance of the mission. Returns a :class:`matplotlib.figure.Figure`.
 
-    >>> from safesep.studies.horizon import safety_horizon
+    >>> from safesep.studies.envelopes.horizon import safety_horizon
     >>> from safesep.mission.files import default_mission
     >>> fig = figure_rn_distance_history(safety_horizon(default_mission(), samples=200, seed=1))
     >>> fig.axes[0].get_xlabel()
@@ -249,7 +249,7 @@ def _labelled(ax, X, Y, Z, levels, colour, label):
 def figure_trade(t):
     """Figure of a trade study: optimized risk (with 95 % interval) against the varied field, infeasible points
     shaded and labelled with their binding constraint; two fields: a feasibility map
-    coloured by risk (``t``: a :class:`safesep.studies.trade.TradeResult`)."""
+    coloured by risk (``t``: a :class:`safesep.studies.design.trade.TradeResult`)."""
 
     if len(t.fields) == 1:
         fig = _figure(6.4)  # the report's one width (FIG_WIDTH_IN)

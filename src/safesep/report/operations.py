@@ -15,7 +15,7 @@ import matplotlib
 import matplotlib.patches
 import numpy as np
 
-from ..io.plantext import plan_problems
+from ..io.text.plantext import plan_problems
 from .figurestyle import GREY, LABEL, LIMIT, STYLE, VISIBILITY, WINDOW, _figure
 
 __all__ = ["operations_section", "figure_gantt", "figure_adlambda", "OPERATIONS_FIGURES", "OPERATIONS_TITLE",

@@ -4,7 +4,7 @@ network), ``figures/*.png|svg``, ``summary.json`` (every number of the page) and
 ``samples.parquet`` (every sample of the SAME nominal run the report's statistics come from).
 
 Modules: :mod:`safesep.report.summary` (the numbers), :mod:`safesep.report.htmlreport` (the page, Jinja2),
-:mod:`safesep.io.samplesparquet` (Parquet), :mod:`safesep.studies.evidence` (per-sample statistics). To add a
+:mod:`safesep.io.samplesparquet` (Parquet), :mod:`safesep.studies.acceptance.evidence` (per-sample statistics). To add a
 section, add its data to the summary and its block to ``templates/report.html``.
 """
 
@@ -13,7 +13,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from ..io.ccsds import ENABLE_TEXT, ndm_available
+from ..io.formats.ccsds import ENABLE_TEXT, ndm_available
 from ..io.document import document_control
 from ..errors import InputError
 from ..io.numfmt import fmt_ci, fmt_num, fmt_pct
@@ -23,10 +23,10 @@ from .operations import OPERATIONS_FIGURES
 from .summary import PAPER, REPORT_FORMAT, _prob, build_summary
 from . import figures as F
 from ..io.jsonout import dumps
-from ..studies.evidence import any_event, grid_any_counts, paired_comparison
+from ..studies.acceptance.evidence import any_event, grid_any_counts, paired_comparison
 from ..studies.pipeline import run_all
-from ..studies.safetycase import run_case
-from ..studies.envelope import run_envelope
+from ..studies.acceptance.safetycase import run_case
+from ..studies.envelopes.envelope import run_envelope
 from .envelope import ENVELOPE_FIGURES, apply_envelope, envelope_section
 from .contingency import apply_failure_modes, passive_safety_horizon
 from .figurestyle import save_figure
@@ -140,7 +140,7 @@ def require_parquet():
 
 
 def _evidence(bundle, rows):
-    """Per-sample evidence of the nominal run (:mod:`safesep.studies.evidence`) from its rows."""
+    """Per-sample evidence of the nominal run (:mod:`safesep.studies.acceptance.evidence`) from its rows."""
 
     th, nom, sweep = bundle.study.model.thresholds(), bundle.nominal, bundle.sweep
     out = {"any_event": _prob(any_event(rows, th, nom))}
@@ -176,7 +176,7 @@ def run_and_write(study, out_dir, *, workers=None, scheduler=None, parquet=False
                          samples_path=None if nominal_file is None else str(nominal_file))
         evidence = None
         if keep:
-            from ..studies.evidence import load_outcomes
+            from ..studies.acceptance.evidence import load_outcomes
 
             evidence = _evidence(bundle, load_outcomes(nominal_file))
         if model == "nonlinear":  # the Fidelity section's releases get its fields when the safety case propagates them
@@ -201,7 +201,7 @@ def run_and_write(study, out_dir, *, workers=None, scheduler=None, parquet=False
 
 
 def _case(bundle, model, truth_samples, workers, scheduler, say):
-    """The safety case of the nominal run (:func:`safesep.studies.safetycase.run_case`)."""
+    """The safety case of the nominal run (:func:`safesep.studies.acceptance.safetycase.run_case`)."""
     from .summary import _prob
 
     nom = bundle.nominal
@@ -220,11 +220,11 @@ def write_report(bundle, out_dir, parquet=False, evidence=None, samples_file=Non
     """Write ``report.html``, ``figures/*.png``, ``figures/*.svg`` and ``summary.json`` (and
     ``samples.parquet`` from ``samples_file``, the nominal run's per-sample outcomes, if
     ``parquet``) into the existing folder ``out_dir``, the verdict decided on the safety
-    ``case`` (:func:`safesep.studies.safetycase.run_case`; None: the linear engine's counts alone); with ``sections`` also the sections of
+    ``case`` (:func:`safesep.studies.acceptance.safetycase.run_case`; None: the linear engine's counts alone); with ``sections`` also the sections of
     :mod:`safesep.report.sections` (Fidelity, safety horizon, rare events, design chart). A ``ccsds/``
     folder already in ``out_dir`` is linked; ``context`` and ``section_counts`` as in
     :func:`run_and_write`; ``say(text)`` is told each step; ``solar``
-    (:class:`safesep.studies.solar.SolarStudy`) adds the section of the solar scenarios, ``operations``
+    (:class:`safesep.studies.envelopes.solar.SolarStudy`) adds the section of the solar scenarios, ``operations``
     (:class:`safesep.operations.plan.OperationsPlan`, or the one-line reason there is none) the
     Operations section. Returns the summary dict."""
 

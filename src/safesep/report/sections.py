@@ -13,12 +13,12 @@ from __future__ import annotations
 import math
 
 from .figurestyle import FIG_WIDTH_IN
-from ..studies.collision import report_numbers
-from ..studies.confirm import confirm_result
-from ..studies.designchart import design_chart_data, design_chart_section
-from ..studies.horizon import safety_horizon
-from ..studies.optimize import optimize_design
-from ..studies.rarecheck import check_importance, verdict_text
+from ..studies.risk.collision import report_numbers
+from ..studies.design.confirm import confirm_result
+from ..studies.design.designchart import design_chart_data, design_chart_section
+from ..studies.envelopes.horizon import safety_horizon
+from ..studies.design.optimize import optimize_design
+from ..studies.risk.rarecheck import check_importance, verdict_text
 from ..truth.fidelity import fidelity_summary, run_validation
 from .contingency import failure_modes_section
 from .conjunctions import conjunction_section

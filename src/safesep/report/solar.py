@@ -1,5 +1,5 @@
 """The report's section on solar activity (issue 26): for each scenario of ``[solar_scenarios]``
-(:mod:`safesep.studies.solar`) its indices, its orbit-averaged density and the Monte Carlo's
+(:mod:`safesep.studies.envelopes.solar`) its indices, its orbit-averaged density and the Monte Carlo's
 probabilities of the acceptance events with their 95 % intervals, the risk at the mission's p
 and the p of the smallest risk, next to the mission's own run; the data go into
 ``summary["sections"]["solar"]`` and the body is ``templates/section_solar.html``.
@@ -14,7 +14,7 @@ import matplotlib
 import numpy as np
 
 from ..io.numfmt import fmt_num
-from ..studies.solar import run_row
+from ..studies.envelopes.solar import run_row
 from .figurestyle import LIMIT, STYLE, _figure
 
 __all__ = ["solar_section", "figure_solar", "SOLAR_FIGURES", "SOLAR_TITLE", "SKIPPED_NO_DRAG"]
@@ -41,7 +41,7 @@ def _indices(mission):
 
 def solar_section(bundle, solar):
     """(``summary["sections"]["solar"]`` data, ``{stem: (Figure, caption)}``) of the paired
-    scenario runs ``solar`` (:class:`safesep.studies.solar.SolarStudy`) of ``bundle``'s
+    scenario runs ``solar`` (:class:`safesep.studies.envelopes.solar.SolarStudy`) of ``bundle``'s
     mission (:class:`safesep.studies.pipeline.RunBundle`; its nominal run is the reference), or
     the section that says why they were not run when ``solar`` is that reason (a string)."""
     m = bundle.mission

@@ -13,8 +13,8 @@ from ..mission.schema import SECTIONS
 from ..mission.files import default_mission, mission_file_keys, mission_file_u1_contact
 from .agreement import DIFFERS, RULES, agreement
 from ..io.numfmt import fmt_num, fmt_pct
-from ..studies.safetycase import engine_case
-from ..studies.verdict import checks_with_status, smallest_margins, verdict
+from ..studies.acceptance.safetycase import engine_case
+from ..studies.acceptance.verdict import checks_with_status, smallest_margins, verdict
 from .. import __version__
 from ..engine.montecarlo import ADA_NEAR_ZERO_M, EVENTS
 from ..engine.stats import Probability
@@ -148,7 +148,7 @@ def _risk_text(weight):
 
 def _table3(sweep, weight, any_counts=None):
     """Table 3 from the sweep; ``any_counts`` (per grid value, samples with approach or
-    evaporation, from :func:`safesep.studies.evidence.grid_any_counts`) adds their Wilson interval."""
+    evaporation, from :func:`safesep.studies.acceptance.evidence.grid_any_counts`) adds their Wilson interval."""
 
     sd = sweep.to_dict()  # counts and intervals as the sweep gives them
     n = int(sd["samples"])
@@ -218,10 +218,10 @@ def _known(bundle, table3, paper_case, comparison):
 def build_summary(bundle, evidence=None, context=None, case=None) -> dict:
     """Every number of the report, as plain JSON data (NaN and inf survive as floats here;
     :func:`safesep.io.jsonout.dumps` turns them into null). ``evidence`` (optional) holds the
-    per-sample results of :mod:`safesep.studies.evidence`: ``any_event`` and ``paired``; ``context`` (a
+    per-sample results of :mod:`safesep.studies.acceptance.evidence`: ``any_event`` and ``paired``; ``context`` (a
     :class:`safesep.io.document.RunContext`) says where the inputs came from; ``case`` the safety
-    case (:func:`safesep.studies.safetycase.run_case`) the verdict is decided on; without it, the
-    linear engine's counts alone (:func:`safesep.studies.safetycase.engine_case`)."""
+    case (:func:`safesep.studies.acceptance.safetycase.run_case`) the verdict is decided on; without it, the
+    linear engine's counts alone (:func:`safesep.studies.acceptance.safetycase.engine_case`)."""
 
     mission, design, sweep = bundle.mission, bundle.design, bundle.sweep
     weight = float(getattr(sweep, "evaporation_weight", mission.montecarlo.evaporation_weight))

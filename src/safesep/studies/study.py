@@ -6,7 +6,7 @@ mission without differential drag (the paper's Figure 4 case); on first use, the
 truth model (:attr:`Study.truth_model`: the carrier state, the burn-2 search, the NRLMSIS field
 fit) and its propagated releases (:attr:`Study.truth`, each release propagated once). Every run of
 a report (:mod:`safesep.studies.pipeline`, :mod:`safesep.report.sections`,
-:mod:`safesep.studies.evidence`, the safety case, the Fidelity and failure-mode sections) takes a
+:mod:`safesep.studies.acceptance.evidence`, the safety case, the Fidelity and failure-mode sections) takes a
 :class:`Study` instead of designing the mission or building its truth model again.
 
 >>> s = Study.from_mission(samples=2000, seed=3)
@@ -80,7 +80,7 @@ class Study:
         0.. of the study's seed with the mission's camera, each propagated once at the safety
         case's settings, :data:`safesep.truth.nonlinear.SAFETY_CASE`)."""
         from ..truth.engine import TruthRuns
-        from .safetycase import camera_window_s
+        from .acceptance.safetycase import camera_window_s
 
         return TruthRuns(self.mission, self.truth_model, self.seed, camera_window_s(self.mission),
                          float(self.mission.camera.detection_range_m))
