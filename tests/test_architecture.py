@@ -14,6 +14,12 @@ ROOT = Path(__file__).resolve().parent.parent / "src" / "safesep"
 LAYERS = ("base", "physics", "mission", "dynamics", "engine", "truth", "conjunction", "studies", "operations", "io",
           "campaign", "report",
           "top")
+#: Inside a layer, its sub-packages by the same rule, bottom first ("": the layer's own modules at
+#: its top): e.g. the design search may import the acceptance rule, never the other way round.
+SUBLAYERS = {
+    "studies": ("acceptance", "", "envelopes", "risk", "failures", "design"),
+    "io": ("formats", "text", ""),
+}
 BASE = {"constants", "errors", "status", "__init__"}
 TOP = {"api", "cli", "cliparsers", "__main__", "commands", "warmup"}
 
@@ -43,6 +49,30 @@ def _layer(module):
     if head in TOP:
         return "top"
     return head
+
+
+def _sublayer(module):
+    """The sub-package of ``module`` inside its layer ("" for the layer's own top modules)."""
+    parts = module.split(".")
+    return parts[1] if len(parts) > 1 and parts[1] in SUBLAYERS.get(parts[0], ()) else ""
+
+
+def _upward(graph):
+    """Every import of ``graph`` that points up: to a higher layer, or inside a layer of
+    :data:`SUBLAYERS` to a higher sub-package."""
+    order = {name: k for k, name in enumerate(LAYERS)}
+    upward = []
+    for m, targets in graph.items():
+        for t in targets:
+            lm, lt = _layer(m), _layer(t)
+            assert lm in order and lt in order, (m, t)
+            if order[lt] > order[lm]:
+                upward.append(f"{m} -> {t}")
+            elif lm == lt and lm in SUBLAYERS:
+                sub = SUBLAYERS[lm]
+                if sub.index(_sublayer(t)) > sub.index(_sublayer(m)):
+                    upward.append(f"{m} -> {t}")
+    return upward
 
 
 def _imports(module, path):
@@ -137,21 +167,32 @@ def test_no_import_cycle_between_modules():
 
 
 def test_no_import_cycle_between_packages_and_imports_only_point_down():
-    order = {name: k for k, name in enumerate(LAYERS)}
-    upward = []
-    for m, targets in GRAPH.items():
-        for t in targets:
-            lm, lt = _layer(m), _layer(t)
-            assert lm in order and lt in order, (m, t)
-            if order[lt] > order[lm]:
-                upward.append(f"{m} -> {t}")
-    assert upward == []
+    assert _upward(GRAPH) == []
     packages = {}
     for m, targets in GRAPH.items():
         packages.setdefault(_layer(m), set()).update(_layer(t) for t in targets)
     for p in packages:
         packages[p].discard(p)
     assert _cycles(packages) == []
+
+
+def test_the_layer_check_sees_upward_imports():
+    """The check above would pass trivially if it missed an upward import between layers or
+    between the sub-packages of a layer; an import down and one inside a sub-package pass."""
+    assert _upward({"physics.orbit": {"report.run"}}) == ["physics.orbit -> report.run"]
+    assert _upward({"studies.acceptance.verdict": {"studies.design.optimize"},
+                    "io.formats.ccsds": {"io.invocation"}}) == [
+        "studies.acceptance.verdict -> studies.design.optimize", "io.formats.ccsds -> io.invocation"]
+    assert _upward({"studies.design.optimize": {"studies.acceptance.chance", "studies.design.pareto",
+                                                "studies.study", "engine.model"},
+                    "io.export": {"io.formats.ccsds"}}) == []
+
+
+def test_every_sub_package_has_its_place():
+    """A new sub-package of a layer of :data:`SUBLAYERS` must be placed in its order."""
+    for layer, subs in SUBLAYERS.items():
+        found = {p.name for p in (ROOT / layer).iterdir() if p.is_dir() and (p / "__init__.py").exists()}
+        assert found == set(subs) - {""}, layer
 
 
 def test_a_short_top_level():
