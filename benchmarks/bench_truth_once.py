@@ -22,7 +22,7 @@ import os
 import time
 
 from safesep.mission.files import default_mission, load_mission
-from safesep.report.contingency import contingency
+from safesep.report.failuremodes import contingency
 from safesep.studies.acceptance.safetycase import run_case
 from safesep.studies.study import Study
 from safesep.truth.fidelity import run_validation

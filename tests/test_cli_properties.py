@@ -291,7 +291,7 @@ def _stubbed():
     from safesep.studies.risk import rare
     from safesep.engine import montecarlo
     from safesep.report import run as report
-    from safesep.report import contingency
+    from safesep.report import failuremodes as contingency
     from safesep.truth import fidelity as validate
 
     with pytest.MonkeyPatch.context() as patch:

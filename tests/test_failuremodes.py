@@ -9,7 +9,7 @@ import pytest
 
 from missionfile import write_mission
 from safesep.cli import main
-from safesep.mission.contingency import MODE_NAMES
+from safesep.mission.failuremodes import MODE_NAMES
 from safesep.physics.drag import drag_roe_m
 from safesep.studies.failures.failuremodes import run_failure_modes
 from safesep.physics.impulses import impulse_roe_change
@@ -158,7 +158,7 @@ def test_a_tail_shift_with_one_effective_sample_is_reported_as_a_plain_bound():
 
 
 def test_a_mode_probability_weights_its_recontact_bound():
-    from safesep.report.contingency import _rows
+    from safesep.report.failuremodes import _rows
 
     m = _only("burn2_missed", 0.2, {"probability": 0.01, "probability_source": "a test's figure"})
     r = run_failure_modes(m, samples=3)

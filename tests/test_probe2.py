@@ -86,7 +86,7 @@ def reach(monkeypatch, seen):
     monkeypatch.setattr(export, "write_ccsds", stub("export"))
     monkeypatch.setattr(report, "run_and_write", stub("run"))
     monkeypatch.setattr(campaigncli, "campaign_summary", stub("campaign"))
-    from safesep.report import contingency
+    from safesep.report import failuremodes as contingency
     monkeypatch.setattr(contingency, "contingency", stub("contingency"))
 
 

@@ -156,7 +156,7 @@ from .studies.failures.failuremodes import run_failure_modes, FailureModesResult
 from .studies.failures.recontact import release_recontact  # noqa: E402
 from .studies.failures.thirdburn import third_maneuver, plan_double_burn, ThirdManeuverResult  # noqa: E402
 from .dynamics.freeflight import propagate_states  # noqa: E402
-from .report.contingency import contingency  # noqa: E402
+from .report.failuremodes import contingency  # noqa: E402
 from .studies.risk.rarecheck import check_importance  # noqa: E402
 
 __all__ += [

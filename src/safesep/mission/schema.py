@@ -19,7 +19,7 @@ from typing import Annotated, Literal, Optional
 from pydantic import AfterValidator, Field, ValidationError, model_validator
 
 from .acceptance import Acceptance, Camera, Document, check_waiver_authority
-from .contingency import FailureModes, ThirdManeuver
+from .failuremodes import FailureModes, ThirdManeuver
 from .conjunction import ConjunctionSettings
 from ..errors import InputError
 from .solar import SolarScenarios

@@ -28,7 +28,7 @@ from ..studies.pipeline import run_all
 from ..studies.acceptance.safetycase import run_case
 from ..studies.envelopes.envelope import run_envelope
 from .envelope import ENVELOPE_FIGURES, apply_envelope, envelope_section
-from .contingency import apply_failure_modes, passive_safety_horizon
+from .failuremodes import apply_failure_modes, passive_safety_horizon
 from .figurestyle import save_figure
 from .htmlreport import render_html as _render
 

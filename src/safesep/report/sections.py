@@ -20,7 +20,7 @@ from ..studies.envelopes.horizon import safety_horizon
 from ..studies.design.optimize import optimize_design
 from ..studies.risk.rarecheck import check_importance, verdict_text
 from ..truth.fidelity import fidelity_summary, run_validation
-from .contingency import failure_modes_section
+from .failuremodes import failure_modes_section
 from .conjunctions import conjunction_section
 from .figures_sections import fidelity_figures, figure_design_chart, figure_min_distance, figure_rn_distance_history
 

@@ -1,6 +1,6 @@
 """Failure modes of the release (issue 23): what happens when the plan does not go as planned.
 
-Each case of a mode of the mission's ``[failure_modes]`` (:mod:`safesep.mission.contingency`)
+Each case of a mode of the mission's ``[failure_modes]`` (:mod:`safesep.mission.failuremodes`)
 changes the release of :class:`safesep.truth.nonlinear.NonlinearModel` (the commanded impulses of
 the design, Eq. 23 for their execution, burn 2 at the carrier's mean u2): burn 2 missed, late
 or early, reversed or with swapped axes, partial; the deployer weak, stuck then late (the
@@ -107,7 +107,7 @@ def _tipoff_matrices(dv1, angle_rad):
 
 
 def mode_cases(mission: Mission, nm: NonlinearModel):
-    """The cases of the mission's enabled failure modes, in :data:`safesep.mission.contingency.MODE_NAMES` order."""
+    """The cases of the mission's enabled failure modes, in :data:`safesep.mission.failuremodes.MODE_NAMES` order."""
     fm = mission.failure_modes
     period = nm.period_s
     dv1 = np.asarray(nm.linear.dv1_rtn_m_s, dtype=float)

@@ -2,7 +2,7 @@
 ground after radar orbit determination of the deployed satellite, and the safety horizon it
 gives.
 
-Plan (``[third_maneuver]``, :class:`safesep.mission.contingency.ThirdManeuver`): at
+Plan (``[third_maneuver]``, :class:`safesep.mission.failuremodes.ThirdManeuver`): at
 ``time_after_release_s`` (default E24) the deployed satellite's mean ROE are known with the
 orbit-determination errors ``od_sigma_roe_m`` (Gaussian, independent). The carrier makes a
 double burn half a revolution apart, Eq. (7) with du = pi (:func:`safesep.physics.impulses.double_impulse_general`,
