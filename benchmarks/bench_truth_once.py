@@ -22,8 +22,8 @@ import os
 import time
 
 from safesep.mission.files import default_mission, load_mission
-from safesep.report.failuremodes import contingency
-from safesep.studies.acceptance.safetycase import run_case
+from safesep.report.failuremodes import analyse_failure_modes
+from safesep.studies.acceptance.safetycase import run_safety_case
 from safesep.studies.study import Study
 from safesep.truth.fidelity import run_validation
 from safesep.truth.nonlinear import NonlinearModel
@@ -43,9 +43,9 @@ def before(study, n):
     m, d = study.mission, study.design
 
     def work():
-        run_case(m, d, samples=n, seed=study.seed, p_m_s=m.montecarlo.p_m_s, workers=2)
+        run_safety_case(m, d, samples=n, seed=study.seed, p_m_s=m.montecarlo.p_m_s, workers=2)
         run_validation(m, samples=FIDELITY, seed=study.seed, workers=1, design=d)
-        contingency(m, samples=FAILURE_SAMPLES, seed=study.seed, design=d)
+        analyse_failure_modes(m, samples=FAILURE_SAMPLES, seed=study.seed, design=d)
     return _timed(work)
 
 
@@ -54,10 +54,10 @@ def after(study, n):
 
     def work():
         study.truth.budget_samples = FIDELITY  # as the report sets it: the Fidelity section's releases
-        run_case(m, study.design, samples=n, seed=study.seed, p_m_s=m.montecarlo.p_m_s, workers=2,
+        run_safety_case(m, study.design, samples=n, seed=study.seed, p_m_s=m.montecarlo.p_m_s, workers=2,
                  truth_runs=study.truth)
         run_validation(m, samples=FIDELITY, seed=study.seed, workers=1, truth_runs=study.truth)
-        contingency(m, samples=FAILURE_SAMPLES, seed=study.seed, model=study.truth_model)
+        analyse_failure_modes(m, samples=FAILURE_SAMPLES, seed=study.seed, model=study.truth_model)
     return _timed(work)
 
 

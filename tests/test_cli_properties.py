@@ -291,7 +291,7 @@ def _stubbed():
     from safesep.studies.risk import rare
     from safesep.engine import montecarlo
     from safesep.report import run as report
-    from safesep.report import failuremodes as contingency
+    from safesep.report import failuremodes
     from safesep.truth import fidelity as validate
 
     with pytest.MonkeyPatch.context() as patch:
@@ -299,7 +299,7 @@ def _stubbed():
                              (rare, "run_estimators"), (validate, "run_validation"), (optimize, "optimize_design"),
                              (trade, "run_trade"), (export, "write_ccsds"), (report, "run_and_write"),
                              (horizon, "safety_horizon"), (j2design, "design_under_j2"),
-                             (campaigncli, "campaign_summary"), (contingency, "contingency")):
+                             (campaigncli, "campaign_summary"), (failuremodes, "analyse_failure_modes")):
             patch.setattr(module, name, _stub)
         yield
 

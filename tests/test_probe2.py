@@ -86,8 +86,8 @@ def reach(monkeypatch, seen):
     monkeypatch.setattr(export, "write_ccsds", stub("export"))
     monkeypatch.setattr(report, "run_and_write", stub("run"))
     monkeypatch.setattr(campaigncli, "campaign_summary", stub("campaign"))
-    from safesep.report import failuremodes as contingency
-    monkeypatch.setattr(contingency, "contingency", stub("contingency"))
+    from safesep.report import failuremodes
+    monkeypatch.setattr(failuremodes, "analyse_failure_modes", stub("contingency"))
 
 
 #: Every command that takes a mission, with the options it needs.

@@ -304,9 +304,9 @@ FULL = "safesep: error: stdout: no space left on device: the output was not writ
                                   ["contingency", "--samples", "2", "--json"]], ids=lambda a: " ".join(a))
 def test_printing_to_a_full_disk_is_one_line(argv, monkeypatch, capsys):
     if argv[0] == "contingency":  # its computation is numerical (the printing is what is checked here)
-        from safesep.report import failuremodes as contingency
+        from safesep.report import failuremodes
 
-        monkeypatch.setattr(contingency, "contingency", lambda *a, **k: ({"cases": ["x" * 100000]}, None, None))
+        monkeypatch.setattr(failuremodes, "analyse_failure_modes", lambda *a, **k: ({"cases": ["x" * 100000]}, None, None))
     with open("/dev/full", "w") as full:  # the full device: every write fails with ENOSPC
         with contextlib.redirect_stdout(full):
             code = main(argv)

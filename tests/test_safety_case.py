@@ -17,7 +17,7 @@ from safesep.mission.events import EVENT, EVENT_TABLE, Event
 from safesep.report.htmlreport import environment
 from safesep.mission.files import default_mission
 from safesep.studies.pipeline import run_all
-from safesep.studies.acceptance.safetycase import run_case, safety_case, thresholds_of
+from safesep.studies.acceptance.safetycase import run_safety_case, safety_case, thresholds_of
 from safesep.report.summary import build_summary
 from safesep.studies.acceptance.verdict import verdict
 
@@ -37,7 +37,7 @@ def truth(monkeypatch):
 
 def _case(mission, model="nonlinear", table=EVENT_TABLE, samples=SAMPLES):
     b = run_all(mission, samples=samples, seed=5)
-    case = run_case(mission, b.design, samples=samples, seed=5, p_m_s=b.nominal.p_m_s, model=model, table=table)
+    case = run_safety_case(mission, b.design, samples=samples, seed=5, p_m_s=b.nominal.p_m_s, model=model, table=table)
     return b, case
 
 
@@ -142,7 +142,7 @@ def test_a_mission_where_only_the_truth_model_breaks_the_r_n_limit_fails():
     b = run_all(m, samples=n, seed=2015)
     verdicts = {}
     for model in ("nonlinear", "linear"):
-        case = run_case(m, b.design, samples=n, seed=2015, p_m_s=b.nominal.p_m_s, model=model)
+        case = run_safety_case(m, b.design, samples=n, seed=2015, p_m_s=b.nominal.p_m_s, model=model)
         verdicts[model] = build_summary(b, case=case)
     rn = verdicts["nonlinear"]["events"]["rn_below_min"]
     assert rn["linear"]["count"] == 0 and rn["truth"]["count"] >= 2

@@ -196,7 +196,7 @@ NOT_ARRAY_FUNCTIONS = {
     "linear_physical_fields", "run_truth", "trajectory_fields", "camera_setup",
     # issue 21: the table of events, the acceptance schema and the safety case (per mission);
     # tests/test_safety_case.py
-    "Acceptance", "Camera", "EVENT", "EVENT_TABLE", "Event", "Thresholds", "engine_case", "run_case", "safety_case",
+    "Acceptance", "Camera", "EVENT", "EVENT_TABLE", "Event", "Thresholds", "engine_case", "run_safety_case", "safety_case",
     "thresholds_of",
     # issue 25: release campaigns, per campaign (its bodies and pairs); tests/test_campaign.py
     "Campaign", "CampaignDesign", "CampaignMcResult", "CampaignPlan", "campaign_from_dict", "campaign_summary",
@@ -208,7 +208,7 @@ NOT_ARRAY_FUNCTIONS = {
     # issue 23: failure modes, recontact and the third maneuver, per mission (tests/test_failuremodes.py,
     # tests/test_thirdburn.py); propagate_states is propagate_release's lanes (test_propagation.py)
     "run_failure_modes", "FailureModesResult", "mode_cases", "release_recontact", "third_maneuver",
-    "ThirdManeuverResult", "propagate_states", "contingency", "check_importance",
+    "ThirdManeuverResult", "propagate_states", "analyse_failure_modes", "check_importance",
     # issue 26: NRLMSIS. pymsis takes about 12 s for 10^6 points, skyfield's geodetic rotation
     # about 0.2 ms a point: their shapes are tested below on (), (10, 20) and broadcasts, without
     # a million samples. The rest is per mission (tests/test_atmosphere_msis.py, test_msis_field.py).

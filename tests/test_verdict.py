@@ -6,7 +6,7 @@ import pytest
 from safesep.mission.design import design_separation
 from safesep.mission.files import default_mission
 from safesep.studies.pipeline import run_all
-from safesep.studies.acceptance.safetycase import run_case
+from safesep.studies.acceptance.safetycase import run_safety_case
 from safesep.report.summary import build_summary
 from safesep.studies.acceptance.verdict import checks_with_status, verdict
 
@@ -17,7 +17,7 @@ SAMPLES = 2000
 def _with_case(m):
     """A run bundle and its safety case on the truth model (same samples)."""
     b = run_all(m, samples=SAMPLES)
-    return b, run_case(m, b.design, samples=200, seed=b.nominal.seed, p_m_s=b.nominal.p_m_s)
+    return b, run_safety_case(m, b.design, samples=200, seed=b.nominal.seed, p_m_s=b.nominal.p_m_s)
 
 
 def lower_bound(checks):

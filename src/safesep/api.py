@@ -114,10 +114,10 @@ __all__ += [
 
 # The one table of events and the verdict as a safety case (issues 19, 21).
 from .mission.events import Event, EVENT_TABLE, EVENT, Thresholds  # noqa: E402
-from .studies.acceptance.safetycase import safety_case, run_case, engine_case, thresholds_of  # noqa: E402
+from .studies.acceptance.safetycase import safety_case, run_safety_case, engine_case, thresholds_of  # noqa: E402
 from .mission.acceptance import Acceptance, Camera  # noqa: E402
 
-__all__ += ["Event", "EVENT_TABLE", "EVENT", "Thresholds", "safety_case", "run_case", "engine_case",
+__all__ += ["Event", "EVENT_TABLE", "EVENT", "Thresholds", "safety_case", "run_safety_case", "engine_case",
             "thresholds_of", "Acceptance", "Camera"]
 
 # Release campaigns (issue 25).
@@ -156,12 +156,12 @@ from .studies.failures.failuremodes import run_failure_modes, FailureModesResult
 from .studies.failures.recontact import release_recontact  # noqa: E402
 from .studies.failures.thirdburn import third_maneuver, plan_double_burn, ThirdManeuverResult  # noqa: E402
 from .dynamics.freeflight import propagate_states  # noqa: E402
-from .report.failuremodes import contingency  # noqa: E402
+from .report.failuremodes import analyse_failure_modes  # noqa: E402
 from .studies.risk.rarecheck import check_importance  # noqa: E402
 
 __all__ += [
     "run_failure_modes", "FailureModesResult", "mode_cases", "release_recontact", "third_maneuver",
-    "plan_double_burn", "ThirdManeuverResult", "propagate_states", "contingency", "check_importance",
+    "plan_double_burn", "ThirdManeuverResult", "propagate_states", "analyse_failure_modes", "check_importance",
 ]
 
 # The NRLMSIS 2.1 atmosphere (issue 26).

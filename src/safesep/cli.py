@@ -51,7 +51,7 @@ HANDLERS = {
     "optimize": "safesep.commands:cmd_optimize",
     "trade": "safesep.commands:cmd_trade",
     "campaign": "safesep.commands:cmd_campaign",
-    "contingency": "safesep.report.failuremodes:cmd_contingency",
+    "contingency": "safesep.commands:cmd_contingency",
     "windows": "safesep.commands:cmd_windows",
     "conjunction": "safesep.commands:cmd_conjunction",
     "plan": "safesep.commands:cmd_plan",

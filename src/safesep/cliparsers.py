@@ -99,7 +99,7 @@ def runner_options(p, samples_default_text):
 
 
 def add_campaign_parsers(sub):
-    """The ``campaign`` and ``contingency`` subcommands (:func:`safesep.commands.cmd_campaign`, :mod:`safesep.report.failuremodes`)."""
+    """The ``campaign`` and ``contingency`` subcommands (:func:`safesep.commands.cmd_campaign`, :func:`safesep.commands.cmd_contingency`)."""
     cp = sub.add_parser("campaign", parents=[mission_parent(), json_parent()],
                         help="release campaign ([[deployed]] entries): every pair's geometry and risks",
                         epilog=EXAMPLES["campaign"], formatter_class=argparse.RawDescriptionHelpFormatter)

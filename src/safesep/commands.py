@@ -10,7 +10,8 @@ import sys
 from .errors import InputError
 
 __all__ = ["cmd_design", "cmd_montecarlo", "cmd_sweep", "cmd_run", "cmd_schema", "cmd_validate", "cmd_export",
-           "cmd_optimize", "cmd_trade", "cmd_windows", "cmd_campaign", "cmd_conjunction", "cmd_plan", "REPORT_STEPS"]
+           "cmd_optimize", "cmd_trade", "cmd_windows", "cmd_campaign", "cmd_conjunction", "cmd_plan", "cmd_contingency",
+           "REPORT_STEPS"]
 
 
 def _mission(args):
@@ -216,6 +217,24 @@ def cmd_conjunction(args):
     return 0
 
 
+def cmd_contingency(args):
+    """``safesep contingency [MISSION] [--samples N] [--seed S] [--json]``: the failure modes
+    (:func:`safesep.report.failuremodes.analyse_failure_modes`), the options checked first."""
+    from .io.jsonout import dumps
+    from .report.failuremodes import analyse_failure_modes, failure_modes_text
+
+    for name, value, hi in (("--samples", args.samples, 100_000), ("--seed", args.seed, 2 ** 63 - 1)):
+        if value is not None and not 0 <= value <= hi:
+            raise InputError(name, value, "-", f"a whole number in [0, {hi if hi < 2 ** 62 else '2**63 - 1'}]")
+    data, _, _ = analyse_failure_modes(_mission(args), samples=args.samples, seed=args.seed)
+    print(dumps(data, indent=2) if args.json else failure_modes_text(data))
+    if data["unrecovered"]:  # issue 30: a mode unsafe without a recovery in time
+        print(f"safesep: {len(data['unrecovered'])} failure mode(s) unsafe without a recovery in time: "
+              f"{'; '.join(data['unrecovered'])}", file=sys.stderr)
+        return 1
+    return 0
+
+
 def cmd_plan(args):
     from .io.jsonout import dumps
     from .io.text.plantext import plan_problems, plan_text
@@ -334,24 +353,6 @@ def cmd_schema(args):
 REPORT_STEPS = 9
 
 
-def _run_context(args):
-    """The document control's record of this command (:class:`safesep.io.document.RunContext`)."""
-    from .io.document import RunContext
-    from .io.invocation import OVERRIDES
-
-    values = {".".join(OVERRIDES[a]): getattr(args, a) for a in OVERRIDES if getattr(args, a, None) is not None}
-    if getattr(args, "dynamics", None) is not None:
-        values["dynamics.fast_model"] = args.dynamics
-    if getattr(args, "rng", None) is not None:
-        values["montecarlo.rng"] = args.rng
-    if getattr(args, "no_drag", False):
-        values["drag.enabled"] = False
-    for key in ("carrier_opm", "carrier_tle", "carrier_omm"):
-        if getattr(args, key, None) is not None:
-            values[key] = getattr(args, key)
-    return RunContext(argv=list(getattr(args, "argv", []) or []), mission_path=args.mission, command_line_values=values)
-
-
 def _section_counts(args):
     """Samples of the report's added sections from --fidelity-samples, --horizon-samples and
     --failure-samples (issue 36: the failure modes default to the mission's, not a cap)."""
@@ -400,6 +401,7 @@ def cmd_run(args):
     from .studies.study import Study
     from .report import run as report
     from .io.outdir import ReportFolder
+    from .io.document import run_context_of
     from .engine.progress import Steps
 
     mission = _mission(args)
@@ -428,7 +430,7 @@ def cmd_run(args):
             _write_plan(mission, folder.partial / "ccsds", args, steps, study.design, operations)  # the report links it
             summary = report.run_and_write(study, folder.partial, workers=args.workers, scheduler=args.scheduler,
                                            parquet=args.parquet, progress=True, say=steps,
-                                           context=_run_context(args), section_counts=counts,
+                                           context=run_context_of(args), section_counts=counts,
                                            model=args.model, truth_samples=args.truth_samples, operations=operations)
             folder.commit()
     finally:

@@ -29,9 +29,11 @@ from ..errors import read_user_bytes
 from ..mission.files import DEFAULT_MISSION_TOML
 from ..mission.schema import MissionError
 from ..dynamics.fastdynamics import fast_dynamics
+from .invocation import CARRIER_FILES, OVERRIDES
 
 __all__ = ["RunContext", "mission_sha256", "source_revision", "document_control", "limitations", "waivers",
-           "SIGN_OFF_ROLES", "platform_versions", "NUMERICAL_LIBRARIES", "document_identifier"]
+           "SIGN_OFF_ROLES", "platform_versions", "NUMERICAL_LIBRARIES", "document_identifier",
+           "run_context_of"]
 
 #: The sign-off block's roles, in order.
 SIGN_OFF_ROLES = ("Prepared", "Checked", "Approved")
@@ -253,3 +255,19 @@ def document_control(summary, mission, context=None, *, now=None):
         "limitations": limitations(mission, summary),
         "sign_off": [{"role": r, "name": None, "date": None, "signature": None} for r in SIGN_OFF_ROLES],
     }
+
+
+def run_context_of(args):
+    """The document control's record of the command of ``args`` (its parsed options): a :class:`RunContext`
+    with the command line and the values it gave to mission fields."""
+    values = {".".join(OVERRIDES[a]): getattr(args, a) for a in OVERRIDES if getattr(args, a, None) is not None}
+    if getattr(args, "dynamics", None) is not None:
+        values["dynamics.fast_model"] = args.dynamics
+    if getattr(args, "rng", None) is not None:
+        values["montecarlo.rng"] = args.rng
+    if getattr(args, "no_drag", False):
+        values["drag.enabled"] = False
+    for key in CARRIER_FILES:
+        if getattr(args, key, None) is not None:
+            values[key] = getattr(args, key)
+    return RunContext(argv=list(getattr(args, "argv", []) or []), mission_path=args.mission, command_line_values=values)

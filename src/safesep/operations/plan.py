@@ -273,9 +273,9 @@ def operations_plan(mission, days=None, *, scenarios=True, recoveries=None, nm=N
 def failure_recoveries(mission, nm, contacts, t_release_s, t3_s):
     """``[(mode, recovery, label), ...]``: the recovery of each case of the failure modes of the release
     and of burn 2 (:data:`safesep.operations.timeline.FAILURE_MODES_OF_EVENT`) on the undispersed
-    release (issue 30: :func:`safesep.studies.failures.failuremodes.run_case`, :func:`safesep.studies.failures.recovery.recovery`,
+    release (issue 30: :func:`safesep.studies.failures.failuremodes.propagate_case`, :func:`safesep.studies.failures.recovery.recovery`,
     the contacts' starts after the release), the same function and cases as ``safesep contingency``'s."""
-    from ..studies.failures.failuremodes import mode_cases, run_case
+    from ..studies.failures.failuremodes import mode_cases, propagate_case
     from ..studies.failures.recovery import recovery, recovery_memo
     from .timeline import FAILURE_MODES_OF_EVENT
 
@@ -284,7 +284,7 @@ def failure_recoveries(mission, nm, contacts, t_release_s, t3_s):
     out, memo = [], recovery_memo()  # the restoring arcs neighbouring cases' recoveries share
     for case in mode_cases(mission, nm):
         if case.mode in modes:
-            result = run_case(mission, nm, case, 0, mission.montecarlo.seed, nm.p_m_s)
+            result = propagate_case(mission, nm, case, 0, mission.montecarlo.seed, nm.p_m_s)
             out.append((case.mode, recovery(mission, nm, case, result, starts, t3_s, memo), case.label))
     return out
 

@@ -13,18 +13,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import InputError
-from ..studies.failures.failuremodes import FailureModesResult, mode_cases, run_case
+from ..studies.failures.failuremodes import FailureModesResult, mode_cases, propagate_case
 from ..studies.failures.recovery import mode_risk, mode_samples, recovery, recovery_memo
 from ..mission.schema import Mission
 from ..mission.files import default_mission
 from ..truth.nonlinear import NonlinearModel
 from ..studies.failures.recontact import release_recontact
 from ..studies.failures.thirdburn import third_maneuver
-from ..io.invocation import command_mission
-from ..io.jsonout import dumps
 
-__all__ = ["contingency", "table_text", "cmd_contingency", "failure_modes_section", "figure_separation"]
+__all__ = ["analyse_failure_modes", "table_text", "failure_modes_text", "failure_modes_section", "figure_separation"]
 
 
 def _rows(fm_result, e24_s):
@@ -70,7 +67,7 @@ def _mode_status(row):
     return "recoverable in time" if rec["in_time"] else "needs an on-board response"
 
 
-def contingency(mission: Mission | None = None, *, samples=None, seed=None, p_m_s=None, design=None, model=None):
+def analyse_failure_modes(mission: Mission | None = None, *, samples=None, seed=None, p_m_s=None, design=None, model=None):
     """The whole analysis as plain JSON data, and the results of the failure modes (for the
     figure) and of the third maneuver; ``design``: the mission's, if already made; ``model``: the
     mission's truth model (:attr:`safesep.studies.study.Study.truth_model`), if already made. Each mode's
@@ -79,7 +76,7 @@ def contingency(mission: Mission | None = None, *, samples=None, seed=None, p_m_
     mission = default_mission() if mission is None else mission
     nm = NonlinearModel.from_mission(mission, "j2+drag", p_m_s, design=design) if model is None else model
     fmc = mission.failure_modes
-    cases = [run_case(mission, nm, c, mode_samples(mission, c.probability) if samples is None else int(samples),
+    cases = [propagate_case(mission, nm, c, mode_samples(mission, c.probability) if samples is None else int(samples),
                       seed, nm.p_m_s) for c in mode_cases(mission, nm)]
     fm = FailureModesResult(mission.name, fmc.window_days, mission.constraints.min_rn_distance_m, nm.p_m_s, nm.t2_s,
                             nm.period_s, cases)
@@ -140,7 +137,9 @@ def table_text(rows, limit_m):
     return "\n".join(lines)
 
 
-def _text(data):
+def failure_modes_text(data):
+    """The text of ``safesep contingency``: the table of the modes, the recontact at release and the
+    third maneuver of :func:`analyse_failure_modes`'s ``data``."""
     tm, rc = data["third_maneuver"], data["recontact_at_release"]
     lines = [f"Failure modes of {data['mission']}: {data['window_days']:g} days, J2 + drag, "
              f"|p| = {data['p_m_s']:g} m/s, {data['samples_per_case']} dispersed samples per case",
@@ -189,7 +188,7 @@ def figure_separation(fm_result, path=None):
 
 def failure_modes_section(mission, samples, seed, design=None, model=None):
     """The report's section: (data, {stem: (Figure, caption)}); ``model`` the mission's truth model."""
-    data, fm, _ = contingency(mission, samples=samples, seed=seed, design=design, model=model)
+    data, fm, _ = analyse_failure_modes(mission, samples=samples, seed=seed, design=design, model=model)
     data["title"] = "Failure modes and recovery"
     cap = (f"Distance between the bodies against time, one panel per failure-mode case (undispersed release, J2 and "
            f"drag, {data['window_days']:g} days, no third maneuver, no recovery): 3-D (black) and R–N (blue), with the "
@@ -197,25 +196,8 @@ def failure_modes_section(mission, samples, seed, design=None, model=None):
     return data, {"failure_modes_separation": (figure_separation(fm), cap)}
 
 
-def cmd_contingency(args):
-    """``safesep contingency [MISSION] [--samples N] [--seed S] [--json]``: the mission as every
-    command sees it (:func:`safesep.io.invocation.command_mission`), the options checked first."""
-
-    for name, value, hi in (("--samples", args.samples, 100_000), ("--seed", args.seed, 2 ** 63 - 1)):
-        if value is not None and not 0 <= value <= hi:
-            raise InputError(name, value, "-", f"a whole number in [0, {hi if hi < 2 ** 62 else '2**63 - 1'}]")
-    mission, args.notes = command_mission(args)
-    data, _, _ = contingency(mission, samples=args.samples, seed=args.seed)
-    print(dumps(data, indent=2) if args.json else _text(data))
-    if data["unrecovered"]:  # issue 30: a mode unsafe without a recovery in time
-        print(f"safesep: {len(data['unrecovered'])} failure mode(s) unsafe without a recovery in time: "
-              f"{'; '.join(data['unrecovered'])}", file=__import__('sys').stderr)
-        return 1
-    return 0
-
-
 def apply_failure_modes(summary, data):
-    """The verdict of ``summary`` with the failure modes ``data`` (:func:`contingency`):
+    """The verdict of ``summary`` with the failure modes ``data`` (:func:`analyse_failure_modes`):
     ``verdict["failure_modes"]`` (per mode: its probability or null with "not assessed", the
     conditional and combined risk with intervals, the recovery with its deadline and the reaction
     time, its status), a reason per mode whose combined risk fails without a recovery in time,

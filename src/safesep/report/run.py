@@ -25,7 +25,7 @@ from . import figures as F
 from ..io.jsonout import dumps
 from ..studies.acceptance.evidence import any_event, grid_any_counts, paired_comparison
 from ..studies.pipeline import run_all
-from ..studies.acceptance.safetycase import run_case
+from ..studies.acceptance.safetycase import run_safety_case
 from ..studies.envelopes.envelope import run_envelope
 from .envelope import ENVELOPE_FIGURES, apply_envelope, envelope_section
 from .failuremodes import apply_failure_modes, passive_safety_horizon
@@ -201,7 +201,7 @@ def run_and_write(study, out_dir, *, workers=None, scheduler=None, parquet=False
 
 
 def _case(bundle, model, truth_samples, workers, scheduler, say):
-    """The safety case of the nominal run (:func:`safesep.studies.acceptance.safetycase.run_case`)."""
+    """The safety case of the nominal run (:func:`safesep.studies.acceptance.safetycase.run_safety_case`)."""
     from .summary import _prob
 
     nom = bundle.nominal
@@ -209,7 +209,7 @@ def _case(bundle, model, truth_samples, workers, scheduler, say):
     say(f"the safety case, {n} samples on the {model} model{' (truth propagation)' if model == 'nonlinear' else ''}")
     study = bundle.study
     same = nom.seed == study.seed and nom.p_m_s == study.mission.montecarlo.p_m_s  # the study's truth releases
-    return run_case(bundle.mission, bundle.design, samples=n, seed=nom.seed, p_m_s=nom.p_m_s, model=model,
+    return run_safety_case(bundle.mission, bundle.design, samples=n, seed=nom.seed, p_m_s=nom.p_m_s, model=model,
                     workers=workers, scheduler=scheduler, linear_model=study.model,
                     engine_probabilities={e: _prob(p) for e, p in nom.probabilities.items()},
                     truth_runs=study.truth if model == "nonlinear" and same else None)
@@ -220,7 +220,7 @@ def write_report(bundle, out_dir, parquet=False, evidence=None, samples_file=Non
     """Write ``report.html``, ``figures/*.png``, ``figures/*.svg`` and ``summary.json`` (and
     ``samples.parquet`` from ``samples_file``, the nominal run's per-sample outcomes, if
     ``parquet``) into the existing folder ``out_dir``, the verdict decided on the safety
-    ``case`` (:func:`safesep.studies.acceptance.safetycase.run_case`; None: the linear engine's counts alone); with ``sections`` also the sections of
+    ``case`` (:func:`safesep.studies.acceptance.safetycase.run_safety_case`; None: the linear engine's counts alone); with ``sections`` also the sections of
     :mod:`safesep.report.sections` (Fidelity, safety horizon, rare events, design chart). A ``ccsds/``
     folder already in ``out_dir`` is linked; ``context`` and ``section_counts`` as in
     :func:`run_and_write`; ``say(text)`` is told each step; ``solar``

@@ -220,7 +220,7 @@ def build_summary(bundle, evidence=None, context=None, case=None) -> dict:
     :func:`safesep.io.jsonout.dumps` turns them into null). ``evidence`` (optional) holds the
     per-sample results of :mod:`safesep.studies.acceptance.evidence`: ``any_event`` and ``paired``; ``context`` (a
     :class:`safesep.io.document.RunContext`) says where the inputs came from; ``case`` the safety
-    case (:func:`safesep.studies.acceptance.safetycase.run_case`) the verdict is decided on; without it, the
+    case (:func:`safesep.studies.acceptance.safetycase.run_safety_case`) the verdict is decided on; without it, the
     linear engine's counts alone (:func:`safesep.studies.acceptance.safetycase.engine_case`)."""
 
     mission, design, sweep = bundle.mission, bundle.design, bundle.sweep

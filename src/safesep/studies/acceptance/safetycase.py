@@ -31,7 +31,7 @@ import numpy as np
 from ...mission.events import EVENT_TABLE, GROUPS, Thresholds, evaluable, flag, physical_rows
 from ...engine.stats import Probability, mcnemar_exact, wilson_interval
 
-__all__ = ["safety_case", "run_case", "engine_case", "thresholds_of", "camera_window_s", "MODELS", "paired_table", "co_occurrence",
+__all__ = ["safety_case", "run_safety_case", "engine_case", "thresholds_of", "camera_window_s", "MODELS", "paired_table", "co_occurrence",
            "MINIMA"]
 
 #: The models the verdict can be decided on.
@@ -224,7 +224,7 @@ def camera_window_s(mission):
     return (float(mission.camera.window_start_s), float(mission.camera.window_end_s))
 
 
-def run_case(mission, design, *, samples, seed, p_m_s, model="nonlinear", workers=None, scheduler=None,
+def run_safety_case(mission, design, *, samples, seed, p_m_s, model="nonlinear", workers=None, scheduler=None,
              engine_probabilities=None, table=EVENT_TABLE, linear_model=None, truth_runs=None) -> dict:
     """The safety case of ``mission`` (designed as ``design``; ``linear_model`` its Monte Carlo
     model, if already made) on ``samples`` releases of ``seed`` at drift reduction ``p_m_s``
@@ -246,7 +246,7 @@ def run_case(mission, design, *, samples, seed, p_m_s, model="nonlinear", worker
         if truth_runs is not None:
             nm = truth_runs.model
             if truth_runs.seed != int(seed) or nm.p_m_s != float(p_m_s) or nm.linear.u1_rad != design.u1_rad:
-                raise ValueError("run_case: truth_runs of another seed, p or design")
+                raise ValueError("run_safety_case: truth_runs of another seed, p or design")
             res = truth_runs.result(int(samples), workers=workers, scheduler=scheduler)
         else:
             from ...truth.nonlinear import NonlinearModel

@@ -55,7 +55,7 @@ from ..risk.rare import hard_body_radii_m
 from ...engine.rng import draw_dispersions
 from ...engine.stats import Probability
 
-__all__ = ["ModeCase", "CaseResult", "mode_cases", "run_case", "run_failure_modes", "FailureModesResult",
+__all__ = ["ModeCase", "CaseResult", "mode_cases", "propagate_case", "run_failure_modes", "FailureModesResult",
            "output_times_s", "reason_text", "trajectory_metrics", "case_status", "STATUSES"]
 
 #: Verdicts of a case ("failed": the propagation of the undispersed release failed, NaN states).
@@ -277,7 +277,7 @@ def case_status(lane, limit_m):
     return "formation-lost" if lane["formation_lost"] else "safe"
 
 
-def run_case(mission: Mission, nm: NonlinearModel, case: ModeCase, samples=0, seed=None, p_m_s=None):
+def propagate_case(mission: Mission, nm: NonlinearModel, case: ModeCase, samples=0, seed=None, p_m_s=None):
     """Propagate one case (undispersed, and ``samples`` dispersed releases): a :class:`CaseResult`."""
     fm, con = mission.failure_modes, mission.constraints
     seed = mission.montecarlo.seed if seed is None else int(seed)
@@ -356,6 +356,6 @@ def run_failure_modes(mission: Mission | None = None, *, samples=None, seed=None
     if not 0 <= samples <= 100_000:
         raise InputError("--samples", samples, "-", "a whole number in [0, 100000]")
     nm = NonlinearModel.from_mission(mission, "j2+drag", p_m_s) if model is None else model
-    cases = [run_case(mission, nm, c, samples, seed, nm.p_m_s) for c in mode_cases(mission, nm)]
+    cases = [propagate_case(mission, nm, c, samples, seed, nm.p_m_s) for c in mode_cases(mission, nm)]
     return FailureModesResult(mission.name, fm.window_days, mission.constraints.min_rn_distance_m, nm.p_m_s,
                               nm.t2_s, nm.period_s, cases)

@@ -4,7 +4,7 @@ time after the failure at which it still restores the limits, against the time t
 to react.
 
 **Risk.** A mode's probability of occurrence q comes from the mission file with its source, or
-it is "not assessed". Its dispersed truth-model Monte Carlo (:func:`safesep.studies.failures.failuremodes.run_case`)
+it is "not assessed". Its dispersed truth-model Monte Carlo (:func:`safesep.studies.failures.failuremodes.propagate_case`)
 is sized to resolve the threshold T divided by q (:func:`mode_samples`: zero events in
 n >= 3.84 q / T give a 95 % upper bound at most T / q); the conditional risk P(unsafe | mode) and
 P(recontact | mode) have Wilson intervals, the combined risk q P(.. | mode) is judged against the
@@ -193,7 +193,7 @@ def _restores(mission, nm, case, result, action, cands, t_fail, horizon, memo=No
         dv1 = (case.dv1_matrices[worst] @ np.asarray(nm.linear.dv1_rtn_m_s))[:, None]
     t2 = nm.t2_s - case.release_delay_s + case.t2_offset_s
     t = np.union1d(output_times_s(window, t2, nm.period_s, mission.failure_modes.nodes_per_rev), cands)
-    # the carrier at the release: the case's own propagation's start (propagated once, by run_case)
+    # the carrier at the release: the case's own propagation's start (propagated once, by propagate_case)
     r0, v0 = (_carrier_at_release(nm, case.release_delay_s) if result.carrier_at_release is None
               else result.carrier_at_release)
     b_c = case.carrier_area_factor * nm.b_carrier_m2_kg
