@@ -15,6 +15,9 @@ import numpy as np
 import pytest
 
 import safesep.api as api
+from safesep.conjunction.pc2d import max_pc_over_scale, pc_against_scale
+from safesep.conjunction.validity import validity_2d
+from safesep.dynamics.window import propagate_window
 from safesep.conjunction.importance import draw, weights
 from safesep.conjunction.sdmc import _proposal, covariance_sqrt
 
@@ -91,7 +94,7 @@ def test_3d_nc_within_half_a_percent_of_cara_pc3d(alfano, case):
 def test_the_2d_method_is_flagged_invalid_on_the_slow_encounters_and_valid_on_the_linear_ones(alfano, case):
     cdm, *states = alfano[case]
     enc = api.encounter(*states, cdm.hbr_m)
-    v = api.validity_2d(enc, *states, cdm.hbr_m, (-TLIMIT[case], TLIMIT[case]), two_body())
+    v = validity_2d(enc, *states, cdm.hbr_m, (-TLIMIT[case], TLIMIT[case]), two_body())
     if case in SLOW:
         assert not v.valid and v.reasons
     if case in (3, 5):  # Alfano (2009) classes 3 and 5 as linear relative motion
@@ -276,13 +279,13 @@ def test_alfanos_maximum_pc_in_the_small_disk_limit():
     sx, sz = 300.0, 40.0
     miss = np.array([[1000.0, 300.0, 0.0], [0.0, 200.0, 150.0]])
     cp = np.diag([sx ** 2, sz ** 2])[:, :, None]
-    pmax, k = api.max_pc_over_scale(miss, cp, 0.5)
+    pmax, k = max_pc_over_scale(miss, cp, 0.5)
     d = np.sqrt((miss[0] / sx) ** 2 + (miss[1] / sz) ** 2)
     np.testing.assert_allclose(pmax, 0.5 ** 2 / (math.e * sx * sz * d ** 2), rtol=1e-4)
     np.testing.assert_allclose(k, d / math.sqrt(2.0), rtol=1e-4)
-    inside, k0 = api.max_pc_over_scale(np.array([1.0, 0.0]), np.diag([1e4, 1e4]), 5.0)
+    inside, k0 = max_pc_over_scale(np.array([1.0, 0.0]), np.diag([1e4, 1e4]), 5.0)
     assert inside == 1.0 and k0 == 0.0               # a miss inside the disk: Pc -> 1 as k -> 0
-    curve = api.pc_against_scale(miss, cp, 0.5, [0.5, 1.0, 2.0])
+    curve = pc_against_scale(miss, cp, 0.5, [0.5, 1.0, 2.0])
     assert curve.shape == (3, 3) and np.all(curve <= pmax + 1e-15)
 
 
@@ -292,7 +295,7 @@ def test_the_window_propagation_matches_kepler_both_ways():
     kep = np.array([7.1e6, 0.01, 1.0, 0.3, 0.5, 2.0])
     r, v = api.keplerian_to_cartesian(kep)
     t = np.array([-3000.0, 0.0, 3000.0])
-    r1, v1, r2, v2, st = api.propagate_window(r[:, None], v[:, None], r[:, None] + 1.0, v[:, None], t, two_body())
+    r1, v1, r2, v2, st = propagate_window(r[:, None], v[:, None], r[:, None] + 1.0, v[:, None], t, two_body())
     n = math.sqrt(api.MU_EARTH_M3_S2 / kep[0] ** 3)
     for j, dt in enumerate(t):
         k = kep.copy()

@@ -3,11 +3,14 @@ array function of safesep.api takes a single state, a batch of 10^6 and a 2-D ba
 batch result of each sample is the single-state result."""
 
 import functools
+import importlib
 
 import numpy as np
 import pytest
 
 import safesep.api as api
+from safesep.dynamics.atmosphere import geodetic_from_gcrs, msis_density_at_gcrs
+from safesep.physics.atmosphere import msis_density_kg_m3
 
 MILLION = 1_000_000
 N = 1.103173e-3
@@ -145,91 +148,68 @@ def curvilinear_args(rng, shape):
     return (r_c, v_c, -api.MU_EARTH_M3_S2 * r_c / np.sum(r_c * r_c, axis=0) ** 1.5, r_c + vec3(rng, shape, 1e3),
             v_c + vec3(rng, shape))
 
-#: Public names of safesep.api that are not array functions (scalars, mission, design, types).
+#: Public names of safesep.api that are not array functions (scalars, missions, designs, types,
+#: runs per mission), by the api's groups; where a name has arrays in or out, the test of its shapes.
 NOT_ARRAY_FUNCTIONS = {
-    "MU_EARTH_M3_S2", "R_EARTH_M", "J2_EARTH", "ARCSEC_RAD", "DEG_RAD", "SECONDS_PER_DAY",
-    "SafesepError", "InputError", "InfeasibleDesignError", "CarrierOrbit",
-    "Mission", "default_mission", "load_mission", "mission_from_dict",
-    "Design", "Check", "design_separation", "carrier_orbit", "delta_b_m2_kg", "status",
-    # Numerical propagation: single, 1-D and 2-D batches are tested in test_propagation.py
-    # (a million 33 h releases would take minutes).
-    "ForceModel", "ReleaseStates", "propagate_release", "find_time_of_argument_of_latitude",
-    "force_model", "check_lifetime", "carrier_mean_elements", "carrier_initial_state",
-    "carrier_release_time_s",
-    # Ground contacts (issue 26): per mission and station, tests/test_contacts.py.
-    "GroundStation", "ContactRelease", "Contact", "ground_contacts", "carrier_track", "resolve_contact_release",
-    "release_contact", "carrier_mean_u_rate_rad_s", "windows_dict",
-    # Document control (issue 22): per report and per mission, no arrays.
-    "agreement", "check_advice", "RunContext", "document_control", "mission_sha256", "REQUIRED", "input_rows",
-    "missing_field",
+    "SafesepError", "InputError", "InfeasibleDesignError", "status",
+    "MU_EARTH_M3_S2", "R_EARTH_M", "J2_EARTH", "DEG_RAD", "SECONDS_PER_DAY", "CarrierOrbit",
+    # CCSDS epochs as text (tests/test_ccsds.py); the minimum of a trajectory (3, N, T) per sample
+    # (tests/test_truth.py)
+    "utc_iso_to_tai_s", "tai_s_to_utc_iso", "trajectory_minimum",
+    # STMs (6, 6, ...) / (9, 9, ...) over a batch of times: shapes in test_stm.py (a million
+    # 9x9 matrices would take 650 MB); the fast model's dynamics, one description per mission
+    # (tests/test_fastdynamics.py)
+    "keplerian_stm", "j2_stm", "j2_drag_stm", "FastDynamics", "fast_dynamics",
     # Compositions of cartesian_to_keplerian and osculating_to_mean (both above): their batch
     # shapes are tested in test_meanelements.py, without 10^6 samples each.
-    "mean_elements_from_cartesian", "mean_roe_from_cartesian", "argument_of_latitude",
-    # STMs (6, 6, ...) / (9, 9, ...) over a batch of times: shapes in test_stm.py (a million
-    # 9x9 matrices would take 650 MB); the arc and the horizon are per mission.
-    "keplerian_stm", "j2_stm", "j2_drag_stm", "j2_drag_stm_rate", "mean_impulse_matrix", "ReleaseArc", "release_arc",
-    "mission_arc",
-    # issue 29: the fast model's dynamics, one description per mission (tests/test_fastdynamics.py)
-    "FastDynamics", "fast_dynamics",
-    "HorizonResult", "safety_horizon", "figure_rn_distance_history",
-    # Monte Carlo runners (per-sample shapes are tested in test_nonlinear.py).
-    "NonlinearModel", "NonlinearResult", "run_nonlinear", "Validation", "run_validation", "fidelity_summary",
-    "Propagation", "keplerian_propagation", "draw_dispersions", "Model",
-    # Minima of two propagated bodies' states (3, N, T): per-sample shapes tested in test_nonlinear.py.
-    "distance_minima",
-    # issue 15: estimators and reports (missions in, estimates out)
-    "estimate", "importance_estimate", "conditional_estimate", "plain_estimate", "design_point",
-    "collision_probability", "hard_body_radii_m", "report_numbers", "figure_min_distance",
-    # CCSDS exchange: epochs as text, messages and one release plan (tests/test_ccsds.py).
-    "utc_iso_to_tai_s", "tai_s_to_utc_iso", "Maneuver", "OpmState", "OemSegmentData", "OpmError", "read_opm",
-    "ReleasePlan", "release_plan", "write_ccsds", "resolve_carrier",
-    # issue 26: the carrier from a TLE or OMM, one state per mission (tests/test_tle.py).
-    "carrier_from_state", "carrier_from_opm", "carrier_from_tle", "carrier_from_omm", "TleError", "ElementSet",
-    "tle_elements", "gcrs_state", "MAX_TLE_AGE_DAYS", "OmmError", "read_omm",
-    "optimize_design", "OptimizeResult", "run_trade", "TradeResult",  # design search (issue 14)
-    # issue 24: per design and mission (tests/test_optimize_confirm.py)
-    "confirm_result", "optimize_and_confirm", "event_roles", "acceptance_status",
-    "design_chart_data", "figure_design_chart", "design_chart_section",
-    # issue 21: events along trajectories (3, N, T) and the truth-model runs; per-sample shapes in
-    # tests/test_truth.py
-    "trajectory_minimum", "window_fractions", "trajectory_events", "event_nodes", "PHYSICAL_FIELDS", "TruthResult",
-    "linear_physical_fields", "run_truth", "trajectory_fields", "camera_setup",
-    # issue 21: the table of events, the acceptance schema and the safety case (per mission);
-    # tests/test_safety_case.py
-    "Acceptance", "Camera", "EVENT", "EVENT_TABLE", "Event", "Thresholds", "engine_case", "run_safety_case", "safety_case",
-    "thresholds_of",
-    # issue 25: release campaigns, per campaign (its bodies and pairs); tests/test_campaign.py
-    "Campaign", "CampaignDesign", "CampaignMcResult", "CampaignPlan", "campaign_from_dict", "campaign_summary",
-    "design_campaign", "exact_roe_m", "load_campaign", "pair_geometry", "pair_list", "pair_min_distance",
-    "pair_segments", "run_campaign_mc",
-    # issue 34: rideshare-scale campaigns, per campaign (every pair at once); tests/test_rideshare.py
-    "Screening", "screen_pairs", "screening_envelope", "nominal_pair_rows", "violating_pairs", "SequenceDesign",
-    "design_sequence",
-    # issue 23: failure modes, recontact and the third maneuver, per mission (tests/test_failuremodes.py,
-    # tests/test_thirdburn.py); propagate_states is propagate_release's lanes (test_propagation.py)
-    "run_failure_modes", "FailureModesResult", "mode_cases", "release_recontact", "third_maneuver",
-    "ThirdManeuverResult", "propagate_states", "analyse_failure_modes", "check_importance",
-    # issue 26: NRLMSIS. pymsis takes about 12 s for 10^6 points, skyfield's geodetic rotation
-    # about 0.2 ms a point: their shapes are tested below on (), (10, 20) and broadcasts, without
-    # a million samples. The rest is per mission (tests/test_atmosphere_msis.py, test_msis_field.py).
-    "msis_density_kg_m3", "geodetic_from_gcrs", "msis_density_at_gcrs",
-    "MsisField", "fit_msis_field", "with_msis_field", "density_check", "orbit_averaged_density_kg_m3",
-    "space_weather_indices", "resolve_atmosphere",
-    # issue 26: solar-activity scenarios, per mission (tests/test_solar_scenarios.py)
-    "SolarScenarios", "SolarStudy", "lognormal_nodes", "run_solar_scenarios",
-    # issue 32: per conjunction (the Monte Carlo, the 3-D Nc, the validity test, the assessment,
-    # the STMs and the both-ways propagation) and CDMs (tests/test_conjunction.py); the maximum
-    # over covariance scale is 80 golden-section steps of pc2d_plane: its batch shapes are tested
-    # there without a million conjunctions.
-    "CARA_PC_THRESHOLD", "Encounter", "McResult", "pc_monte_carlo", "Nc3D", "nc3d", "Validity2D", "validity_2d",
-    "Track", "covariance_track", "Assessment", "assess_conjunction", "assess_cdm", "Cdm", "CdmObject", "CdmError",
-    "read_cdm", "read_cdm_text", "cdm_text", "propagate_window", "max_pc_over_scale", "pc_against_scale",
-    "ConjunctionSettings", "CloseApproach", "ConjunctionStudy", "close_approaches", "conjunction_study",
-    # issue 33: the operations plan, per mission (tests/test_operations.py); propagate_burns is
-    # propagate_states arc by arc
-    "Operations", "check_plan_inputs", "FormationRun", "fly_formation", "OperationsPlan", "operations_plan",
-    "propagate_burns",
+    "mean_elements_from_cartesian", "mean_roe_from_cartesian",
+    # A mission, its carrier and its atmosphere (tests/test_tle.py, test_atmosphere_msis.py)
+    "Mission", "default_mission", "load_mission", "mission_from_dict", "Event", "EVENT_TABLE",
+    "carrier_from_opm", "carrier_from_tle", "carrier_from_omm", "space_weather_indices", "resolve_atmosphere",
+    # The design, its horizon and the design search, per mission (tests/test_optimize*.py)
+    "Design", "Check", "design_separation", "HorizonResult", "safety_horizon", "optimize_design", "OptimizeResult",
+    "optimize_and_confirm", "run_trade", "TradeResult",
+    # Monte Carlo runners and estimators (per-sample shapes are tested in test_montecarlo.py, test_rare.py)
+    "run_montecarlo", "MonteCarloResult", "parse_p_grid", "Study", "run_all", "estimate", "collision_probability",
+    # Numerical propagation: single, 1-D and 2-D batches are tested in test_propagation.py
+    # (a million 33 h releases would take minutes); the truth model's runs per mission
+    # (test_nonlinear.py, test_truth.py)
+    "ForceModel", "force_model", "ReleaseStates", "propagate_release", "carrier_initial_state", "NonlinearModel",
+    "PHYSICAL_FIELDS", "linear_physical_fields", "TruthResult", "run_truth", "Validation", "run_validation",
+    # The verdict, per mission (tests/test_safety_case.py, test_envelope.py, test_solar_scenarios.py,
+    # test_failuremodes.py, test_thirdburn.py)
+    "safety_case", "run_safety_case", "run_envelope", "EnvelopeResult", "SolarStudy", "run_solar_scenarios",
+    "run_failure_modes", "FailureModesResult", "release_recontact", "third_maneuver", "ThirdManeuverResult",
+    "analyse_failure_modes",
+    # Conjunctions (tests/test_conjunction.py): the Monte Carlo, the 3-D Nc and the assessment per
+    # conjunction, the study per mission
+    "CARA_PC_THRESHOLD", "McResult", "pc_monte_carlo", "Nc3D", "nc3d", "Assessment", "assess_conjunction",
+    "assess_cdm", "ConjunctionStudy", "conjunction_study",
+    # Campaigns, per campaign (tests/test_campaign.py, test_rideshare.py)
+    "Campaign", "campaign_from_dict", "load_campaign", "pair_geometry", "run_campaign_mc", "CampaignMcResult",
+    "design_campaign", "CampaignDesign", "Screening", "screen_pairs", "SequenceDesign", "design_sequence",
+    "campaign_summary",
+    # The operations plan and ground contacts, per mission (tests/test_operations.py, test_contacts.py)
+    "Contact", "ground_contacts", "OperationsPlan", "operations_plan",
+    # Files (tests/test_ccsds.py, test_tle.py, test_conjunction_cdm.py)
+    "OpmState", "OpmError", "read_opm", "OmmError", "read_omm", "TleError", "ElementSet", "tle_elements", "Cdm",
+    "CdmError", "read_cdm", "read_cdm_text", "cdm_text", "ReleasePlan", "release_plan", "write_ccsds",
 }
+
+#: Array functions of CASES that a user reaches by their module, not by safesep.api: name -> module.
+INTERNAL = {
+    "tai_minus_utc_s": "safesep.physics.timescales", "curvilinear_state": "safesep.physics.curvilinear",
+    "field_density_kg_m3": "safesep.dynamics.msisfield", "model_density_kg_m3": "safesep.dynamics.forces",
+    "drag_rates_from_paper": "safesep.dynamics.stm", "j2_secular_rates": "safesep.dynamics.stm",
+    "acceleration": "safesep.dynamics.integrators", "plan_double_burn": "safesep.studies.failures.thirdburn",
+    "pc2d_plane": "safesep.conjunction.pc2d", "covariance_to_rtn": "safesep.conjunction.encounter",
+    "aim_ada_m": "safesep.operations.guidance", "drag_compensation_dv_m_s_per_day": "safesep.operations.guidance",
+}
+
+
+def array_function(name):
+    """The array function ``name`` of CASES: from safesep.api, or from its module (:data:`INTERNAL`)."""
+    return getattr(importlib.import_module(INTERNAL.get(name, "safesep.api")), name)
 
 
 def shapes_of(out):
@@ -265,16 +245,17 @@ def assert_same(batch_sample, single):
 def test_every_public_name_is_classified():
     array_functions = set(CASES)
     assert array_functions.isdisjoint(NOT_ARRAY_FUNCTIONS)
-    assert set(api.__all__) == array_functions | NOT_ARRAY_FUNCTIONS
+    assert set(INTERNAL) <= array_functions and set(INTERNAL).isdisjoint(api.__all__)
+    assert set(api.__all__) == (array_functions - set(INTERNAL)) | NOT_ARRAY_FUNCTIONS
     for name in array_functions:
-        assert callable(getattr(api, name))
+        assert callable(array_function(name))
 
 
 @pytest.mark.parametrize("name", sorted(CASES))
 def test_single_state(name, rng):
     make, expected = CASES[name]
     args, kwargs = make(rng, ())
-    out = getattr(api, name)(*args, **kwargs)
+    out = array_function(name)(*args, **kwargs)
     assert shapes_of(out) == expected(())
 
 
@@ -282,7 +263,7 @@ def test_single_state(name, rng):
 def test_million_sample_batch_matches_single_states(name, rng):
     make, expected = CASES[name]
     args, kwargs = make(rng, (MILLION,))
-    func = getattr(api, name)
+    func = array_function(name)
     out = func(*args, **kwargs)
     assert shapes_of(out) == expected((MILLION,))
     for j in (0, 123_456, MILLION - 1):
@@ -293,7 +274,7 @@ def test_million_sample_batch_matches_single_states(name, rng):
 def test_two_dimensional_batch(name, rng):
     make, expected = CASES[name]
     args, kwargs = make(rng, (10, 20))
-    out = getattr(api, name)(*args, **kwargs)
+    out = array_function(name)(*args, **kwargs)
     assert shapes_of(out) == expected((10, 20))
 
 
@@ -344,28 +325,30 @@ def test_single_state_results_are_scalars_not_arrays():
     assert all(np.ndim(v) == 0 for v in api.camera_fov_limits_m(-8000.0, 0.1, 0.2))
 
 
-# --- NRLMSIS (issue 26): shapes without a million samples (see NOT_ARRAY_FUNCTIONS) -------------------
+# --- NRLMSIS (issue 26): shapes without a million samples -------------------------------------------
+# pymsis takes about 12 s for 10^6 points, skyfield's geodetic rotation about 0.2 ms a point:
+# their shapes are tested here on (), (10, 20) and broadcasts, without a million samples.
 
 @pytest.mark.parametrize("shape", [(), (7,), (3, 4)])
 def test_msis_functions_keep_the_sample_shape_and_each_sample_is_its_single_call(shape, rng):
     r = leo_positions(rng, shape)
     tai = 8.2e8 + rng.uniform(0.0, 86400.0, shape)
-    lat, lon, alt = api.geodetic_from_gcrs(r, tai)
-    rho = api.msis_density_at_gcrs(r, tai, 150.0, 150.0, 4.0)
+    lat, lon, alt = geodetic_from_gcrs(r, tai)
+    rho = msis_density_at_gcrs(r, tai, 150.0, 150.0, 4.0)
     assert lat.shape == lon.shape == alt.shape == rho.shape == shape
-    direct = api.msis_density_kg_m3(api.tai_s_to_utc_iso(float(np.ravel(tai)[0]), digits=6), np.ravel(lat)[0],
+    direct = msis_density_kg_m3(api.tai_s_to_utc_iso(float(np.ravel(tai)[0]), digits=6), np.ravel(lat)[0],
                                     np.ravel(lon)[0], np.ravel(alt)[0], 150.0, 150.0, 4.0)
     assert direct.shape == ()
     np.testing.assert_allclose(np.ravel(rho)[0], direct, rtol=1e-6)  # pymsis computes in float32
-    one = api.msis_density_at_gcrs(r.reshape(3, -1)[:, -1], float(np.ravel(tai)[-1]), 150.0, 150.0, 4.0)
+    one = msis_density_at_gcrs(r.reshape(3, -1)[:, -1], float(np.ravel(tai)[-1]), 150.0, 150.0, 4.0)
     np.testing.assert_allclose(np.ravel(rho)[-1], one, rtol=1e-6)
 
 
 def test_msis_density_broadcasts_indices_against_positions(rng):
     lat = rng.uniform(-80, 80, (10, 20))
-    rho = api.msis_density_kg_m3("2026-01-01T00:00:00", lat, 0.0, 515e3, np.array([70.0, 150.0, 250.0])[:, None, None],
+    rho = msis_density_kg_m3("2026-01-01T00:00:00", lat, 0.0, 515e3, np.array([70.0, 150.0, 250.0])[:, None, None],
                                  150.0, 4.0)
     assert rho.shape == (3, 10, 20)
     assert np.all(rho[0] < rho[2])  # more solar flux, denser thermosphere at 515 km
-    one_geo = api.geodetic_from_gcrs(leo_positions(rng, ()), np.full((10, 20), 8.2e8))
+    one_geo = geodetic_from_gcrs(leo_positions(rng, ()), np.full((10, 20), 8.2e8))
     assert one_geo[0].shape == (10, 20)  # one position at many instants
