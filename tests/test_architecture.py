@@ -195,6 +195,33 @@ def test_every_sub_package_has_its_place():
         assert found == set(subs) - {""}, layer
 
 
+def _redundant_imports(text):
+    """Imports inside functions of a name the module already imports at its top: ``[(line, name)]``."""
+    tree = ast.parse(text)
+
+    def keys(node):
+        if isinstance(node, ast.ImportFrom):
+            return [(node.level, node.module, a.name, a.asname) for a in node.names]
+        if isinstance(node, ast.Import):
+            return [(0, None, a.name, a.asname) for a in node.names]
+        return []
+
+    top = {k for node in tree.body for k in keys(node)}
+    return sorted({(node.lineno, k[3] or k[2]) for fn in ast.walk(tree)
+                   if isinstance(fn, (ast.FunctionDef, ast.AsyncFunctionDef))
+                   for node in ast.walk(fn) for k in keys(node) if k in top})
+
+
+def test_no_function_imports_what_its_module_has_at_the_top():
+    """A function's import of a name its module imports at the top is dead weight (issue 29);
+    the check sees one in a file made for it, and none where the names or modules differ."""
+    made = ("from .a import x\nimport math\n\ndef f():\n    from .a import x, y\n    from .b import x as z\n"
+            "    import math\n")
+    assert _redundant_imports(made) == [(5, "x"), (7, "math")]
+    found = {m: _redundant_imports(p.read_text(encoding="utf-8")) for m, p in MODULES.items()}
+    assert {m: f for m, f in found.items() if f} == {}
+
+
 def test_a_short_top_level():
     top = [p.name for p in ROOT.glob("*.py")]
     assert len(top) <= TOP_LEVEL_MAX, sorted(top)

@@ -18,7 +18,7 @@ from safesep.engine.model import Model
 from safesep.engine.outcomes import (ENGINE_FIELDS, EVENTS, LayoutError, SAMPLE_FIELDS, Thresholds, check_layout,
                               event_flags)
 from safesep.engine.rng import Dispersions, draw_dispersions
-from safesep.dynamics.transitions import Propagation, keplerian_propagation
+from safesep.dynamics.transitions import EpochMaps, keplerian_epoch_maps
 
 one_millimetre = 1e-3
 one_micrometre = 1e-6
@@ -150,11 +150,11 @@ def test_a_plugged_propagation_is_used_by_both_engines_and_the_sweep_stays_exact
     from safesep.engine.montecarlo import run_montecarlo, SWEEP_EVENTS
 
     base = Model.from_mission()
-    kep = keplerian_propagation(base.n_rad_s, base.u1_rad, base.u2_rad, base.ue_rad, base.drag_m_per_delta_b)
+    kep = keplerian_epoch_maps(base.n_rad_s, base.u1_rad, base.u2_rad, base.ue_rad, base.drag_m_per_delta_b)
     rng = np.random.default_rng(2)
     # A stand-in for a J2 STM: the Keplerian maps perturbed by a few per mille.
-    other = Propagation(*(m * (1.0 + 3e-3 * rng.standard_normal(np.shape(m))) for m in kep))
-    model = replace(base, propagation=other)
+    other = EpochMaps(*(m * (1.0 + 3e-3 * rng.standard_normal(np.shape(m))) for m in kep))
+    model = replace(base, epoch_maps=other)
     disp = draw_dispersions(model, 6, 0, 5000)
     fast, ref = kernel.simulate_rows(model, disp, 0.05), reference.simulate_rows(model, disp, 0.05)
     np.testing.assert_allclose(fast, ref, rtol=1e-12, atol=one_micrometre, equal_nan=True)

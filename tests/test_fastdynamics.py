@@ -69,7 +69,7 @@ def test_the_mission_gives_one_description(mission, j2_mission):
 
 def test_every_model_of_the_engine_takes_it(mission, j2_mission):
     kep, j2 = Model.from_mission(mission), Model.from_mission(j2_mission)
-    assert kep.fast == fast_dynamics(mission) and kep.arc is None and kep.propagation is None
+    assert kep.fast == fast_dynamics(mission) and kep.arc is None and kep.epoch_maps is None
     assert j2.fast == fast_dynamics(j2_mission) and j2.arc.fast == j2.fast
     # given explicitly, the type decides (not the mission's [dynamics] fast_model)
     given = Model.from_mission(mission, fast=fast_dynamics(j2_mission))

@@ -117,7 +117,7 @@ def test_j2_drag_stm_against_the_propagator_with_drag(key):
 
 def test_the_j2_model_in_both_engines_and_the_exact_sweep():
     """[dynamics] fast_model = j2 reaches the compiled kernel through the engine's
-    Propagation hook; kernel = numpy sample by sample, and the p sweep stays exact."""
+    EpochMaps hook; kernel = numpy sample by sample, and the p sweep stays exact."""
     from safesep.engine import kernel, reference
     from safesep.engine.model import Model
     from safesep.engine.montecarlo import SWEEP_EVENTS, run_montecarlo

@@ -34,7 +34,7 @@ from .stm import (_check_chief, apply_stm, drag_e_vector_m, drag_e_vector_rate_m
 from ..mission.design import design_separation
 from ..physics.kepler import cartesian_to_keplerian
 from .meanelements import cartesian_from_mean_elements, osculating_to_mean
-from .transitions import Propagation
+from .transitions import EpochMaps
 
 __all__ = ["impulse_matrix", "mean_impulse_matrix", "ReleaseArc", "release_arc", "mission_arc"]
 
@@ -199,13 +199,13 @@ class ReleaseArc:
         dr_du[1] += 1.5 * roe[0]
         return r, self.u_rate_rad_s * dr_du + roe_to_rtn(rate, u, self.n_rad_s)[0]
 
-    def propagation(self):
+    def epoch_maps(self):
         """This arc as the Monte Carlo engine's :class:`safesep.dynamics.transitions.Propagation`."""
 
         def c(x):
             return np.ascontiguousarray(x, dtype=float)
 
-        return Propagation(release_to_e2=c(self.m_e2[:, :3]), impulse_e2=c(self.m_e2[:, 3:6]),
+        return EpochMaps(release_to_e2=c(self.m_e2[:, :3]), impulse_e2=c(self.m_e2[:, 3:6]),
                            drag_e2=c(self.m_e2[:, 6]), e2_to_e24=c(self.phi_2e), drag_e24=c(self.m_e24[:, 6]))
 
     def roe_m(self, dv1_rtn_m_s, dv2_rtn_m_s, delta_b_m2_kg=0.0):

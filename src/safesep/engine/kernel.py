@@ -44,7 +44,7 @@ def _py_row(f1, f2, delta_b, ada_e2, adlambda_e2, adex_e2, adey_e2, adix_e2, adi
 check_layout(inspect.signature(_py_row).parameters, ENGINE_FIELDS, "kernel._row")
 N_FIELDS = len(ENGINE_FIELDS)
 
-#: The arrays of a :class:`Propagation` that close :class:`safesep.engine.outcomes.KernelParams`.
+#: The arrays of an :class:`EpochMaps` that close :class:`safesep.engine.outcomes.KernelParams`.
 KERNEL_ARRAYS = ("release_to_e2", "impulse_e2", "drag_e2", "e2_to_e24", "drag_e24")
 #: The scalar parameters of :class:`safesep.engine.outcomes.KernelParams`, in the order of the
 #: kernel's ``scal`` array; the rest are :data:`KERNEL_ARRAYS`.
@@ -91,7 +91,7 @@ def bind_compiled():
 def _py_mc_kernel(f1, f2, eps1, eps2, delta_b, scal, a12, g2, d2, p24, d24, out):
     """Write the rows ``out`` (N_FIELDS, n) of ``n = f1.size`` samples from their
     dispersions (f1, f2 (n,), eps1, eps2 (3, n) [rad], delta_b (n,) [m^2/kg]); ``scal``:
-    :data:`KERNEL_SCALARS`; the rest: the arrays of the run's Propagation."""
+    :data:`KERNEL_SCALARS`; the rest: the arrays of the run's EpochMaps."""
     inv_n = 1.0 / scal[_N_RAD_S]
     span = scal[_SPAN_RAD]
     v1r, v1t, v1n = scal[_DV1_R], scal[_DV1_T], scal[_DV1_N]
@@ -105,7 +105,7 @@ def _py_mc_kernel(f1, f2, eps1, eps2, delta_b, scal, a12, g2, d2, p24, d24, out)
         # Eq. (23) for both maneuvers (the second as commanded with Eq. 19).
         r1, t1, n1 = _executed(f1[i], eps1[0, i], eps1[1, i], eps1[2, i], v1r, v1t, v1n)
         r2, t2, n2 = _executed(f2[i], eps2[0, i], eps2[1, i], eps2[2, i], v2r, v2t, v2n)
-        # The propagation between the epochs (transitions.Propagation).
+        # The epoch maps (transitions.EpochMaps).
         for k in range(6):
             x2k[k] = (a12[k, 0] * r1 + a12[k, 1] * t1 + a12[k, 2] * n1) + (g2[k, 0] * r2 + g2[k, 1] * t2 + g2[k, 2] * n2)
         db = delta_b[i]
@@ -175,14 +175,14 @@ def _py_mc_kernel_counter(keys, on, sig, first_sample, scal, a12, g2, d2, p24, d
 
 
 def _flat_params(prm):
-    """The scalars array and the five Propagation arrays of KernelParams ``prm``."""
+    """The scalars array and the five EpochMaps arrays of KernelParams ``prm``."""
     scal = np.array([float(getattr(prm, k)) for k in KERNEL_SCALARS])
     return scal, [np.ascontiguousarray(getattr(prm, k), dtype=np.float64) for k in KERNEL_ARRAYS]
 
 
 def counter_params(model, seed, p_m_s):
     """The arguments of the compiled counter kernel but the first sample and the rows:
-    (keys, on, sig, scal, five Propagation arrays), for :func:`simulate_rows_counter`."""
+    (keys, on, sig, scal, five EpochMaps arrays), for :func:`simulate_rows_counter`."""
     from .rng import source_keys
 
     if model.rng != "counter":

@@ -19,7 +19,7 @@ from ..physics.execution import reduced_tangential_m_s, reduction_direction
 from .outcomes import ADA_NEAR_ZERO_M, KernelParams, Thresholds
 from .rng import SOURCES
 from ..dynamics.fastdynamics import KEPLERIAN, FastDynamics, fast_dynamics
-from ..dynamics.transitions import Propagation, keplerian_propagation
+from ..dynamics.transitions import EpochMaps, keplerian_epoch_maps
 
 if TYPE_CHECKING:  # the mission (pydantic) only in from_mission: a worker that unpickles a Model imports neither
     from ..dynamics.releasearc import ReleaseArc
@@ -52,7 +52,7 @@ class Model:
     adi_max_m: float
     min_rn_m: float
     ada_band_m: float
-    propagation: Propagation | None = None  # None: the paper's (transitions.keplerian_propagation)
+    epoch_maps: EpochMaps | None = None  # None: the paper's (transitions.keplerian_epoch_maps)
     rng: str = "counter"  # random streams (safesep.engine.rng.RNG_STREAMS)
     fast: FastDynamics = KEPLERIAN  # the relative dynamics (safesep.dynamics.fastdynamics), made once from the mission
     # with the J2 term: its safesep.dynamics.releasearc.ReleaseArc (None: the paper's closed forms); its
@@ -75,9 +75,9 @@ class Model:
         if fast.j2:  # J2 STM, Koenig et al. 2017 (safesep.dynamics.stm)
             from ..dynamics.releasearc import mission_arc
             arc = mission_arc(mission, d, fast)
-            ue_rad, propagation = arc.ue_rad, arc.propagation()
+            ue_rad, epoch_maps = arc.ue_rad, arc.epoch_maps()
         return cls(
-            n_rad_s=d.n_rad_s, u1_rad=d.u1_rad, u2_rad=d.u2_rad, ue_rad=ue_rad, propagation=propagation,
+            n_rad_s=d.n_rad_s, u1_rad=d.u1_rad, u2_rad=d.u2_rad, ue_rad=ue_rad, epoch_maps=epoch_maps,
             fast=fast, arc=arc,
             dv1_rtn_m_s=tuple(d.dv1_rtn_m_s), dv2_rtn_m_s=tuple(d.dv2_relative_rtn_m_s),
             want=1.0 if d.configuration == "leading" else -1.0,
@@ -88,11 +88,11 @@ class Model:
             ade_max_m=d.bounds_m["ade"][1], adi_max_m=d.bounds_m["adi"][1],
             min_rn_m=mission.constraints.min_rn_distance_m, ada_band_m=ADA_NEAR_ZERO_M, rng=mission.montecarlo.rng)
 
-    def transitions(self) -> Propagation:
+    def transitions(self) -> EpochMaps:
         """The propagation between the epochs (the paper's unless one was given)."""
-        if self.propagation is not None:
-            return self.propagation
-        return keplerian_propagation(self.n_rad_s, self.u1_rad, self.u2_rad, self.ue_rad, self.drag_m_per_delta_b)
+        if self.epoch_maps is not None:
+            return self.epoch_maps
+        return keplerian_epoch_maps(self.n_rad_s, self.u1_rad, self.u2_rad, self.ue_rad, self.drag_m_per_delta_b)
 
     def epochs_s(self):
         """Burn 2 (E2) and E24 of this model [s from the release]: (u2 - u1) / n and (ue - u1) / n

@@ -135,7 +135,7 @@ KERNEL_PARAMS = (
     "dv2_r_m_s", "dv2_t_m_s", "dv2_n_m_s",  # commanded second impulse (Eq. 19 applied)
     "dv2_t_per_p",  # d dv2_t / d|p| (Eq. 19)
     "want", "drag_m_per_delta_b",
-    "release_to_e2", "impulse_e2", "drag_e2", "e2_to_e24", "drag_e24",  # transitions.Propagation
+    "release_to_e2", "impulse_e2", "drag_e2", "e2_to_e24", "drag_e24",  # transitions.EpochMaps
 )
 KernelParams = namedtuple("KernelParams", KERNEL_PARAMS)
 

@@ -22,7 +22,7 @@ from ..physics.crossing import crossing_numpy
 from ..physics.execution import executed_impulse
 from .outcomes import ENGINE_FIELDS
 from ..physics.safety import min_rn_terms
-from ..dynamics.transitions import apply_propagation
+from ..dynamics.transitions import apply_epoch_maps
 
 __all__ = ["simulate_rows", "rows_dict"]
 
@@ -34,7 +34,7 @@ def simulate_rows(model, disp, p_m_s):
     v1 = np.stack(executed_impulse(disp.f1, *disp.eps1_rad, *model.dv1_rtn_m_s))
     v2 = np.stack(executed_impulse(disp.f2, *disp.eps2_rad, *model.commanded_dv2_m_s(abs(float(p_m_s)))))
     prop = model.transitions()
-    x2, x24 = apply_propagation(prop, v1, v2, disp.delta_b_m2_kg)
+    x2, x24 = apply_epoch_maps(prop, v1, v2, disp.delta_b_m2_kg)
     num, den2 = min_rn_terms(*x2[2:])
     ok = den2 > 0.0
     min_rn = np.where(ok, num / np.sqrt(np.where(ok, den2, 1.0)), np.nan)

@@ -135,7 +135,6 @@ def figure_fidelity_scatter(v: Validation, epoch="e24"):
     """Nonlinear against linear dimensional mean ROE [m] of every sample at ``epoch`` (six
     panels, the identity line dashed)."""
     from matplotlib.figure import Figure
-    from .figurestyle import wrapped_title
 
     lin, non = v.aroe_m("linear", epoch), v.aroe_m("nonlinear", epoch)
     fig = Figure(figsize=(9.0, 6.0), layout="constrained")
@@ -184,8 +183,6 @@ def fidelity_figures(v: Validation) -> dict:
 def figure_design_chart(charts, title=""):
     """The design chart (matplotlib Figure) of one :func:`design_chart_data`, or of several
     side by side (e.g. one per k)."""
-    from .figurestyle import _figure, wrapped_title
-
     charts = [charts] if isinstance(charts, ChartData) else list(charts)
     fig = _figure(max(3.6, 7.6 / len(charts)))  # the report's one width, panels side by side
     axes = fig.subplots(1, len(charts), squeeze=False)[0]

@@ -202,8 +202,6 @@ def run_and_write(study, out_dir, *, workers=None, scheduler=None, parquet=False
 
 def _case(bundle, model, truth_samples, workers, scheduler, say):
     """The safety case of the nominal run (:func:`safesep.studies.acceptance.safetycase.run_safety_case`)."""
-    from .summary import _prob
-
     nom = bundle.nominal
     n = nom.samples if truth_samples is None else min(int(truth_samples), nom.samples)
     say(f"the safety case, {n} samples on the {model} model{' (truth propagation)' if model == 'nonlinear' else ''}")

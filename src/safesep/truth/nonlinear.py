@@ -37,7 +37,7 @@ from ..mission.schema import Mission
 from ..physics.execution import executed_impulse
 from ..engine.model import Model
 from ..engine.rng import draw_dispersions
-from ..dynamics.transitions import apply_propagation
+from ..dynamics.transitions import apply_epoch_maps
 from ..physics.pathevents import event_nodes
 from ..physics.roe import roe_from_keplerian
 from ..engine.executors import check_scheduler
@@ -218,7 +218,7 @@ def mean_aroe_m(r_d, v_d, r_c, v_c, zonal_degree=2, mu_m3_s2=MU_EARTH_M3_S2):
 
 def linear_epochs(model: Model, dv1, dv2, delta_b):
     """The linear model's six dimensional ROE [m] ``(6, N)`` at E2 and at E24 of executed
-    impulses ``(3, N)`` [m/s] and dB ``(N,)``: :func:`safesep.dynamics.transitions.apply_propagation`'s
+    impulses ``(3, N)`` [m/s] and dB ``(N,)``: :func:`safesep.dynamics.transitions.apply_epoch_maps`'s
     affine map (the model's propagation, by default Eqs. 2-3 and 24-25) written as element-wise
     sums, so that a sample's numbers do not depend on how many samples share the call (a
     matrix product's rounding does).
@@ -226,7 +226,7 @@ def linear_epochs(model: Model, dv1, dv2, delta_b):
     >>> m = Model.from_mission()
     >>> v = np.array([[-1.3], [-0.16], [0.44]])
     >>> x2, x24 = linear_epochs(m, v, -v, np.array([0.0151]))
-    >>> y2, y24 = apply_propagation(m.transitions(), v, -v, np.array([0.0151]))
+    >>> y2, y24 = apply_epoch_maps(m.transitions(), v, -v, np.array([0.0151]))
     >>> bool(np.allclose(x2, y2, rtol=0, atol=1e-9) and np.allclose(x24, y24, rtol=0, atol=1e-9))
     True
     """

@@ -227,7 +227,6 @@ def check_release_epoch(mission: Mission, elements=None):
     than :data:`safesep.io.formats.tle.MAX_TLE_AGE_DAYS` from the epoch of the carrier's TLE or OMM
     ``elements`` (SGP4's elements say little about the orbit beyond). Returns nothing."""
     from ...dynamics.propagation import carrier_mean_u_rate_rad_s, carrier_release_time_s
-    from ...physics.timescales import utc_iso_to_tai_s
 
     rev = mission.deployer.release_revolution
     field, value = ("deployer.release_revolution", rev) if rev > 0 else ("epoch", mission.epoch)
