@@ -1,7 +1,7 @@
 """The release arc as one matrix for the fast engines: Eq. (3) as a matrix (Keplerian and, under
 J2, for MEAN elements), composed with the state transition matrices of :mod:`safesep.dynamics.stm` over
 release -> burn 2 -> E24 (:class:`ReleaseArc`, :func:`release_arc`, :func:`mission_arc`), the
-matrices the Monte Carlo engine takes (:class:`safesep.dynamics.transitions.Propagation`). Under the J2
+matrices the Monte Carlo engine takes (:class:`safesep.dynamics.transitions.EpochMaps`). Under the J2
 model the ROE are MEAN ROE: burn 2 comes when the carrier's mean u reaches u2, and the impulses
 map into mean elements by :func:`mean_impulse_matrix` (Eq. 3 through the Jacobian of the
 first-order osculating -> mean map); the Keplerian model is the paper's. The dynamics are one
@@ -200,7 +200,7 @@ class ReleaseArc:
         return r, self.u_rate_rad_s * dr_du + roe_to_rtn(rate, u, self.n_rad_s)[0]
 
     def epoch_maps(self):
-        """This arc as the Monte Carlo engine's :class:`safesep.dynamics.transitions.Propagation`."""
+        """This arc as the Monte Carlo engine's :class:`safesep.dynamics.transitions.EpochMaps`."""
 
         def c(x):
             return np.ascontiguousarray(x, dtype=float)
