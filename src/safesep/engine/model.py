@@ -56,7 +56,7 @@ class Model:
     rng: str = "counter"  # random streams (safesep.engine.rng.RNG_STREAMS)
     fast: FastDynamics = KEPLERIAN  # the relative dynamics (safesep.dynamics.fastdynamics), made once from the mission
     # with the J2 term: its safesep.dynamics.releasearc.ReleaseArc (None: the paper's closed forms); its
-    # matrices are in ``propagation`` (compared, printed and fingerprinted there)
+    # matrices are in ``epoch_maps`` (compared, printed and fingerprinted there)
     arc: ReleaseArc | None = field(default=None, compare=False, repr=False)
 
     @classmethod
@@ -71,7 +71,7 @@ class Model:
         d = design_separation(mission) if design is None else design
         fast = fast_dynamics(mission) if fast is None else fast
         err = mission.errors
-        ue_rad, propagation, arc = d.u2_rad + d.n_rad_s * mission.montecarlo.e24_hours * 3600.0, None, None
+        ue_rad, epoch_maps, arc = d.u2_rad + d.n_rad_s * mission.montecarlo.e24_hours * 3600.0, None, None
         if fast.j2:  # J2 STM, Koenig et al. 2017 (safesep.dynamics.stm)
             from ..dynamics.releasearc import mission_arc
             arc = mission_arc(mission, d, fast)
@@ -89,7 +89,7 @@ class Model:
             min_rn_m=mission.constraints.min_rn_distance_m, ada_band_m=ADA_NEAR_ZERO_M, rng=mission.montecarlo.rng)
 
     def transitions(self) -> EpochMaps:
-        """The propagation between the epochs (the paper's unless one was given)."""
+        """The epoch maps: the propagation between the epochs (the paper's unless one was given)."""
         if self.epoch_maps is not None:
             return self.epoch_maps
         return keplerian_epoch_maps(self.n_rad_s, self.u1_rad, self.u2_rad, self.ue_rad, self.drag_m_per_delta_b)
@@ -134,8 +134,10 @@ class Model:
 
     def to_dict(self):
         """Plain-JSON dict (fingerprints)."""
-        d = asdict(self)
-        d.pop("arc")  # its matrices are the propagation's
+        # "propagation": the epoch maps' key in the fingerprint, kept (same place, same name) so that
+        # the checkpoints of earlier runs still resume
+        d = {("propagation" if k == "epoch_maps" else k): v for k, v in asdict(self).items()}
+        d.pop("arc")  # its matrices are the epoch maps'
         d["propagation"] = self.transitions().to_list()
         return d
 
