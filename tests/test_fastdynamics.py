@@ -21,7 +21,7 @@ from safesep.mission.design import design_separation
 from safesep.mission.files import default_mission, load_mission
 from safesep.mission.schema import MissionError
 from safesep.physics.roe import roe_to_rtn
-from safesep.studies.horizon import j2_arc
+from safesep.studies.envelopes.horizon import j2_arc
 from safesep.truth.fields import linear_epochs_s, linear_trajectory
 from safesep.truth.nonlinear import executed_impulses, linear_epochs
 
@@ -69,7 +69,7 @@ def test_the_mission_gives_one_description(mission, j2_mission):
 
 def test_every_model_of_the_engine_takes_it(mission, j2_mission):
     kep, j2 = Model.from_mission(mission), Model.from_mission(j2_mission)
-    assert kep.fast == fast_dynamics(mission) and kep.arc is None and kep.propagation is None
+    assert kep.fast == fast_dynamics(mission) and kep.arc is None and kep.epoch_maps is None
     assert j2.fast == fast_dynamics(j2_mission) and j2.arc.fast == j2.fast
     # given explicitly, the type decides (not the mission's [dynamics] fast_model)
     given = Model.from_mission(mission, fast=fast_dynamics(j2_mission))

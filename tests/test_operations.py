@@ -25,7 +25,7 @@ from safesep.operations.plan import operations_plan
 from safesep.operations.timeline import DEADLINE_PENDING, failure_recovery_deadline, in_contact
 from safesep.physics.drag import drag_terms_m
 from safesep.physics.kepler import keplerian_to_cartesian
-from safesep.studies.failuremodes import ROE_EVERY
+from safesep.studies.failures.failuremodes import ROE_EVERY
 
 from missionfile import write_mission
 
@@ -200,7 +200,7 @@ def test_deadlines(plan):
     assert failure_recovery_deadline("burn 2") == (None, DEADLINE_PENDING, [])
     pending = plan.with_recoveries([])
     assert {e.event: e.deadline_what for e in pending.timeline}["burn 2"] == DEADLINE_PENDING
-    from safesep.studies.thirdburn import third_maneuver
+    from safesep.studies.failures.thirdburn import third_maneuver
 
     m3 = by["third maneuver"]
     without = third_maneuver(plan.mission, samples=0, window_days=2.5).data["without"]
@@ -218,12 +218,12 @@ def test_a_tipoff_recovery_starts_from_the_worst_azimuth(plan):
     """The plan's recovery of a tip-off case is safesep contingency's: propagated from the worst of the
     four tip-off azimuths the case found (the built-in mission's 15 deg case: 180 deg), not from azimuth 0
     (the plan once passed the case as configured, whose parameters name no worst azimuth)."""
-    from safesep.studies.failuremodes import mode_cases, run_case
-    from safesep.studies.recovery import recovery
+    from safesep.studies.failures.failuremodes import mode_cases, propagate_case
+    from safesep.studies.failures.recovery import recovery
 
     case = next(c for c in mode_cases(plan.mission, plan.nm) if c.mode == "deployer_tipoff"
                 and c.parameters["angle_deg"] == 15.0)
-    result = run_case(plan.mission, plan.nm, case, 0, plan.mission.montecarlo.seed, plan.nm.p_m_s)
+    result = propagate_case(plan.mission, plan.nm, case, 0, plan.mission.montecarlo.seed, plan.nm.p_m_s)
     assert result.case.parameters["worst_azimuth_deg"] == 180.0
     mine = next(r for mode, r, label in plan.recoveries if label == case.label)
     starts = [c.start_s - plan.t_release_s for c in plan.contacts if c.start_s >= plan.t_release_s]

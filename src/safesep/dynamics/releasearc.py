@@ -1,7 +1,7 @@
 """The release arc as one matrix for the fast engines: Eq. (3) as a matrix (Keplerian and, under
 J2, for MEAN elements), composed with the state transition matrices of :mod:`safesep.dynamics.stm` over
 release -> burn 2 -> E24 (:class:`ReleaseArc`, :func:`release_arc`, :func:`mission_arc`), the
-matrices the Monte Carlo engine takes (:class:`safesep.dynamics.transitions.Propagation`). Under the J2
+matrices the Monte Carlo engine takes (:class:`safesep.dynamics.transitions.EpochMaps`). Under the J2
 model the ROE are MEAN ROE: burn 2 comes when the carrier's mean u reaches u2, and the impulses
 map into mean elements by :func:`mean_impulse_matrix` (Eq. 3 through the Jacobian of the
 first-order osculating -> mean map); the Keplerian model is the paper's. The dynamics are one
@@ -34,7 +34,7 @@ from .stm import (_check_chief, apply_stm, drag_e_vector_m, drag_e_vector_rate_m
 from ..mission.design import design_separation
 from ..physics.kepler import cartesian_to_keplerian
 from .meanelements import cartesian_from_mean_elements, osculating_to_mean
-from .transitions import Propagation
+from .transitions import EpochMaps
 
 __all__ = ["impulse_matrix", "mean_impulse_matrix", "ReleaseArc", "release_arc", "mission_arc"]
 
@@ -199,13 +199,13 @@ class ReleaseArc:
         dr_du[1] += 1.5 * roe[0]
         return r, self.u_rate_rad_s * dr_du + roe_to_rtn(rate, u, self.n_rad_s)[0]
 
-    def propagation(self):
-        """This arc as the Monte Carlo engine's :class:`safesep.dynamics.transitions.Propagation`."""
+    def epoch_maps(self):
+        """This arc as the Monte Carlo engine's :class:`safesep.dynamics.transitions.EpochMaps`."""
 
         def c(x):
             return np.ascontiguousarray(x, dtype=float)
 
-        return Propagation(release_to_e2=c(self.m_e2[:, :3]), impulse_e2=c(self.m_e2[:, 3:6]),
+        return EpochMaps(release_to_e2=c(self.m_e2[:, :3]), impulse_e2=c(self.m_e2[:, 3:6]),
                            drag_e2=c(self.m_e2[:, 6]), e2_to_e24=c(self.phi_2e), drag_e24=c(self.m_e24[:, 6]))
 
     def roe_m(self, dv1_rtn_m_s, dv2_rtn_m_s, delta_b_m2_kg=0.0):

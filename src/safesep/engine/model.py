@@ -19,7 +19,7 @@ from ..physics.execution import reduced_tangential_m_s, reduction_direction
 from .outcomes import ADA_NEAR_ZERO_M, KernelParams, Thresholds
 from .rng import SOURCES
 from ..dynamics.fastdynamics import KEPLERIAN, FastDynamics, fast_dynamics
-from ..dynamics.transitions import Propagation, keplerian_propagation
+from ..dynamics.transitions import EpochMaps, keplerian_epoch_maps
 
 if TYPE_CHECKING:  # the mission (pydantic) only in from_mission: a worker that unpickles a Model imports neither
     from ..dynamics.releasearc import ReleaseArc
@@ -52,11 +52,11 @@ class Model:
     adi_max_m: float
     min_rn_m: float
     ada_band_m: float
-    propagation: Propagation | None = None  # None: the paper's (transitions.keplerian_propagation)
+    epoch_maps: EpochMaps | None = None  # None: the paper's (transitions.keplerian_epoch_maps)
     rng: str = "counter"  # random streams (safesep.engine.rng.RNG_STREAMS)
     fast: FastDynamics = KEPLERIAN  # the relative dynamics (safesep.dynamics.fastdynamics), made once from the mission
     # with the J2 term: its safesep.dynamics.releasearc.ReleaseArc (None: the paper's closed forms); its
-    # matrices are in ``propagation`` (compared, printed and fingerprinted there)
+    # matrices are in ``epoch_maps`` (compared, printed and fingerprinted there)
     arc: ReleaseArc | None = field(default=None, compare=False, repr=False)
 
     @classmethod
@@ -71,13 +71,13 @@ class Model:
         d = design_separation(mission) if design is None else design
         fast = fast_dynamics(mission) if fast is None else fast
         err = mission.errors
-        ue_rad, propagation, arc = d.u2_rad + d.n_rad_s * mission.montecarlo.e24_hours * 3600.0, None, None
+        ue_rad, epoch_maps, arc = d.u2_rad + d.n_rad_s * mission.montecarlo.e24_hours * 3600.0, None, None
         if fast.j2:  # J2 STM, Koenig et al. 2017 (safesep.dynamics.stm)
             from ..dynamics.releasearc import mission_arc
             arc = mission_arc(mission, d, fast)
-            ue_rad, propagation = arc.ue_rad, arc.propagation()
+            ue_rad, epoch_maps = arc.ue_rad, arc.epoch_maps()
         return cls(
-            n_rad_s=d.n_rad_s, u1_rad=d.u1_rad, u2_rad=d.u2_rad, ue_rad=ue_rad, propagation=propagation,
+            n_rad_s=d.n_rad_s, u1_rad=d.u1_rad, u2_rad=d.u2_rad, ue_rad=ue_rad, epoch_maps=epoch_maps,
             fast=fast, arc=arc,
             dv1_rtn_m_s=tuple(d.dv1_rtn_m_s), dv2_rtn_m_s=tuple(d.dv2_relative_rtn_m_s),
             want=1.0 if d.configuration == "leading" else -1.0,
@@ -88,11 +88,11 @@ class Model:
             ade_max_m=d.bounds_m["ade"][1], adi_max_m=d.bounds_m["adi"][1],
             min_rn_m=mission.constraints.min_rn_distance_m, ada_band_m=ADA_NEAR_ZERO_M, rng=mission.montecarlo.rng)
 
-    def transitions(self) -> Propagation:
-        """The propagation between the epochs (the paper's unless one was given)."""
-        if self.propagation is not None:
-            return self.propagation
-        return keplerian_propagation(self.n_rad_s, self.u1_rad, self.u2_rad, self.ue_rad, self.drag_m_per_delta_b)
+    def transitions(self) -> EpochMaps:
+        """The epoch maps: the propagation between the epochs (the paper's unless one was given)."""
+        if self.epoch_maps is not None:
+            return self.epoch_maps
+        return keplerian_epoch_maps(self.n_rad_s, self.u1_rad, self.u2_rad, self.ue_rad, self.drag_m_per_delta_b)
 
     def epochs_s(self):
         """Burn 2 (E2) and E24 of this model [s from the release]: (u2 - u1) / n and (ue - u1) / n
@@ -134,8 +134,10 @@ class Model:
 
     def to_dict(self):
         """Plain-JSON dict (fingerprints)."""
-        d = asdict(self)
-        d.pop("arc")  # its matrices are the propagation's
+        # "propagation": the epoch maps' key in the fingerprint, kept (same place, same name) so that
+        # the checkpoints of earlier runs still resume
+        d = {("propagation" if k == "epoch_maps" else k): v for k, v in asdict(self).items()}
+        d.pop("arc")  # its matrices are the epoch maps'
         d["propagation"] = self.transitions().to_list()
         return d
 

@@ -1,6 +1,6 @@
 """The figures of the report's added sections (the safety horizon under J2, collision
 probability and rare events, Fidelity, the design chart), drawn from their modules' results:
-:mod:`safesep.studies.horizon`, :mod:`safesep.studies.rare`, :mod:`safesep.truth.fidelity`, :mod:`safesep.studies.designchart`.
+:mod:`safesep.studies.envelopes.horizon`, :mod:`safesep.studies.risk.rare`, :mod:`safesep.truth.fidelity`, :mod:`safesep.studies.design.designchart`.
 
 matplotlib and :mod:`safesep.report.figures` (which imports it) are imported inside each function:
 the computing modules and the API stay free of matplotlib until a figure is drawn.
@@ -13,8 +13,8 @@ import math
 import numpy as np
 
 from ..constants import SECONDS_PER_DAY
-from ..studies.designchart import ChartData
-from ..studies.horizon import HorizonResult
+from ..studies.design.designchart import ChartData
+from ..studies.envelopes.horizon import HorizonResult
 from ..truth.fidelity import Validation, linear_nominal_series
 from .figurestyle import FIG_WIDTH_IN, LABEL, LIMIT, VISIBILITY, WINDOW, _figure, wrapped_title
 
@@ -29,7 +29,7 @@ def figure_rn_distance_history(h: HorizonResult):
     window: the nominal release, the 1-99 % band and the median over the samples, and the
     minimum R-N distance of the mission. Returns a :class:`matplotlib.figure.Figure`.
 
-    >>> from safesep.studies.horizon import safety_horizon
+    >>> from safesep.studies.envelopes.horizon import safety_horizon
     >>> from safesep.mission.files import default_mission
     >>> fig = figure_rn_distance_history(safety_horizon(default_mission(), samples=200, seed=1))
     >>> fig.axes[0].get_xlabel()
@@ -135,7 +135,6 @@ def figure_fidelity_scatter(v: Validation, epoch="e24"):
     """Nonlinear against linear dimensional mean ROE [m] of every sample at ``epoch`` (six
     panels, the identity line dashed)."""
     from matplotlib.figure import Figure
-    from .figurestyle import wrapped_title
 
     lin, non = v.aroe_m("linear", epoch), v.aroe_m("nonlinear", epoch)
     fig = Figure(figsize=(9.0, 6.0), layout="constrained")
@@ -184,8 +183,6 @@ def fidelity_figures(v: Validation) -> dict:
 def figure_design_chart(charts, title=""):
     """The design chart (matplotlib Figure) of one :func:`design_chart_data`, or of several
     side by side (e.g. one per k)."""
-    from .figurestyle import _figure, wrapped_title
-
     charts = [charts] if isinstance(charts, ChartData) else list(charts)
     fig = _figure(max(3.6, 7.6 / len(charts)))  # the report's one width, panels side by side
     axes = fig.subplots(1, len(charts), squeeze=False)[0]
@@ -249,7 +246,7 @@ def _labelled(ax, X, Y, Z, levels, colour, label):
 def figure_trade(t):
     """Figure of a trade study: optimized risk (with 95 % interval) against the varied field, infeasible points
     shaded and labelled with their binding constraint; two fields: a feasibility map
-    coloured by risk (``t``: a :class:`safesep.studies.trade.TradeResult`)."""
+    coloured by risk (``t``: a :class:`safesep.studies.design.trade.TradeResult`)."""
 
     if len(t.fields) == 1:
         fig = _figure(6.4)  # the report's one width (FIG_WIDTH_IN)
