@@ -3,6 +3,7 @@ Hypothesis profiles: ``default`` (short, for ``make test``) and ``ci`` (longer, 
 that CI is reproducible), chosen by HYPOTHESIS_PROFILE or, without it, by the CI variable."""
 
 import os
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -83,15 +84,83 @@ def local_cluster(monkeypatch):
     return distributed.LocalCluster
 
 
-#: The test files that run whole reports, the slowest first (measured with ``--durations``): under
-#: pytest-xdist each file goes to one worker (``--dist loadfile``), and handing out the longest
-#: files first keeps both workers busy to the end (longest-processing-time-first).
-SLOW_FILES_FIRST = ("test_report.py", "test_cli_run.py", "test_one_answer.py", "test_study.py", "test_warmup.py",
-                    "test_solar_scenarios.py", "test_report_print.py", "test_report_browser.py", "test_compiled.py",
-                    "test_cli_properties.py", "test_safety_case.py", "test_optimize_confirm.py", "test_trade.py")
+#: What each of the slowest scopes costs, in seconds of one worker (``--durations=0`` of a whole
+#: run, summed per scope, at load ~10: the ratios are what count). A scope is what goes to one
+#: worker (:func:`scope_of`). Under pytest-xdist the scheduler below hands the scopes out most
+#: costly first (longest-processing-time-first), so that both workers finish together; the
+#: others follow in collection order.
+SCOPE_COST_S = {
+    "report_for_browser": 510, "tests/test_report.py[solar_scenarios]": 360,
+    "tests/test_report.py::test_above_the_per_sample_limit_the_report_says_what_it_left_out": 255,
+    "tests/test_report.py[biros_avanti]": 250, "tests/test_study.py": 240, "tests/test_report.py[cubesat_sso]": 240,
+    "tests/test_report.py[tle_carrier]": 225,
+    "tests/test_report.py::test_parquet_comes_from_the_reports_own_run": 221,
+    "tests/test_cli_run.py::test_overlapping_events_give_a_report_and_an_any_event_interval": 213,
+    "tests/test_solar_scenarios.py": 210, "tests/test_report.py[smallsat_following]": 205,
+    "tests/test_cli_run.py::test_a_file_written_into_the_target_during_the_run_survives[empty-folder]": 203,
+    "tests/test_cli_run.py": 180, "tests/test_warmup.py": 140, "tests/test_optimize_confirm.py": 110,
+    "tests/test_cli_properties.py": 100, "tests/test_shapes.py": 100, "tests/test_report.py": 100,
+    "tests/test_compiled.py": 80, "tests/test_orekit_oracle.py": 80, "tests/test_safety_case.py": 70,
+    "tests/test_ccsds.py": 50, "tests/test_optimize.py": 50, "tests/test_trade.py": 40,
+}
+
+#: Tests that are a scope of their own: a whole report run each, in a file whose module fixtures
+#: they do not use; with the rest of their file on one worker they would keep it busy while the
+#: other one waits at the end.
+OWN_SCOPE = ("tests/test_report.py::test_above_the_per_sample_limit_the_report_says_what_it_left_out",
+             "tests/test_report.py::test_parquet_comes_from_the_reports_own_run",
+             "tests/test_cli_run.py::test_overlapping_events_give_a_report_and_an_any_event_interval",
+             "tests/test_cli_run.py::test_a_file_written_into_the_target_during_the_run_survives[empty-folder]")
+
+#: The files whose tests read the session's one browser report (``report_for_browser``): one
+#: scope, so that the report is made once and no worker waits on the other's lock meanwhile.
+BROWSER_REPORT_FILES = ("tests/test_one_answer.py", "tests/test_report_print.py", "tests/test_report_browser.py")
+
+#: tests/test_report.py's module fixture ``example_run`` is one report per example mission: the
+#: tests of one example are a scope (the fixture made once per example, on one worker).
+EXAMPLE_STEMS = tuple(p.stem for p in (Path(__file__).resolve().parents[1] / "examples").glob("*.toml"))
+
+
+def scope_of(nodeid):
+    """The unit of work that goes to one worker: the test file (as ``--dist loadfile``), except a
+    test of :data:`OWN_SCOPE` alone, tests/test_report.py's tests of one example mission together,
+    and the files of :data:`BROWSER_REPORT_FILES` together.
+
+    >>> scope_of("tests/test_report.py::test_summary_holds_the_libraries_numbers[cubesat_sso]")
+    'tests/test_report.py[cubesat_sso]'
+    >>> scope_of("tests/test_report.py::test_run_refuses_a_file_in_the_way")
+    'tests/test_report.py'
+    >>> scope_of("tests/test_report_print.py::test_no_figure_is_split_across_pages[a4]")
+    'report_for_browser'
+    """
+    path, _, name = nodeid.partition("::")
+    if nodeid in OWN_SCOPE:
+        return nodeid
+    if path in BROWSER_REPORT_FILES:
+        return "report_for_browser"
+    if path == "tests/test_report.py" and name.endswith("]") and name[name.rindex("[") + 1:-1] in EXAMPLE_STEMS:
+        return f"{path}[{name[name.rindex('[') + 1:-1]}]"
+    return path
 
 
 def pytest_collection_modifyitems(session, config, items):
-    """The slow files' tests first (in :data:`SLOW_FILES_FIRST`'s order), every file's own order kept."""
-    rank = {name: k for k, name in enumerate(SLOW_FILES_FIRST)}
-    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))  # a stable sort
+    """The costliest scopes' tests first (in :data:`SCOPE_COST_S`'s order), every scope's own order kept."""
+    items.sort(key=lambda item: -SCOPE_COST_S.get(scope_of(item.nodeid), 0.0))  # a stable sort
+
+
+@pytest.hookimpl(optionalhook=True)
+def pytest_xdist_make_scheduler(config, log):
+    """pytest-xdist's ``loadfile`` scheduling over :func:`scope_of`'s scopes, handed out in the
+    collection's order (which :func:`pytest_collection_modifyitems` made costliest first).
+    xdist's own default (``--loadscope-reorder``) would hand out the files with the most tests
+    first, whatever they cost: measured, the costliest files then started last."""
+    if config.getvalue("dist") != "loadfile":
+        return None
+    from xdist.scheduler import LoadFileScheduling
+
+    class CostliestFirst(LoadFileScheduling):
+        def _split_scope(self, nodeid):
+            return scope_of(nodeid)
+
+    config.option.loadscopereorder = False
+    return CostliestFirst(config, log)
