@@ -181,12 +181,23 @@ def test_stale_partials_of_ours_are_removed_and_a_users_partial_is_kept(tmp_path
                           "(none did within 5 s)"),
 ])
 def test_a_bad_scheduler_is_one_line_quickly(monkeypatch, capsys, address, message):
-    pytest.importorskip("distributed")
+    """Quickly: a malformed address is refused before any connection, and a scheduler that does
+    not answer is waited for at most SCHEDULER_TIMEOUT_S (5 s), once (asserted on the connection
+    attempts, not on the clock: the machine may be busy)."""
+    distributed = pytest.importorskip("distributed")
+    from safesep.engine.executors import SCHEDULER_TIMEOUT_S
+
     no_computation(monkeypatch)
-    t = time.monotonic()
+    attempts, real = [], distributed.Client
+
+    def client(address, **kwargs):
+        attempts.append((address, kwargs.get("timeout")))
+        return real(address, **kwargs)
+    monkeypatch.setattr(distributed, "Client", client)
     code, _, err = run_cli(capsys, "montecarlo", "--samples", "20000", "--scheduler", address)
     assert code == 2 and err == f"safesep: error: {message}\n"
-    assert time.monotonic() - t < 15.0
+    assert SCHEDULER_TIMEOUT_S == 5.0
+    assert attempts == ([] if address == "nonsense" else [(address, SCHEDULER_TIMEOUT_S)])
 
 
 def test_chunk_size_below_the_schemas_minimum_is_refused_with_the_schemas_bound(monkeypatch, capsys):
