@@ -12,7 +12,6 @@ import math
 import os
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -275,17 +274,23 @@ def test_validate_honours_ctrl_c(tmp_path):
 # --- 9. input sizes -------------------------------------------------------------------------
 
 
-def test_an_oversized_opm_and_mission_are_refused_before_parsing(tmp_path, capsys):
+def test_an_oversized_opm_and_mission_are_refused_before_parsing(tmp_path, capsys, monkeypatch):
+    """Refused on their size alone: the size check's message (it is raised before the bytes are
+    returned to any parser), and no TOML text above the limit parsed (a spy on the parser, where
+    this test once bounded the wall time, which a busy machine can break)."""
+    import tomllib
+
+    parsed, loads = [], tomllib.loads
+    monkeypatch.setattr(tomllib, "loads", lambda text, **kw: parsed.append(len(text)) or loads(text, **kw))
     big = tmp_path / "big.opm"
     body = opm_text()
     big.write_text("COMMENT padding\n" * 70_000 + body)
-    t0 = time.perf_counter()
     one_line(*run(capsys, "design", "--carrier-opm", big), f"{big}: the OPM file is larger than the limit of "
              "1000000 bytes")
     (tmp_path / "m.toml").write_text("# padding\n" * 110_000)
     one_line(*run(capsys, "design", tmp_path / "m.toml"), f"{tmp_path}/m.toml: the mission file is larger than the "
              "limit of 1000000 bytes")
-    assert time.perf_counter() - t0 < 2.0
+    assert parsed and max(parsed) <= 1_000_000  # the built-in mission only, never the padded file
 
 
 # --- 11, 14. unphysical exponential atmospheres ---------------------------------------------
