@@ -84,24 +84,25 @@ def local_cluster(monkeypatch):
     return distributed.LocalCluster
 
 
-#: What each of the slowest scopes costs, in seconds of one worker (``--durations=0`` of a whole
-#: run, summed per scope, at load ~10: the ratios are what count). A scope is what goes to one
+#: What each of the slowest scopes costs, in seconds of one worker: the junit times (setup + call +
+#: teardown) of a whole run at commit ea5f00c, summed per scope, at load 4 to 18 (the ratios are
+#: what count; the run took 74 min 42 s). A scope is what goes to one
 #: worker (:func:`scope_of`). Under pytest-xdist the scheduler below hands the scopes out most
 #: costly first (longest-processing-time-first), so that both workers finish together; the
 #: others follow in collection order.
 SCOPE_COST_S = {
-    "report_for_browser": 510, "tests/test_report.py[solar_scenarios]": 360,
-    "tests/test_report.py::test_above_the_per_sample_limit_the_report_says_what_it_left_out": 255,
-    "tests/test_report.py[biros_avanti]": 250, "tests/test_study.py": 240, "tests/test_report.py[cubesat_sso]": 240,
-    "tests/test_report.py[tle_carrier]": 225,
-    "tests/test_report.py::test_parquet_comes_from_the_reports_own_run": 221,
-    "tests/test_cli_run.py::test_overlapping_events_give_a_report_and_an_any_event_interval": 213,
-    "tests/test_solar_scenarios.py": 210, "tests/test_report.py[smallsat_following]": 205,
-    "tests/test_cli_run.py::test_a_file_written_into_the_target_during_the_run_survives[empty-folder]": 203,
-    "tests/test_cli_run.py": 180, "tests/test_warmup.py": 140, "tests/test_optimize_confirm.py": 110,
-    "tests/test_cli_properties.py": 100, "tests/test_shapes.py": 100, "tests/test_report.py": 100,
-    "tests/test_compiled.py": 80, "tests/test_orekit_oracle.py": 80, "tests/test_safety_case.py": 70,
-    "tests/test_ccsds.py": 50, "tests/test_optimize.py": 50, "tests/test_trade.py": 40,
+    "tests/test_study.py": 755, "report_for_browser": 652, "tests/test_report.py[solar_scenarios]": 471,
+    "tests/test_report.py::test_above_the_per_sample_limit_the_report_says_what_it_left_out": 459,
+    "tests/test_report.py[tle_carrier]": 388, "tests/test_warmup.py": 388, "tests/test_solar_scenarios.py": 372,
+    "tests/test_report.py::test_parquet_comes_from_the_reports_own_run": 360,
+    "tests/test_report.py[smallsat_following]": 283, "tests/test_cli_properties.py": 277,
+    "tests/test_optimize_confirm.py": 248, "tests/test_report.py[biros_avanti]": 242,
+    "tests/test_cli_run.py::test_overlapping_events_give_a_report_and_an_any_event_interval": 241,
+    "tests/test_cli_run.py::test_a_file_written_into_the_target_during_the_run_survives[empty-folder]": 240,
+    "tests/test_report.py[cubesat_sso]": 215, "tests/test_optimize.py": 213, "tests/test_cli_run.py": 212,
+    "tests/test_compiled.py": 201, "tests/test_safety_case.py": 190, "tests/test_shapes.py": 186,
+    "tests/test_report.py": 168, "tests/test_rideshare.py": 160, "tests/test_ccsds.py": 148,
+    "tests/test_orekit_oracle.py": 147, "tests/test_trade.py": 137, "tests/test_engine.py": 119,
 }
 
 #: Tests that are a scope of their own: a whole report run each, in a file whose module fixtures
