@@ -15,7 +15,9 @@ from safesep.engine.compiled import aot_module
 def aot_built():
     return aot_module() is not None
 
-HEAVY = ("numba", "llvmlite", "matplotlib", "scipy.stats", "jinja2", "distributed", "dask",
+HEAVY = ("numba", "llvmlite", "matplotlib", "scipy", "jinja2", "distributed", "dask", "heyoka", "skyfield", "sgp4",
+         "pymsis", "pyarrow", "pandas", "tqdm",
+         "safesep.engine", "safesep.truth", "safesep.report", "safesep.studies.horizon",
          "safesep.engine.montecarlo", "safesep.engine.kernel", "safesep.engine.chunks", "safesep.engine.executors", "safesep.report.figures",
          "safesep.report.run")
 
@@ -28,8 +30,10 @@ try:
         status = main(sys.argv[1:])
 except SystemExit as exc:
     status = exc.code
+import safesep
 print(json.dumps({"status": status, "out": out.getvalue()[:200],
-                  "heavy": [m for m in %r if m in sys.modules]}))
+                  "heavy": [m for m in %r if m in sys.modules],
+                  "modules": sorted(sys.modules), "version_read": "__version__" in vars(safesep)}))
 """ % (HEAVY,)
 
 
@@ -46,6 +50,20 @@ def test_quick_commands_import_no_heavy_module(argv):
     got = _probe(*argv)
     assert got["status"] == 0
     assert got["heavy"] == [], f"safesep {' '.join(argv)} imported {got['heavy']}"
+
+
+def test_design_json_reads_no_version_and_imports_no_text_machinery():
+    # design --json neither parses the package's METADATA (the README: safesep.__version__ is read on
+    # first use) nor imports the text output, nor any layer above the design's; design and --version do.
+    got = _probe("design", "--json")
+    assert got["status"] == 0 and not got["version_read"]
+    assert "safesep.io.textout" not in got["modules"]
+    above = ("engine", "dynamics", "truth", "conjunction", "operations", "campaign", "report")  # design's layers: below
+    assert [m for m in got["modules"] if m.split(".")[:2] in [["safesep", a] for a in above]] == []
+    text = _probe("design")
+    assert text["status"] == 0 and "safesep.io.textout" in text["modules"]
+    version = _probe("--version")
+    assert version["status"] == 0 and version["version_read"] and version["out"].startswith("safesep ")
 
 
 def test_the_probe_sees_heavy_imports():

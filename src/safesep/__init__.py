@@ -5,17 +5,25 @@
 (PEP 562), so that the command line's quick commands import only what they run.
 """
 
-from importlib.metadata import PackageNotFoundError as _NotInstalled, version as _version
 
-try:  # the one version: the package's metadata (pyproject.toml), as installed
-    __version__ = _version("safesep")
-except _NotInstalled:  # a source tree on the path that was never installed
-    __version__ = "0+unknown"
+def _installed_version():
+    """The one version: the package's metadata (pyproject.toml), as installed; read on first
+    use of ``__version__``: its METADATA holds the whole README, which the commands that never
+    show the version (``safesep design``) need not parse."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("safesep")
+    except PackageNotFoundError:  # a source tree on the path that was never installed
+        return "0+unknown"
 
 
 def __getattr__(name):
     import importlib
 
+    if name == "__version__":
+        globals()[name] = value = _installed_version()
+        return value
     if not name.startswith("__"):  # a submodule (``from . import status``) is imported as such
         try:
             return importlib.import_module(f"{__name__}.{name}")
@@ -31,4 +39,4 @@ def __getattr__(name):
 def __dir__():
     from . import api
 
-    return sorted(set(globals()) | set(api.__all__))
+    return sorted(set(globals()) | set(api.__all__) | {"__version__"})

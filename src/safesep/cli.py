@@ -69,6 +69,20 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"safesep: error: {message}\n")
 
 
+class _Version(argparse.Action):
+    """``--version``: the installed version (:data:`safesep.__version__`), read only when asked."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS,
+                 help="show program's version number and exit"):
+        super().__init__(option_strings=option_strings, dest=dest, default=default, nargs=0, help=help)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        from . import __version__
+
+        print(f"safesep {__version__}")
+        parser.exit()
+
+
 class _Unbuilt:
     """Stands for the parser of a subcommand that does not run: takes its options, keeps none."""
 
@@ -109,8 +123,7 @@ def build_parser(command=None):
                             "  safesep <command> --help         # each command's options and examples\n"
                             "MISSION files are TOML; 'safesep schema' prints their JSON Schema.",
                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    from . import __version__
-    parser.add_argument("--version", action="version", version=f"safesep {__version__}")
+    parser.add_argument("--version", action=_Version)
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     if command is not None:
         sub = _OneSubcommand(sub, command)
@@ -195,7 +208,19 @@ def build_parser(command=None):
     return parser
 
 
+#: The cyclic collector's first threshold while the program runs (Python's default: 700). A
+#: command's start-up allocates some 10^6 objects that live to its end (numpy's, pydantic's and the
+#: mission schema's classes and functions): at 700 the collector walks them again and again, a
+#: thirtieth of ``safesep design`` (benchmarks/bench_speed.py --instructions). Cycles left as garbage
+#: are still freed, after this many allocations rather than 700.
+PROGRAM_GC_THRESHOLD = 100_000
+
+
 def main(argv=None):
+    if argv is None:  # the program (in tests, main(argv) leaves the collector as it is)
+        import gc
+
+        gc.set_threshold(PROGRAM_GC_THRESHOLD, *gc.get_threshold()[1:])
     argv_list = list(sys.argv[1:] if argv is None else argv)
     args = build_parser(command_of(argv_list)).parse_args(argv_list)
     args.argv = argv_list  # the document control's command line

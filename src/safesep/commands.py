@@ -84,8 +84,6 @@ def cmd_export(args):
 
 def cmd_design(args):
     from .mission.design import design_separation
-    from .io.jsonout import dumps
-    from .io.textout import design_text
 
     mission = _mission(args)
     d = design_separation(mission)
@@ -105,6 +103,8 @@ def cmd_design(args):
     for c in checks:  # what to change, for a failing check (one sentence)
         c["advice"] = check_advice(c["identifier"], mission) if c["status"] == "FAIL" else None
     if args.json:
+        from .io.jsonout import dumps
+
         # Every bound of Table 1 and Eq. (22) with its status (PASS, FAIL, WAIVED) and waiver.
         extra = {"safety_horizon": h.to_dict()} if h is not None else {}
         extra.update({"design_under_j2": j2d.to_dict()} if j2d is not None else {})
@@ -115,6 +115,8 @@ def cmd_design(args):
                      "checks": checks, "camera": camera_explanation(d, mission), "dynamics": mission.dynamics.fast_model,
                      **extra}, indent=2))
     else:
+        from .io.textout import design_text
+
         text = design_text(d, mission) + f"\n\nrelative dynamics of the fast models: {mission.dynamics.fast_model}\n"
         if h is None:
             text += "safety horizon under J2: safesep design --horizon (and the report)"

@@ -19,9 +19,9 @@ not failing the verdict); :data:`THRESHOLDS` says where each built-in number com
 import datetime
 from typing import Literal, Optional
 
-from pydantic import Field, create_model, model_validator
+from pydantic import Field, model_validator
 
-from .base import Section
+from .base import BUILT, Section, fields_base
 
 __all__ = ["Acceptance", "Camera", "Document", "THRESHOLDS", "SOURCES", "check_waiver_authority"]
 
@@ -59,12 +59,14 @@ def _fields():
     return out
 
 
-_Thresholds = create_model("_Thresholds", __base__=Section, **_fields())
+_Thresholds = fields_base("_Thresholds", **_fields())
 
 
 class Acceptance(_Thresholds):
     """Acceptance thresholds of the report's verdict, each with its source and advisory flag
     (:data:`THRESHOLDS`), and the waivers a mission may state."""
+
+    model_config = BUILT
 
     eq22_lower_bound_waiver: Optional[str] = Field(
         None, min_length=1, max_length=500, description="why |p| may lie below the lower bound of Eq. (22); "

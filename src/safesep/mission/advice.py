@@ -80,7 +80,7 @@ def camera_explanation(design, mission, p_m_s=None, events=None) -> dict:
     import dataclasses
     import math
 
-    from .camera import camera_of, nominal_events
+    from .camera import camera_of, camera_view, nominal_events
 
     p = float(mission.montecarlo.p_m_s if p_m_s is None else p_m_s)
     cam = camera_of(mission)
@@ -121,7 +121,7 @@ def camera_explanation(design, mission, p_m_s=None, events=None) -> dict:
         if k == design.k:
             continue
         dk = dataclasses.replace(design, k=k, u2_rad=design.u1_rad + k * math.pi)
-        ek = nominal_events(dk, mission, p, cam)
+        ek = camera_view(dk, mission, p, cam)
         if ek["cam_out_frac"] == 0.0:
             out["k_in_view"].append({"k": k, "adlambda_f_m": abs(dk.adlambda_f_m[k]), "range_max_m": ek["range_max_m"]})
     ways = [f"k = {k['k']} (aδλ_F = {k['adlambda_f_m']:.0f} m, at most {k['range_max_m']:.0f} m away)"

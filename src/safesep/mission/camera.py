@@ -50,7 +50,7 @@ from ..physics.execution import reduced_tangential_m_s
 from ..physics.impulses import impulse_roe_change
 from ..physics.roe import propagate_keplerian
 
-__all__ = ["CameraSetup", "camera_of", "NominalPath", "nominal_path", "nominal_events", "NODES_PER_REV",
+__all__ = ["CameraSetup", "camera_of", "NominalPath", "nominal_path", "nominal_events", "camera_view", "NODES_PER_REV",
            "CAMERA_NODES_PER_REV"]
 
 #: Grid nodes per revolution of the nominal trajectory's minima (89 s at 515 km); each minimum
@@ -296,8 +296,37 @@ def nominal_events(design, mission, p_m_s, camera: CameraSetup | None = None, ca
     camera window), ``first_out_s`` (first time out of view, s after burn 2; NaN: never),
     ``range_max_m`` with its time ``range_max_t_s`` (s after burn 2), ``fov_r_max_deg`` and
     ``fov_n_max_deg`` (largest angle from the boresight in the window; ``camera_events=False``:
-    the minima only); and the floats ``t2_s``, ``te24_s`` [s from the release]."""
+    the minima only); and the floats ``t2_s``, ``te24_s`` [s from the release].
+
+    At one |p| they are computed once per design and setting (:func:`_memo_key`): the design's
+    checks (:func:`safesep.mission.design.design_separation`), its camera explanation and the
+    report ask for the same ones."""
     camera = camera_of(mission) if camera is None else camera
+    key = _memo_key(mission, p_m_s, camera, camera_events)
+    memo = None if key is None or not hasattr(design, "__dict__") else design.__dict__.setdefault(_MEMO, {})
+    if memo is not None and key in memo:
+        return dict(memo[key])
+    out = _events(design, mission, p_m_s, camera, camera_events)
+    if memo is not None:
+        memo[key] = dict(out)
+    return out
+
+
+#: The attribute of a design that keeps its nominal events at the |p| values asked for (not a
+#: field: the design's dict, equality and copies do not see it; ``dataclasses.replace`` starts empty).
+_MEMO = "_nominal_events_memo"
+
+
+def _memo_key(mission, p_m_s, camera, camera_events):
+    """What the nominal events of one design depend on beside the design: |p| [m/s] (a number;
+    None for an array: not kept), the camera, drag on or off and E24 (:func:`nominal_path`)."""
+    if np.ndim(p_m_s) != 0:
+        return None
+    return float(p_m_s), camera, bool(mission.drag.enabled), float(mission.montecarlo.e24_hours), bool(camera_events)
+
+
+def _events(design, mission, p_m_s, camera, camera_events):
+    """:func:`nominal_events` computed."""
     shape = np.shape(p_m_s)
     path = nominal_path(design, mission, p_m_s)
     per, t2, te = path.period_s, path.t2_s, path.te24_s
@@ -311,18 +340,50 @@ def nominal_events(design, mission, p_m_s, camera: CameraSetup | None = None, ca
         out = {k: np.reshape(v, shape) if shape else float(np.reshape(v, ())) for k, v in out.items()}
         out["t2_s"], out["te24_s"] = t2, te
         return out
-    w0, w1 = t2 + camera.window_s[0], t2 + camera.window_s[1]
-    win = _grid(w0, w1, per, CAMERA_NODES_PER_REV)
+    win, (w0, w1) = _window(path, camera)
     marg = _margins(camera)
     out["cam_fov_out_frac"], _ = _out_fraction(path, marg["fov"], win, w0, w1)
     out["cam_range_out_frac"], _ = _out_fraction(path, marg["range"], win, w0, w1)
-    out["cam_out_frac"], first = _out_fraction(path, marg["view"], win, w0, w1)
-    out["first_out_s"] = first - t2
-    out["range_max_m"], tm = _extremum(path, _d3, win, maximise=True)
-    out["range_max_t_s"] = tm - t2
+    out.update(_view(path, camera, win, (w0, w1)))
     b = camera.boresight
     out["fov_r_max_deg"], _ = _extremum(path, lambda r: np.degrees(np.abs(np.arctan2(r[0], b * r[1]))), win, True)
     out["fov_n_max_deg"], _ = _extremum(path, lambda r: np.degrees(np.abs(np.arctan2(r[2], b * r[1]))), win, True)
     out = {k: np.reshape(v, shape) if shape else float(np.reshape(v, ())) for k, v in out.items()}
     out["t2_s"], out["te24_s"] = t2, te
     return out
+
+
+def _window(path, camera):
+    """The camera window's grid (T,) and its ends [s from the release]."""
+    w0, w1 = path.t2_s + camera.window_s[0], path.t2_s + camera.window_s[1]
+    return _grid(w0, w1, path.period_s, CAMERA_NODES_PER_REV), (w0, w1)
+
+
+def _view(path, camera, win, ends):
+    """``cam_out_frac``, ``first_out_s``, ``range_max_m`` and ``range_max_t_s`` of :func:`nominal_events`
+    over the camera window's grid ``win`` from :func:`_window` with its ``ends``."""
+    (w0, w1), t2 = ends, path.t2_s
+    out = {}
+    out["cam_out_frac"], first = _out_fraction(path, _margins(camera)["view"], win, w0, w1)
+    out["first_out_s"] = first - t2
+    out["range_max_m"], tm = _extremum(path, _d3, win, maximise=True)
+    out["range_max_t_s"] = tm - t2
+    return out
+
+
+def camera_view(design, mission, p_m_s, camera: CameraSetup | None = None) -> dict:
+    """Of :func:`nominal_events`, only the camera window's fraction out of view, the first time
+    out and the largest distance with its time, the same numbers (floats for a number
+    ``p_m_s``): what the camera explanation asks of each other admissible k.
+
+    >>> from safesep.mission.files import default_mission
+    >>> from safesep.mission.design import design_separation
+    >>> m = default_mission(); d = design_separation(m)
+    >>> all(camera_view(d, m, 0.055)[k] == nominal_events(d, m, 0.055)[k] for k in ("cam_out_frac", "range_max_m"))
+    True
+    """
+    camera = camera_of(mission) if camera is None else camera
+    shape = np.shape(p_m_s)
+    path = nominal_path(design, mission, p_m_s)
+    out = _view(path, camera, *_window(path, camera))
+    return {k: np.reshape(v, shape) if shape else float(np.reshape(v, ())) for k, v in out.items()}

@@ -13,14 +13,14 @@ optimize.u1_in_contacts = true: must be used with optimize.u1_free = true (it re
 
 # No `from __future__ import annotations`: pydantic would evaluate every field's annotation text at import.
 
-from pydantic import Field, create_model, model_validator
+from pydantic import Field, model_validator
 
-from .base import Section
+from .base import BUILT, fields_base
 from .events import engine_events
 
 __all__ = ["Optimize"]
 
-_EventWeights = create_model("_EventWeights", __base__=Section, **{
+_EventWeights = fields_base("_EventWeights", **{
     f"{e.key}_weight": (float, Field(e.optimize_weight, ge=0.0, le=1e6,
                                      description=f"weight of {e.figure_label} ({e.window}) [-]"))
     for e in engine_events()})
@@ -30,6 +30,8 @@ class Optimize(_EventWeights):
     """Design search (``safesep optimize``, :mod:`safesep.studies.optimize`): the weight of each
     Monte Carlo event in the risk (one field per engine event of the table of events),
     whether u1 is free, and the search budget."""
+
+    model_config = BUILT
 
     u1_free: bool = False
     u1_in_contacts: bool = Field(False, description="u1 searched only where a release fits in a ground contact [-]")
