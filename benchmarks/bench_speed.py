@@ -124,19 +124,32 @@ def cores_free(seconds=1.0):
 
 
 #: A child that runs the command ``sys.argv[1:]`` (``safesep ...`` arguments) as the program and
-#: prints, at its exit, the CPU time [s] of the chunks' phase (``run_tasks``, every worker thread).
+#: prints, at its exit, the CPU time [s] of the chunks' phase (``run_tasks``, every worker thread)
+#: and the part of it spent inside the compiled functions (:func:`safesep.engine.compiled.get`),
+#: which run without the GIL: the rest of the chunks' phase (the statistics' numpy and Python,
+#: the merge) may hold it, and two threads then take turns.
 _CHUNKS_CPU = """
 import atexit, sys, time
+import safesep.engine.compiled as cp
 import safesep.engine.montecarlo as mc
-run_tasks, spent = mc.run_tasks, []
+run_tasks, spent, nogil, get = mc.run_tasks, [], [], cp.get
 def timed(*args, **kwargs):
     t = time.process_time()
     try:
         return run_tasks(*args, **kwargs)
     finally:
         spent.append(time.process_time() - t)
-mc.run_tasks = timed
-atexit.register(lambda: sys.stderr.write(f"chunks_cpu_s={sum(spent)!r}\\n"))
+def timed_get(name):
+    fn = get(name)
+    def call(*args):
+        t = time.thread_time()
+        try:
+            return fn(*args)
+        finally:
+            nogil.append(time.thread_time() - t)
+    return call
+mc.run_tasks, cp.get = timed, timed_get
+atexit.register(lambda: sys.stderr.write(f"chunks_cpu_s={sum(spent)!r} nogil_cpu_s={sum(nogil)!r}\\n"))
 from safesep.cli import main
 sys.argv = ["safesep", *sys.argv[1:]]
 sys.exit(main())
@@ -144,10 +157,10 @@ sys.exit(main())
 
 
 def cpu_split(args, repeats):
-    """(serial CPU [s], chunks CPU [s]) of the command ``safesep <args>`` in a fresh process, the run
-    of ``repeats`` with the least serial CPU: the whole process's CPU time (getrusage of the child:
-    start-up, every thread, the exit) less that of its chunks' phase. CPU time, not wall time: a
-    busy machine changes it little."""
+    """(serial CPU [s], chunks CPU [s], of which in the compiled functions [s]) of the command
+    ``safesep <args>`` in a fresh process, the run of ``repeats`` with the least serial CPU: the
+    whole process's CPU time (getrusage of the child: start-up, every thread, the exit) less that
+    of its chunks' phase. CPU time, not wall time: a busy machine changes it little."""
     best = None
     for _ in range(repeats):
         r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -155,9 +168,10 @@ def cpu_split(args, repeats):
                               stderr=subprocess.PIPE, text=True)
         r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
         whole = (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
-        chunks = float(proc.stderr.rsplit("chunks_cpu_s=", 1)[1].split()[0])
+        tail = proc.stderr.rsplit("chunks_cpu_s=", 1)[1].split()
+        chunks, nogil = float(tail[0]), float(tail[1].split("=")[1])
         if best is None or whole - chunks < best[0]:
-            best = (whole - chunks, chunks)
+            best = (whole - chunks, chunks, nogil)
     return best
 
 
@@ -228,9 +242,13 @@ def main():
     t_w2p = wall(safesep("montecarlo", "--samples", n_w, "--workers", "2", "--executor", "processes", "--json"), 1)
     free_after = cores_free()
     # The serial part, in CPU time (whole process less its chunks), and the ratio it leaves on two free cores.
-    s1, c1 = cpu_split(["montecarlo", "--samples", n_w, "--workers", "1", "--json"], 3)
-    s2, c2 = cpu_split(["montecarlo", "--samples", n_w, "--workers", "2", "--json"], 3)
+    s1, c1, k1 = cpu_split(["montecarlo", "--samples", n_w, "--workers", "1", "--json"], 3)
+    s2, c2, k2 = cpu_split(["montecarlo", "--samples", n_w, "--workers", "2", "--json"], 3)
     two_core_bound = (s1 + c1) / (s2 + c2 / 2)
+    # The chunks' CPU outside the compiled (GIL-free) functions, g2, taken as run one thread at a
+    # time: the ratio two free cores give at worst.
+    g2 = c2 - k2
+    two_core_gil = (s1 + c1) / (s2 + g2 + (c2 - g2) / 2)
 
     # The floor: the in-process engine against numpy drawing only the normals.
     from safesep.engine.montecarlo import run_montecarlo
@@ -272,7 +290,8 @@ def main():
         "two_threads_speedup_pairs": pairs, "two_threads_speedup": ratios[len(ratios) // 2],
         "two_threads_speedup_min_max": [ratios[0], ratios[-1]], "two_processes_speedup": t_w1 / t_w2p,
         "serial_cpu_s_one_two_workers": [s1, s2], "chunks_cpu_s_one_two_workers": [c1, c2],
-        "two_free_cores_speedup_from_cpu": two_core_bound,
+        "two_free_cores_speedup_from_cpu": two_core_bound, "compiled_cpu_s_one_two_workers": [k1, k2],
+        "two_free_cores_speedup_gil_serial": two_core_gil,
         "bytecode_current_modules": [modules - len(stale), modules],
         "instructions_import_numpy_design": list(ir),
         "engine_samples": n_e, "engine_s": t_engine, "engine_samples_per_s": n_e / t_engine,
@@ -304,6 +323,9 @@ def main():
     print(f"    CPU time (best of 3): serial part (start-up, tail, exit) {s1:.3f} s with 1 worker, {s2:.3f} s with 2; "
           f"chunks {c1:.2f} s and {c2:.2f} s;")
     print(f"      on two free cores these give (S1 + C1) / (S2 + C2 / 2) = {two_core_bound:.2f} x")
+    print(f"      of the chunks' CPU, {k1:.2f} s and {k2:.2f} s in the compiled functions (no GIL): the rest, "
+          f"G2 = {g2:.2f} s, run one thread at a time gives (S1 + C1) / (S2 + G2 + (C2 - G2) / 2) = "
+          f"{two_core_gil:.2f} x")
     print(f"  in-process engine, {n_e:,} samples, one core: {t_engine:.3f} s "
           f"({n_e / t_engine / 1e6:.2f} M samples/s; best of 3)")
     for bg in BIT_GENERATORS:

@@ -37,7 +37,7 @@ from .sweep import sweep_counts
 if TYPE_CHECKING:
     from .model import Model
 
-__all__ = ["ChunkStats", "chunk_stats", "run_chunk", "chunk_ranges", "InOrder", "OrderedMerge", "save_chunk",
+__all__ = ["ChunkStats", "chunk_stats", "run_chunk", "run_params", "chunk_ranges", "InOrder", "OrderedMerge", "save_chunk",
            "load_chunk", "write_atomic", "read_manifest", "TMP_SUFFIX", "COUNTER_PIECE"]
 
 #: Suffix of the temporary files this module writes (stale ones are ours to remove).
@@ -151,15 +151,16 @@ def _concat(parts):
 
 
 def run_chunk(model: Model, seed, start, stop, p_m_s, grid=None, keep_samples=False, stride=1,
-              engine="compiled"):
+              engine="compiled", params=None):
     """Simulate samples ``start..stop-1``: their :class:`ChunkStats` and, if asked, their
-    per-sample rows (field -> array). ``stride`` selects the deterministic subsample."""
+    per-sample rows (field -> array). ``stride`` selects the deterministic subsample.
+    ``params``: :func:`run_params` of the same run, made once for all its chunks."""
     pieces, kept = [], []
     fused = engine == "compiled" and model.rng == "counter"  # the kernel draws its own dispersions
     if fused:
-        from .kernel import counter_params, simulate_rows_counter
+        from .kernel import simulate_rows_counter
 
-        params = counter_params(model, seed, p_m_s)
+        params = run_params(model, seed, p_m_s, engine) if params is None else params
     piece = COUNTER_PIECE if model.rng == "counter" else RNG_BLOCK
     b = start
     while b < stop:  # aligned pieces (moment-block multiples) whose rows stay in cache
@@ -174,6 +175,23 @@ def run_chunk(model: Model, seed, start, stop, p_m_s, grid=None, keep_samples=Fa
         b = e
     samples = dict(zip(ENGINE_FIELDS, np.concatenate(kept, axis=1))) if keep_samples else None
     return _concat(pieces), samples
+
+
+def run_params(model: Model, seed, p_m_s, engine="compiled"):
+    """What every chunk of a run (``model``, ``seed``, |p| = ``p_m_s``) passes to the compiled
+    counter kernel (:func:`safesep.engine.kernel.counter_params`: the propagation between the
+    epochs, the impulses, the streams' keys), made once per run rather than once per chunk (in
+    a worker thread it held the GIL); None for the other engines.
+
+    >>> from safesep.engine.model import Model
+    >>> run_params(Model.from_mission(), 1, 0.055)[1].tolist()
+    [1, 1, 1, 1, 1]
+    """
+    if engine != "compiled" or model.rng != "counter":
+        return None
+    from .kernel import counter_params
+
+    return counter_params(model, seed, p_m_s)
 
 
 def _task(args):

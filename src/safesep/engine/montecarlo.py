@@ -30,7 +30,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .chunks import (TMP_SUFFIX, ChunkStats, OrderedMerge, _engine_rows, _task, chunk_ranges, load_chunk,
-                     read_manifest, run_chunk, save_chunk, write_atomic)
+                     read_manifest, run_chunk, run_params, save_chunk, write_atomic)
 from ..mission.design import Design
 from ..errors import InputError
 from .executors import check_scheduler, run_tasks
@@ -217,7 +217,9 @@ def run_montecarlo(mission: Mission | None = None, *, samples=None, seed=None, p
     merger = OrderedMerge(subsample_size=-(-samples // stride))  # the multiples of stride below samples
     writer = SamplesWriter(samples_path, samples) if keep else None
     bar = progress_bar(samples, progress)
-    tasks = {i: (model, seed, a, b, p, grid, keep, stride, engine) for i, (a, b) in enumerate(ranges) if i not in done}
+    params = run_params(model, seed, p, engine)  # once per run, not once per chunk
+    tasks = {i: (model, seed, a, b, p, grid, keep, stride, engine, params) for i, (a, b) in enumerate(ranges)
+             if i not in done}
 
     def finish(i, result):
         st, smp = result
