@@ -402,8 +402,10 @@ def cmd_run(args):
     from .studies.study import Study
     from .report import run as report
     from .io.outdir import ReportFolder
-    from .engine.progress import Steps
+    from .engine.progress import SectionTimes, Steps
 
+    times = SectionTimes()  # each step's wall and CPU time, in summary.json's "timing" (issue 31)
+    times.start("the mission and its study: design, model, truth model")
     mission = _mission(args)
     if args.truth_samples is not None and args.truth_samples < 1:
         raise InputError("--truth-samples", args.truth_samples, "-", "a whole number of at least 1")
@@ -422,9 +424,9 @@ def cmd_run(args):
 
     envelope_steps = 1 + len(envelope_scenarios(mission)) if mission.drag.enabled else 0
     steps = Steps(REPORT_STEPS + envelope_steps + mission.operations.planned,
-                  desc=f"safesep run ({study.samples} samples)")
+                  desc=f"safesep run ({study.samples} samples)", times=times)
     try:
-        with folder:
+        with folder, times:
             # the study's truth model (the mission is designed and its truth model built once)
             operations = _operations(mission, steps, study.truth_model if mission.operations.planned else None)
             _write_plan(mission, folder.partial / "ccsds", args, steps, study.design, operations)  # the report links it

@@ -23,6 +23,7 @@ from .operations import OPERATIONS_FIGURES
 from .summary import PAPER, REPORT_FORMAT, _prob, build_summary
 from . import figures as F
 from ..io.jsonout import dumps
+from ..engine.progress import current_times, section
 from ..studies.evidence import any_event, grid_any_counts, paired_comparison
 from ..studies.pipeline import run_all
 from ..studies.safetycase import run_case
@@ -261,11 +262,13 @@ def write_report(bundle, out_dir, parquet=False, evidence=None, samples_file=Non
                 summary["sections"]["horizon"]["truth_horizon"] = hz
         write_cdms(out, summary["sections"].get("conjunctions"))  # issue 32: one CDM per close approach
     if envelope is not None:  # issue 30: the envelope in the verdict, its section before the solar one
-        apply_envelope(summary, envelope, bundle.mission)
-        summary["sections"]["envelope"], extra = envelope_section(envelope, bundle.mission)
+        with section("the envelope's section"):
+            apply_envelope(summary, envelope, bundle.mission)
+            summary["sections"]["envelope"], extra = envelope_section(envelope, bundle.mission)
         drawn.update(extra)
     if solar is not None:  # issue 26: the risks per solar-activity scenario
-        summary["sections"]["solar"], extra = solar_section(bundle, solar)
+        with section("the solar scenarios' section"):
+            summary["sections"]["solar"], extra = solar_section(bundle, solar)
         drawn.update(extra)
     if operations is not None:  # issue 33: the timeline and formation keeping
         from .operations import not_planned_section, operations_section
@@ -276,7 +279,8 @@ def write_report(bundle, out_dir, parquet=False, evidence=None, samples_file=Non
             modes = summary["sections"].get("failure_modes", {}).get("modes")
             if modes is not None and operations.recoveries is None:  # the deadlines from the section above, once
                 operations = operations.with_recoveries([(r["mode"], r["recovery"], r["label"]) for r in modes])
-            summary["sections"]["operations"], extra = operations_section(operations)
+            with section("the operations section"):
+                summary["sections"]["operations"], extra = operations_section(operations)
             drawn.update(extra)
     summary["document"] = document_control(summary, bundle.mission, context)
     ccsds = out / "ccsds"
@@ -303,6 +307,10 @@ def write_report(bundle, out_dir, parquet=False, evidence=None, samples_file=Non
 
         write_samples_parquet(samples_file, out / "samples.parquet", bundle)
         summary["samples_parquet"] = "samples.parquet"
+    page = render_html(summary, images)
+    times = current_times()  # the command's time per step (issue 31), to the writing of the two files
+    if times is not None:
+        summary["timing"] = times.to_dict()
     (out / "summary.json").write_text(dumps(summary, indent=1) + "\n", encoding="utf-8")
-    (out / "report.html").write_text(render_html(summary, images), encoding="utf-8")
+    (out / "report.html").write_text(page, encoding="utf-8")
     return summary
