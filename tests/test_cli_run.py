@@ -55,6 +55,11 @@ def test_overlapping_events_give_a_report_and_an_any_event_interval(capsys, tmp_
     code, out, err = run(capsys, "run", str(mission), "-o", "r", "--samples", "5000", "--parquet", "--truth-samples", "100")
     assert code == run_exit_status(tmp_path / "r"), err
     s = json.loads((tmp_path / "r" / "summary.json").read_text(encoding="utf-8"))
+    timing = s["timing"]  # issue 31: each step's wall and CPU time, the study's and the writing's among them
+    assert list(timing["sections"])[0].startswith("the mission and its study")
+    assert {"the report's figures", "writing report.html, figures/ and summary.json"} <= set(timing["sections"])
+    assert all(v["wall_s"] >= 0.0 and v["cpu_s"] >= 0.0 for v in timing["sections"].values())
+    assert timing["wall_s"] == pytest.approx(sum(v["wall_s"] for v in timing["sections"].values()))
     conf = s["choice"]["configured"]
     rows = s["table3"]["rows"]
     assert any(r["approach"]["count"] + r["evaporation"]["count"] > 5000 for r in rows)  # a sum is not a count
