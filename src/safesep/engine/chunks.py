@@ -115,9 +115,12 @@ def chunk_stats(matrix, model, start, stride, p_m_s, grid=None) -> ChunkStats:
     return ChunkStats(start, stop, counts, sweep, head[0], head[1], head_end % b == 0, blocks, tail[0], tail[1], sub)
 
 
-#: Samples per piece of a chunk with the counter streams (a multiple of the moment block:
-#: its rows, 17 x 8 bytes a sample, 2.2 MB, stay in cache from the kernel to the statistics).
-COUNTER_PIECE = 16384
+#: Samples per piece of a chunk with the counter streams (a multiple of the moment block; the
+#: default chunk, 65536, is one piece). Each piece's statistics are some fifty numpy calls whose
+#: Python part holds the GIL, a worker thread's serial part: at 16384 a 10^7-sample run made 611
+#: pieces, now 153 (its rows, 17 x 8 bytes a sample, 8.9 MB, stay in the shared L3 cache from the
+#: kernel to the statistics; the same bits for any piece, test_montecarlo).
+COUNTER_PIECE = 65536
 
 
 def _engine_rows(engine, model, disp, p_m_s):
