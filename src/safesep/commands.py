@@ -85,8 +85,6 @@ def cmd_export(args):
 
 def cmd_design(args):
     from .mission.design import design_separation
-    from .io.jsonout import dumps
-    from .io.text.textout import design_text
 
     mission = _mission(args)
     d = design_separation(mission)
@@ -106,6 +104,8 @@ def cmd_design(args):
     for c in checks:  # what to change, for a failing check (one sentence)
         c["advice"] = check_advice(c["identifier"], mission) if c["status"] == "FAIL" else None
     if args.json:
+        from .io.jsonout import dumps
+
         # Every bound of Table 1 and Eq. (22) with its status (PASS, FAIL, WAIVED) and waiver.
         extra = {"safety_horizon": h.to_dict()} if h is not None else {}
         extra.update({"design_under_j2": j2d.to_dict()} if j2d is not None else {})
@@ -116,6 +116,8 @@ def cmd_design(args):
                      "checks": checks, "camera": camera_explanation(d, mission), "dynamics": mission.dynamics.fast_model,
                      **extra}, indent=2))
     else:
+        from .io.text.textout import design_text
+
         text = design_text(d, mission) + f"\n\nrelative dynamics of the fast models: {mission.dynamics.fast_model}\n"
         if h is None:
             text += "safety horizon under J2: safesep design --horizon (and the report)"
@@ -402,8 +404,10 @@ def cmd_run(args):
     from .report import run as report
     from .io.outdir import ReportFolder
     from .io.document import run_context_of
-    from .engine.progress import Steps
+    from .engine.progress import SectionTimes, Steps
 
+    times = SectionTimes()  # each step's wall and CPU time, in summary.json's "timing" (issue 31)
+    times.start("the mission and its study: design, model, truth model")
     mission = _mission(args)
     if args.truth_samples is not None and args.truth_samples < 1:
         raise InputError("--truth-samples", args.truth_samples, "-", "a whole number of at least 1")
@@ -422,9 +426,9 @@ def cmd_run(args):
 
     envelope_steps = 1 + len(envelope_scenarios(mission)) if mission.drag.enabled else 0
     steps = Steps(REPORT_STEPS + envelope_steps + mission.operations.planned,
-                  desc=f"safesep run ({study.samples} samples)")
+                  desc=f"safesep run ({study.samples} samples)", times=times)
     try:
-        with folder:
+        with folder, times:
             # the study's truth model (the mission is designed and its truth model built once)
             operations = _operations(mission, steps, study.truth_model if mission.operations.planned else None)
             _write_plan(mission, folder.partial / "ccsds", args, steps, study.design, operations)  # the report links it
