@@ -56,12 +56,11 @@ def cmd_trade(args):
 
 def _figure_file(path):
     """``--figure``: a new file whose suffix matplotlib can write, checked before any computation."""
-    if path is not None:
-        from .io.invocation import check_figure_suffix
-
-        check_figure_suffix("--figure", path)
     from .engine.samplesout import new_file_or_none
+    from .io.invocation import check_figure_suffix
 
+    if path is not None:
+        check_figure_suffix("--figure", path)
     return new_file_or_none(path, "--figure")
 
 
