@@ -508,6 +508,16 @@ def test_the_verdict_document_control_and_whole_sign_off_are_on_one_page(printed
     assert pdf.page_of("Sign-off") == pdf.page_of(f"Verdict: {summary['verdict']['status']}") == 0
 
 
+def test_the_truth_models_error_bound_is_in_the_verdict_in_detail(printed):
+    """Issue 31: how the truth model carried the verdict's releases (its expansion and the error
+    bound measured in the run) is printed with the verdict's evidence, after the sign-off."""
+    pdf, summary, _ = printed
+    text = summary["verdict"]["truth_expansion"]
+    assert "within the accuracy contract (1 cm, 1 s)" in text
+    page = pdf.page_of("releases carried by the truth model")
+    assert page is not None and page >= pdf.page_of("Sign-off")
+
+
 def test_the_report_prints_at_its_natural_size(printed):
     """Nothing wider than the paper, so that Chromium does not shrink the whole print: the smallest
     text (subscripts of the cover's 10 px) stays above fine print."""

@@ -406,7 +406,8 @@ def truth_expansion_text(rec):
            f"cubic expansion about the undispersed release ({rec['terms']} terms fitted to {rec['design_releases']} "
            f"releases propagated in full), the others propagated in full")
     if not rec["checked"]:
-        return how + "."
+        return how + ("; every release of this run is also one of the fidelity budget's, propagated in full, and "
+                      "none was left to bound the expansion's error on in this run.")
     bound = (f"its error on {rec['checked']} of them propagated in full in this run: at most {lg['distance_m'] * 1e3:.3g} "
              f"mm ({lg['distance_m_field']}) and {lg['time_s']:.2g} s ({lg['time_s_field']})")
     if rec.get("fell_back"):
