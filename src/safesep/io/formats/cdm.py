@@ -34,6 +34,7 @@ import numpy as np
 
 from ...errors import InputError, read_user_file
 from ...physics.timescales import iso_to_tai_s
+from .kvn import KVN_LINE, Item, float_of, short
 
 __all__ = ["CdmObject", "Cdm", "CdmError", "read_cdm", "read_cdm_text", "COVARIANCE_KEYS", "CDM_FRAMES",
            "covariance_units"]
@@ -58,7 +59,6 @@ _UNITS = {**{k: "km" for k in _STATE[:3]}, **{k: "km/s" for k in _STATE[3:]},
           **{k: covariance_units(k) for k in COVARIANCE_KEYS}, "MISS_DISTANCE": "m", "RELATIVE_SPEED": "m/s"}
 _MANDATORY_HEADER = ("CCSDS_CDM_VERS", "TCA")
 _MANDATORY_OBJECT = ("OBJECT", "REF_FRAME") + _STATE + COVARIANCE_KEYS
-_KVN_LINE = re.compile(r"^\s*([A-Z0-9_]+)\s*=\s*(.*?)\s*(?:\[([^\]]*)\])?\s*$")
 _HBR = re.compile(r"^\s*HBR\s*[=:]?\s*([-+0-9.eE]+)\s*(?:\[\s*m\s*\])?\s*$")
 
 
@@ -110,33 +110,27 @@ class Cdm:
     comments: tuple = ()
 
 
-@dataclass
-class _Item:
-    line: int
-    value: str
-    unit: str | None = None
-
 
 def _kvn_blocks(text, source):
     """The KVN lines split at OBJECT keywords: [header+relative, object 1, object 2], each a dict
-    keyword -> first _Item (comments under "COMMENT", a list)."""
+    keyword -> first Item (comments under "COMMENT", a list)."""
     blocks = [{"COMMENT": []}]
     for n, raw in enumerate(text.splitlines(), start=1):
         line = raw.strip()
         if not line:
             continue
         if line.startswith("COMMENT"):
-            blocks[-1]["COMMENT"].append(_Item(n, line[len("COMMENT"):].strip()))
+            blocks[-1]["COMMENT"].append(Item(n, line[len("COMMENT"):].strip()))
             continue
-        mt = _KVN_LINE.match(line)
+        mt = KVN_LINE.match(line)
         if not mt:
-            raise CdmError(f"{source}: line {n}: expected 'KEYWORD = value [unit]', got {_short(line)}")
+            raise CdmError(f"{source}: line {n}: expected 'KEYWORD = value [unit]', got {short(line)}")
         key = mt.group(1)
         if key == "OBJECT":
             if len(blocks) == 3:
                 raise CdmError(f"{source}: line {n}: a third OBJECT, expected two (OBJECT1 and OBJECT2)")
             blocks.append({"COMMENT": []})
-        blocks[-1].setdefault(key, _Item(n, mt.group(2), mt.group(3)))
+        blocks[-1].setdefault(key, Item(n, mt.group(2), mt.group(3)))
     return blocks
 
 
@@ -154,7 +148,7 @@ def _xml_blocks(text, source):
     if etree.QName(root).localname != "cdm":
         raise CdmError(f"{source}: line {root.sourceline}: root element <{etree.QName(root).localname}>, "
                        "expected <cdm>")
-    blocks = [{"COMMENT": [], "CCSDS_CDM_VERS": _Item(root.sourceline, root.get("version", ""))}]
+    blocks = [{"COMMENT": [], "CCSDS_CDM_VERS": Item(root.sourceline, root.get("version", ""))}]
 
     def leaves(el, block):
         for sub in el.iter():
@@ -162,9 +156,9 @@ def _xml_blocks(text, source):
                 continue
             name = etree.QName(sub).localname
             if name == "COMMENT":
-                block["COMMENT"].append(_Item(sub.sourceline, (sub.text or "").strip()))
+                block["COMMENT"].append(Item(sub.sourceline, (sub.text or "").strip()))
             elif name.isupper():
-                block.setdefault(name, _Item(sub.sourceline, (sub.text or "").strip(), sub.get("units")))
+                block.setdefault(name, Item(sub.sourceline, (sub.text or "").strip(), sub.get("units")))
 
     for el in root:
         if not isinstance(el.tag, str):
@@ -183,9 +177,6 @@ def _xml_blocks(text, source):
     return blocks
 
 
-def _short(text, limit=40):
-    return repr(text if len(text) <= limit else text[:limit - 3] + "...")
-
 
 def _number(block, key, source, optional=False):
     item = block.get(key)
@@ -196,11 +187,7 @@ def _number(block, key, source, optional=False):
     want = _UNITS.get(key)
     if want is not None and item.unit is not None and item.unit.strip() != want:
         raise CdmError(f"{source}: line {item.line}: {key} in [{item.unit.strip()}], expected [{want}]")
-    try:
-        value = float(item.value)
-    except ValueError:
-        raise CdmError(f"{source}: line {item.line}: {key} = {_short(item.value)}, expected a number"
-                       + (f" in [{want}]" if want else "")) from None
+    value = float_of(item, key, source, CdmError, want)
     if not optional and not np.isfinite(value):
         raise CdmError(f"{source}: line {item.line}: {key} = {item.value}, expected a finite number")
     return value if np.isfinite(value) else None

@@ -37,6 +37,7 @@ from ...errors import InputError, read_user_file
 from ...physics.timescales import TIME_SYSTEMS, iso_to_tai_s
 from .ccsds import Maneuver, OpmError, OpmState
 from .frames import INERTIAL_FRAMES, LOCAL_FRAMES, ROTATED_FRAMES, canonical_frame
+from .kvn import KVN_LINE, Item, float_of, short
 
 __all__ = ["read_opm", "read_opm_text", "xml_root", "OPM_KEYWORDS", "parse_unit"]
 
@@ -105,12 +106,6 @@ def parse_unit(text):
     return factor, {k: v for k, v in dims.items() if v != 0}
 
 
-@dataclass
-class _Item:
-    line: int
-    value: str
-    unit: str | None = None
-
 
 @dataclass
 class _Fields:
@@ -119,9 +114,6 @@ class _Fields:
     first: dict = field(default_factory=dict)
     all: list = field(default_factory=list)
 
-
-def _short(text, limit=40):
-    return repr(text if len(text) <= limit else text[:limit - 3] + "...")
 
 
 def _one(exc):
@@ -137,7 +129,6 @@ def _add(out, key, item, source):
     out.all.append((key, item))
 
 
-_KVN_LINE = re.compile(r"^\s*([A-Z0-9_]+)\s*=\s*(.*?)\s*(?:\[([^\]]*)\])?\s*$")
 
 
 def _kvn_fields(text, source):
@@ -146,10 +137,10 @@ def _kvn_fields(text, source):
         line = raw.strip()
         if not line or line.startswith("COMMENT") or line in ("META_START", "META_STOP"):
             continue
-        mt = _KVN_LINE.match(line)
+        mt = KVN_LINE.match(line)
         if not mt:
-            raise OpmError(f"{source}: line {n}: expected 'KEYWORD = value [unit]', got {_short(line)}")
-        _add(out, mt.group(1), _Item(n, mt.group(2), mt.group(3)), source)
+            raise OpmError(f"{source}: line {n}: expected 'KEYWORD = value [unit]', got {short(line)}")
+        _add(out, mt.group(1), Item(n, mt.group(2), mt.group(3)), source)
     return out
 
 
@@ -184,13 +175,13 @@ def _xml_fields(text, source):
         raise OpmError(f"{source}: line {root.sourceline}: root element <{etree.QName(root).localname}>, "
                        "expected <opm>")
     out = _Fields()
-    out.first["CCSDS_OPM_VERS"] = _Item(root.sourceline, root.get("version", ""))
+    out.first["CCSDS_OPM_VERS"] = Item(root.sourceline, root.get("version", ""))
     for el in root.iter():
         if not isinstance(el.tag, str):
             continue
         name = etree.QName(el).localname
         if name.isupper() and len(el) == 0 and name != "COMMENT":
-            _add(out, name, _Item(el.sourceline, (el.text or "").strip(), el.get("units")), source)
+            _add(out, name, Item(el.sourceline, (el.text or "").strip(), el.get("units")), source)
     return out
 
 
@@ -202,12 +193,7 @@ def _number(key, item, source):
     if parsed is None or parsed[1] != dims:
         expected = f"[{standard}] or another unit of it" if standard else "no unit"
         raise OpmError(f"{source}: line {item.line}: {key} in [{unit}], expected {what} ({expected})")
-    try:
-        value = float(item.value)
-    except ValueError:
-        raise OpmError(f"{source}: line {item.line}: {key} = {_short(item.value)}, expected a number"
-                       + (f" in [{unit}]" if unit else "")) from None
-    return value * parsed[0]
+    return float_of(item, key, source, OpmError, unit) * parsed[0]
 
 
 def _epoch(item, key, time_system, source):
