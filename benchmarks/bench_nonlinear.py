@@ -208,12 +208,11 @@ BASELINE_REF = "3fc686b"
 DEFAULT_CANDIDATES = ("present engine (--baseline-ref: SAFETY_CASE, every release propagated)", "propagated in full (32 lanes, no expansion)",
                       "cubic expansion, 32 nodes, 1e-8: SAFETY_CASE")
 
-#: The accuracy contract of the truth engine (issue 31): every physical field within these of
-#: REFERENCE (64 nodes per revolution, tol 1e-13); the camera fractions' 1 s is of the window.
-CONTRACT_M, CONTRACT_S = 0.01, 1.0
+#: The fields whose tails the contract's releases hold (the contract itself is the engine's,
+#: :data:`safesep.truth.releases.CONTRACT`, read in the parent: a candidate's child may run code
+#: that predates it).
 DISTANCE_FIELDS = ("ada_e2_m", "adlambda_e24_m", "ade_e2_m", "adi_e2_m", "rn_min_m", "d3_min_m", "rn_min_after_burn2_m",
                    "d3_min_before_burn2_m", "rn_min_before_burn2_m")
-TIME_FIELDS = ("rn_min_t_s", "d3_min_t_s", "rn_min_after_burn2_t_s", "d3_min_before_burn2_t_s")
 FRACTION_FIELDS = ("cam_fov_out_frac", "cam_range_out_frac", "cam_out_frac")
 
 
@@ -278,19 +277,14 @@ def contract_samples(fields, first=32):
 
 def contract_differences(fields, reference, window_s):
     """Largest |field - reference| on the contract's releases: metres (distances), seconds (times
-    and the fractions times the camera window) and the field of each; NaN in both counts as equal."""
-    out = {}
-    for unit, names, scale in (("m", DISTANCE_FIELDS, 1.0), ("s", TIME_FIELDS, 1.0), ("frac_s", FRACTION_FIELDS, window_s)):
-        worst, name = 0.0, "-"
-        for k in names:
-            a, b = np.asarray(fields[k], dtype=float), np.asarray(reference[k], dtype=float)
-            both_nan = np.isnan(a) & np.isnan(b)
-            d = np.where(both_nan, 0.0, np.abs(a - b) * scale)
-            d = np.where(np.isnan(d), np.inf, d)  # NaN in one of them only: a broken contract
-            if d.size and np.max(d) > worst:
-                worst, name = float(np.max(d)), k
-        out[unit] = (worst, name)
-    return out
+    and the fractions times the camera window) and the field of each, by the engine's own
+    comparison (:func:`safesep.truth.expansion.contract_check`; NaN in both counts as equal, in
+    one only as a broken contract)."""
+    from safesep.truth.expansion import contract_check
+
+    d = contract_check(fields, reference, window_s)
+    return {unit: (d[kind], d[kind + "_field"] or "-")
+            for unit, kind in (("m", "distance_m"), ("s", "time_s"), ("frac_s", "fraction_s"))}
 
 
 def truth_section(mission, n, workers, baseline_ref=None, candidates=None):
@@ -303,6 +297,9 @@ def truth_section(mission, n, workers, baseline_ref=None, candidates=None):
     from safesep.truth import engine as truth
     from safesep.truth.fields import PHYSICAL_FIELDS, camera_setup
     from safesep.truth.nonlinear import REFERENCE, SAFETY_CASE, NonlinearModel
+    from safesep.truth.releases import CONTRACT
+
+    contract_m, contract_s = CONTRACT["distance_m"], CONTRACT["time_s"]
 
     cores = os.cpu_count()
     names = list(DEFAULT_CANDIDATES) if candidates is None else candidates
@@ -332,7 +329,7 @@ def truth_section(mission, n, workers, baseline_ref=None, candidates=None):
     window = cam.window_s[1] - cam.window_s[0]
     print(f"truth engine candidates: {n} releases each to E24, J2 + drag on both bodies, every physical field, "
           f"{workers} threads, {cores} cores (timed in the same run, each in its own process); accuracy contract: "
-          f"every physical field within {CONTRACT_M * 100:g} cm and {CONTRACT_S:g} s of REFERENCE "
+          f"every physical field within {contract_m * 100:g} cm and {contract_s:g} s of REFERENCE "
           f"({REFERENCE.nodes_per_rev} nodes/rev, tol {REFERENCE.tol:g}) on {idx.size} releases (samples 0..31 "
           f"and the tails of the present engine's {n}: {idx.tolist()})")
     print(f"  {'candidate':<52} {'ms CPU/release':>14} {'vs present':>10} {'10^5 on ' + str(cores) + ' cores':>16} "
@@ -342,7 +339,7 @@ def truth_section(mission, n, workers, baseline_ref=None, candidates=None):
         r = runs[name]
         per = float(r["cpu_s"]) / n
         diff = contract_differences({k: r[k][idx] for k in PHYSICAL_FIELDS}, ref, window)
-        ok = diff["m"][0] <= CONTRACT_M and diff["s"][0] <= CONTRACT_S and diff["frac_s"][0] <= CONTRACT_S
+        ok = diff["m"][0] <= contract_m and diff["s"][0] <= contract_s and diff["frac_s"][0] <= contract_s
         print(f"  {name:<52} {per * 1e3:>14.3f} {base / per:>9.2f}x {per * 1e5 / cores:>14.1f} s "
               f"{float(r['load0']):>4.1f}-{float(r['load1']):<4.1f} {diff['m'][0]:.2g} m ({diff['m'][1]}); "
               f"{diff['s'][0]:.2g} s ({diff['s'][1]}); {diff['frac_s'][0]:.2g} s ({diff['frac_s'][1]}) "

@@ -410,6 +410,9 @@ def truth_expansion_text(rec):
                       "none was left to bound the expansion's error on in this run.")
     bound = (f"its error on {rec['checked']} of them propagated in full in this run: at most {lg['distance_m'] * 1e3:.3g} "
              f"mm ({lg['distance_m_field']}) and {lg['time_s']:.2g} s ({lg['time_s_field']})")
+    from ..truth.releases import CONTRACT  # here: the truth package loads with a nonlinear run only
+
+    contract = f"the accuracy contract ({CONTRACT['distance_m'] * 100:g} cm, {CONTRACT['time_s']:g} s)"
     if rec.get("fell_back"):
-        return how + f"; {bound}, outside the accuracy contract (1 cm, 1 s): every release was propagated in full."
-    return how + f"; {bound}, within the accuracy contract (1 cm, 1 s)."
+        return how + f"; {bound}, outside {contract}: every release was propagated in full."
+    return how + f"; {bound}, within {contract}."

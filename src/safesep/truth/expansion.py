@@ -243,6 +243,6 @@ def contract_check(expanded, propagated, camera_window_s):
         kind = "time_s" if k.endswith("_t_s") else "fraction_s" if k.endswith("_frac") else "distance_m"
         if kind == "fraction_s":
             d *= camera_window_s
-        if d > out[kind] or out[kind + "_field"] is None:
-            out[kind], out[kind + "_field"] = max(d, out[kind]), k if d >= out[kind] else out[kind + "_field"]
+        if out[kind + "_field"] is None or d > out[kind]:
+            out[kind], out[kind + "_field"] = d, k
     return out

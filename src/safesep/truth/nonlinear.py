@@ -37,7 +37,7 @@ from ..mission.schema import Mission
 from ..physics.execution import executed_impulse
 from ..engine.model import Model
 from ..engine.rng import draw_dispersions
-from ..dynamics.transitions import apply_epoch_maps
+from ..dynamics.transitions import apply_epoch_maps  # noqa: F401 (linear_epochs' doctest compares against it)
 from ..physics.pathevents import event_nodes
 from ..physics.roe import roe_from_keplerian
 from ..engine.executors import check_scheduler

@@ -123,23 +123,29 @@ def _expanded(nm: NonlinearModel, exp: Expansion, dv1, dv2, db, settings: TruthS
     t = nm.output_times_s(settings)
     i2 = int(np.flatnonzero(t == nm.t2_s)[0])
     n = dv1.shape[1]
-    z, inside = exp.coordinates(parameters(dv1, dv2, db))
-    if nm.drag:  # a negative B is the propagator's to flag
-        inside &= db + nm.b_carrier_m2_kg >= 0.0
+    z, inside = _carried(nm, exp, dv1, dv2, db)
     p, v = np.empty((3, n, t.size)), np.empty((3, n, t.size))
     a2, a24, st = np.empty((6, n)), np.empty((6, n)), np.zeros(n, dtype=np.uint8)
     i = np.flatnonzero(inside)
     if i.size:
         p[:, i], v[:, i], a2[:, i], a24[:, i] = exp.evaluate(z[:, i])
     o = np.flatnonzero(~inside)
-    if o.size and full is not None:
-        states = tuple(x[:, o] for x in full[2])
-        st[o], finite = full[3][o], full[4][o]
-        (a2[:, o], a24[:, o]), _, (p[:, o], v[:, o]) = _trajectory(nm, t, i2, states, finite)
-    elif o.size:
-        _, _, states, st[o], finite = _propagated(nm, dv1[:, o], dv2[:, o], db[o], replace(settings, expansion=0))
+    if o.size:
+        if full is None:
+            _, _, states, st[o], finite = _propagated(nm, dv1[:, o], dv2[:, o], db[o], replace(settings, expansion=0))
+        else:
+            states, st[o], finite = tuple(x[:, o] for x in full[2]), full[3][o], full[4][o]
         (a2[:, o], a24[:, o]), _, (p[:, o], v[:, o]) = _trajectory(nm, t, i2, states, finite)
     return t, i2, (a2, a24), (p, v), st
+
+
+def _carried(nm: NonlinearModel, exp: Expansion, dv1, dv2, db):
+    """The whitened coordinates of releases and where the expansion carries them (inside it, and
+    a B the propagator accepts: a negative one is its to flag)."""
+    z, inside = exp.coordinates(parameters(dv1, dv2, db))
+    if nm.drag:
+        inside &= db + nm.b_carrier_m2_kg >= 0.0
+    return z, inside
 
 
 #: Releases of a run propagated in full to bound the expansion's error in that run: half the
@@ -163,9 +169,7 @@ def check_expansion(nm: NonlinearModel, exp: Expansion, settings: TruthSettings,
 
     n = int(np.size(fields["status"]))
     dv1, dv2, _, _, db = executed_impulses(nm.linear, seed, start, start + n, nm.p_m_s)
-    z, inside = exp.coordinates(parameters(dv1, dv2, db))
-    if nm.drag:
-        inside &= db + nm.b_carrier_m2_kg >= 0.0
+    z, inside = _carried(nm, exp, dv1, dv2, db)
     expanded = int(np.count_nonzero(inside))
     idx = np.flatnonzero(inside & (np.arange(start, start + n) >= budget))  # not those propagated already
     out = {"degree": int(settings.expansion), "terms": exp.terms, "design_releases": DESIGN_POINTS,
