@@ -233,10 +233,31 @@ def _carrier_at_release(nm: NonlinearModel, delay_s):
     return np.asarray(res[0])[:, 0, -1], np.asarray(res[1])[:, 0, -1]
 
 
-def trajectory_metrics(t, states, t_rn_from, window_s, period_s, limit_m, evaporation_m, want, forces):
+def _formation_nodes(ts, t_rn_from, t_below, d3_min, finite, limit_m, unsafe_only_from):
+    """Where the mean ROE of :func:`trajectory_metrics` are needed ``(L, len(ts))``: at every node
+    from ``t_rn_from`` on for the lanes before ``unsafe_only_from``; for the others only where a
+    formation loss can change whether the lane is unsafe (:func:`case_status`): up to its first
+    time below the limit, for a finite lane that keeps its 3-D distance and falls below it."""
+    after = ts >= t_rn_from
+    need = np.repeat(after[None, :], t_below.size, axis=0)
+    j0 = t_below.size if unsafe_only_from is None else int(unsafe_only_from)
+    if j0 < t_below.size:
+        tb = t_below[j0:]
+        decides = finite[j0:] & (d3_min[j0:] >= limit_m) & np.isfinite(tb)
+        need[j0:] &= decides[:, None] & (ts[None, :] <= np.where(decides, tb, -np.inf)[:, None])
+    return need
+
+
+def trajectory_metrics(t, states, t_rn_from, window_s, period_s, limit_m, evaporation_m, want, forces,
+                       unsafe_only_from=None):
     """Per-lane minima with their times, first time below the limit and formation lost of both
     bodies' ECI states ``(r_c, v_c, r_d, v_d)`` ``(3, L, T)`` at nodes ``t`` (see the module
-    docstring); ``forces`` the carrier's (its acceleration for the curvilinear rates)."""
+    docstring); ``forces`` the carrier's (its acceleration for the curvilinear rates). The lanes
+    from ``unsafe_only_from`` on (default none) are judged only as unsafe or not (the dispersed
+    releases): their formation loss is searched only before their first time below the limit,
+    where it decides that (:func:`case_status`), so their ``formation_lost`` is None where the
+    formation is lost later; every other number of theirs is as of any lane. The mean ROE of
+    each lane and node are those of a call without it (they are computed per state)."""
     r_c, v_c, r_d, v_d = states
     finite = finite_samples(states)
     path = curvilinear_path(forces, states, finite)
@@ -246,13 +267,17 @@ def trajectory_metrics(t, states, t_rn_from, window_s, period_s, limit_m, evapor
     d3 = np.sqrt(np.sum(rho * rho, axis=0))
     rn = np.hypot(path[0][0], path[0][2])
     sub = slice(None, None, ROE_EVERY)
-    dl = mean_aroe_m(r_d[..., sub], v_d[..., sub], r_c[..., sub], v_c[..., sub])[1]
     ts = t[sub]
+    need = _formation_nodes(ts, t_rn_from, np.asarray(t_below, dtype=float), np.asarray(m["d3_min_m"]), finite,
+                            limit_m, unsafe_only_from)
+    dl = np.full(need.shape, np.nan)  # NaN where not needed: no comparison below holds there
+    if need.any():
+        r_d_, v_d_, r_c_, v_c_ = (x[..., sub][:, need] for x in (r_d, v_d, r_c, v_c))
+        dl[need] = mean_aroe_m(r_d_, v_d_, r_c_, v_c_)[1]
     lanes = []
     for j in range(r_c.shape[1]):
-        after = ts >= t_rn_from
-        evap = np.flatnonzero(after & (np.abs(dl[j]) > evaporation_m))
-        over = np.flatnonzero(after & (want * dl[j] < 0.0))
+        evap = np.flatnonzero(np.abs(dl[j]) > evaporation_m)
+        over = np.flatnonzero(want * dl[j] < 0.0)
         found = [(float(ts[ix[0]]), why) for ix, why in ((evap, "evaporation"), (over, "overtaken")) if ix.size]
         lost = min(found, default=(None, None))
         below = float(t_below[j]) if np.isfinite(t_below[j]) else None
@@ -299,7 +324,7 @@ def propagate_case(mission: Mission, nm: NonlinearModel, case: ModeCase, samples
                             b_carrier_m2_kg=np.full(lanes, b_c), b_deployed_m2_kg=b_d)
     states = tuple(np.asarray(x, dtype=float) for x in res[:4])
     per = trajectory_metrics(t, states, t2_plan, window, nm.period_s, con.min_rn_distance_m, con.evaporation_m,
-                             nm.linear.want, replace(forces, b_carrier_m2_kg=b_c))
+                             nm.linear.want, replace(forces, b_carrier_m2_kg=b_c), unsafe_only_from=n_var)
     # The worst variant (e.g. tip-off azimuth): the most severe verdict, then the earliest end of
     # passive safety, then the smallest 3-D distance.
     severity = {"failed": 0, "unsafe": 0, "formation-lost": 1, "safe": 2}

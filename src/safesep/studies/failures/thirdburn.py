@@ -175,7 +175,7 @@ def _summarise(mission, nm, t, t3, i3, without, with_m, true_roe, est, dv_a, dv_
     args = (nm.t2_s, window, nm.period_s, con.min_rn_distance_m, con.evaporation_m, nm.linear.want,
             nm.force_model(nm.b_carrier_m2_kg))
     lane_without = trajectory_metrics(t, without, *args)[0]
-    lanes_with = trajectory_metrics(t, with_m, *args)
+    lanes_with = trajectory_metrics(t, with_m, *args, unsafe_only_from=1)  # of the dispersed: their first_below
     # The formation after the maneuver: mean ROE over the revolution after the second burn.
     tb = t3 + 0.5 * nm.period_s
     rev = np.flatnonzero((t > tb + 60.0) & (t <= tb + nm.period_s))
