@@ -209,13 +209,13 @@ def test_missing_parents_are_made_and_removed_again_on_failure(capsys, tmp_path,
 def test_a_full_disk_while_writing_leaves_nothing_half_written(capsys, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     (tmp_path / "keep.txt").write_text("user data", encoding="utf-8")
-    import safesep.report.run  # the report's run writes each figure by save_figure
+    import safesep.report.figurefiles  # the report's run writes each figure by save_figure (its worker too)
 
-    def full(fig, stem):  # the report's first write after the Monte Carlo
+    def full(fig, stem):  # the parent's first figure, while the worker writes its own share
         with open(f"{stem}.png", "wb") as fh:
             fh.write(b"\x89PNG half")
         raise OSError(errno.ENOSPC, "No space left on device")
-    monkeypatch.setattr(safesep.report.run, "save_figure", full)
+    monkeypatch.setattr(safesep.report.figurefiles, "save_figure", full)
     code, out, err = run(capsys, "run", "-o", "out/rep", "--samples", SAMPLES, "--truth-samples", "100")
     assert (code, out) == (2, "")
     assert err == ("safesep: error: --output = 'out/rep': no space left on the device while writing the report "

@@ -165,3 +165,32 @@ def test_a_mode_probability_weights_its_recontact_bound():
     row = _rows(r, 1e9)[0]
     assert row["probability_of_occurrence"] == 0.01
     assert row["recontact_risk_upper_95"] == pytest.approx(0.01 * row["dispersed"]["recontact"]["ci95"][1])
+
+
+def test_the_dispersed_releases_are_judged_as_when_every_formation_loss_is_searched(monkeypatch):
+    """Issue 31: propagate_case searches a dispersed release's formation loss only before its first
+    time below the limit (where it decides "unsafe"); its verdicts and distances are those of
+    the full search, lane by lane, and the undispersed release's every number too."""
+    import safesep.studies.failures.failuremodes as ff
+
+    full_metrics, seen = ff.trajectory_metrics, []
+
+    def both(*args, unsafe_only_from=None):
+        lean = full_metrics(*args, unsafe_only_from=unsafe_only_from)
+        full = full_metrics(*args)
+        seen.append((lean, full, unsafe_only_from))
+        return lean
+    monkeypatch.setattr(ff, "trajectory_metrics", both)
+    m = _only("burn2_timing", 7.0, {"offsets_orbits": [-1.0]})  # the formation lost after passive safety
+    run_failure_modes(m, samples=12)
+    (lean, full, n_var), = seen
+    limit = m.constraints.min_rn_distance_m
+    assert n_var == 1 and lean[0].keys() == full[0].keys()
+    assert {k: v for k, v in lean[0].items() if k not in ("d3", "rn")} == \
+           {k: v for k, v in full[0].items() if k not in ("d3", "rn")}
+    decided = 0
+    for a, b in zip(lean[1:], full[1:]):
+        assert (ff.case_status(a, limit) == "unsafe") == (ff.case_status(b, limit) == "unsafe")
+        assert a["min_distance_3d_m"] == b["min_distance_3d_m"] and a["first_below_limit_s"] == b["first_below_limit_s"]
+        decided += a["first_below_limit_s"] is not None and b["formation_lost"] is not None
+    assert decided > 0  # lanes whose verdict needed the (shortened) search for a formation loss

@@ -450,6 +450,62 @@ def test_saved_figures_are_png_and_svg(tmp_path, mission, design):
     assert ET.parse(tmp_path / "f.svg").getroot().tag.endswith("svg")
 
 
+def _report_like_figures(mission, design):
+    """Figures of each kind the report saves: constrained layout with a hexbin density, points,
+    and one laid out once by tight_layout (the failure modes' small multiples)."""
+    from types import SimpleNamespace
+
+    from safesep.report.failuremodes import figure_separation
+
+    rng = np.random.default_rng(31)
+    sub = {f: rng.normal(size=5000) for f in SAMPLE_FIELDS}
+    t = np.linspace(0.0, 2.0, 400)
+    cases = [SimpleNamespace(case=SimpleNamespace(label=f"mode {k}"), status="safe",
+                             series={"t_day": t, "d3_m": 1e3 * (1.0 + t), "rn_m": 300.0 + 200.0 * np.sin(40 * t + k)})
+             for k in range(6)]
+    return {"fig3": figures.figure_trajectory(design, mission),
+            "fig5": figures.figure_ada_adlambda(_FakeResult(sub, 5000, 1), mission),
+            "fig9": figures.figure_tn_crossing(_FakeResult(sub, 5000, 1), design, mission),
+            "modes": figure_separation(SimpleNamespace(cases=cases, limit_m=150.0))}
+
+
+def test_figures_drawn_in_two_processes_are_the_bytes_drawn_in_one(tmp_path, mission, design):
+    """Issue 31: the report's figures are drawn by the parent and a spawned worker (pickled
+    figures); every PNG and SVG is byte for byte the one drawn in a single process, and the
+    worker is gone when the writer is closed."""
+    import multiprocessing
+
+    from safesep.report.figurefiles import FigureFiles
+
+    out = {}
+    for n in (1, 2):
+        with FigureFiles(tmp_path / str(n), processes=n).start() as files:
+            pngs = files.write(_report_like_figures(mission, design))
+        out[n] = {p.name: p.read_bytes() for p in sorted((tmp_path / str(n)).iterdir())}
+        assert list(pngs) == ["fig3", "fig5", "fig9", "modes"]
+        assert all(pngs[stem] == out[n][f"{stem}.png"] for stem in pngs)
+    assert len(out[2]) == 8 and out[1] == out[2]
+    assert multiprocessing.active_children() == []
+
+
+def test_a_figure_failing_in_the_worker_fails_the_writing_after_the_worker_stops(tmp_path, mission, design):
+    """The worker's error is the writer's (raised in the parent), and the writer gives up only
+    once the worker has stopped: nothing is written into the folder after the error."""
+    import multiprocessing
+
+    from safesep.report.figurefiles import FigureFiles
+
+    figs = _report_like_figures(mission, design)
+    bad = Figure()
+    bad.add_subplot().set_title(r"$\frac{$")  # a mathtext error, raised when drawn
+    figs = {"modes": figs["modes"], "bad": bad}  # the largest to the parent, the bad one to the worker
+    with pytest.raises(ValueError), FigureFiles(tmp_path, processes=2) as files:
+        assert files._split(figs) == (["modes"], [["bad"]])
+        files.write(figs)
+    assert multiprocessing.active_children() == []
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["modes.png", "modes.svg"]
+
+
 def test_parquet_comes_from_the_reports_own_run(tmp_path, monkeypatch):
     """samples.parquet is converted from the per-sample file of the nominal run that made the
     report: the runs are the three cases, each once (the paired comparison at the best p comes

@@ -67,6 +67,27 @@ def _mode_status(row):
     return "recoverable in time" if rec["in_time"] else "needs an on-board response"
 
 
+#: Threads that propagate and judge the failure-mode cases side by side: the propagation's kernels
+#: and the events' (numba, nogil) release the GIL, each case is independent of the others (the same
+#: numbers in any order).
+CASE_THREADS = 2
+
+
+def _propagate_cases(mission, nm, samples, seed):
+    """Every case of :func:`safesep.studies.failures.failuremodes.mode_cases`, propagated
+    (:func:`propagate_case`) in :data:`CASE_THREADS` threads, in order."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    def one(c):
+        return propagate_case(mission, nm, c, mode_samples(mission, c.probability) if samples is None else int(samples),
+                              seed, nm.p_m_s)
+
+    cases = mode_cases(mission, nm)
+    with ThreadPoolExecutor(max_workers=max(1, min(CASE_THREADS, len(cases))),
+                            thread_name_prefix="safesep-failure-modes") as ex:
+        return list(ex.map(one, cases))
+
+
 def analyse_failure_modes(mission: Mission | None = None, *, samples=None, seed=None, p_m_s=None, design=None, model=None):
     """The whole analysis as plain JSON data, and the results of the failure modes (for the
     figure) and of the third maneuver; ``design``: the mission's, if already made; ``model``: the
@@ -76,8 +97,7 @@ def analyse_failure_modes(mission: Mission | None = None, *, samples=None, seed=
     mission = default_mission() if mission is None else mission
     nm = NonlinearModel.from_mission(mission, "j2+drag", p_m_s, design=design) if model is None else model
     fmc = mission.failure_modes
-    cases = [propagate_case(mission, nm, c, mode_samples(mission, c.probability) if samples is None else int(samples),
-                      seed, nm.p_m_s) for c in mode_cases(mission, nm)]
+    cases = _propagate_cases(mission, nm, samples, seed)
     fm = FailureModesResult(mission.name, fmc.window_days, mission.constraints.min_rn_distance_m, nm.p_m_s, nm.t2_s,
                             nm.period_s, cases)
     n = fmc.samples if samples is None else int(samples)
@@ -155,9 +175,16 @@ def failure_modes_text(data):
     return "\n".join(lines)
 
 
+#: The distance axis of :func:`figure_separation` [m] (log scale; the distances are drawn at least its floor).
+SEPARATION_YLIM_M = (1e-1, 2e5)
+
+
 def figure_separation(fm_result, path=None):
     """Figure: small multiples, one panel per case: 3-D (black) and R-N (blue) distance of the
-    undispersed release against time, log scale, with the limit (red)."""
+    undispersed release against time, log scale, with the limit (red). Every panel has the same
+    limits, set on each (axes shared by 26 panels cost matplotlib a pass over all of them per
+    axis and tick: a second per save); the time labels on the lowest panel of each column, the
+    distance labels on the first column."""
     import matplotlib
     matplotlib.use("Agg")
     from matplotlib.figure import Figure
@@ -166,16 +193,22 @@ def figure_separation(fm_result, path=None):
     cols = 4
     rows = max(1, -(-len(cases) // cols))
     fig = Figure(figsize=(8.0, 1.35 * rows + 0.6))
-    axes = np.atleast_1d(fig.subplots(rows, cols, sharex=True, sharey=True)).ravel()
-    for ax, c in zip(axes, cases):
+    axes = np.atleast_1d(fig.subplots(rows, cols)).ravel()
+    lo, hi = SEPARATION_YLIM_M
+    t_day = [np.asarray(c.series["t_day"][1:], dtype=float) for c in cases]
+    x0 = min((float(t[0]) for t in t_day if t.size), default=0.0)
+    x1 = max((float(t[-1]) for t in t_day if t.size), default=1.0)
+    pad = 0.05 * (x1 - x0)  # matplotlib's default margin of the data's range
+    for k, (ax, c, t) in enumerate(zip(axes, cases, t_day)):
         s = c.series
-        ax.semilogy(s["t_day"][1:], np.maximum(s["d3_m"][1:], 1e-1), lw=0.7, color="k")
-        ax.semilogy(s["t_day"][1:], np.maximum(s["rn_m"][1:], 1e-1), lw=0.7, color="#2471a3")
+        ax.semilogy(t, np.maximum(s["d3_m"][1:], lo), lw=0.7, color="k")
+        ax.semilogy(t, np.maximum(s["rn_m"][1:], lo), lw=0.7, color="#2471a3")
         ax.axhline(fm_result.limit_m, color="red", lw=0.8, ls="--")
         ax.set_title(f"{c.case.label[:34]}: {c.status}", fontsize=6)
-        ax.tick_params(labelsize=6)
+        ax.tick_params(labelsize=6, labelleft=k % cols == 0, labelbottom=k + cols >= len(cases))
         ax.grid(True, which="major", alpha=0.3)
-        ax.set_ylim(1e-1, 2e5)
+        ax.set_xlim(x0 - pad, x1 + pad)
+        ax.set_ylim(lo, hi)
     for ax in axes[len(cases):]:
         ax.set_visible(False)
     fig.supxlabel("time from the release [day]", fontsize=7)

@@ -161,17 +161,29 @@ def _sub(result, key):
 # Figure 3
 
 
+def _without_layout_engine(fig):
+    """Drop ``fig``'s layout engine, keeping the layout it computed: savefig then draws the figure
+    once (with an engine, even matplotlib's placeholder left by ``set_layout_engine("none")`` or
+    ``tight_layout()``, it draws it a second time first, to lay it out); the same bytes."""
+    with matplotlib.rc_context({"figure.autolayout": False, "figure.constrained_layout.use": False}):
+        fig.set_layout_engine(None)
+
+
 def save_figure(fig, stem):
     """Write ``stem``.png (120 dpi) and ``stem``.svg; returns the PNG bytes. The figure's
-    layout is frozen after the PNG."""
+    layout is frozen after the PNG (a figure laid out already, ``tight_layout()``, before it)."""
     import io
 
+    from matplotlib.layout_engine import PlaceHolderLayoutEngine
+
     with matplotlib.rc_context(STYLE):
+        if isinstance(fig.get_layout_engine(), PlaceHolderLayoutEngine):
+            _without_layout_engine(fig)
         buf = io.BytesIO()
         fig.savefig(buf, format="png", dpi=120, metadata={"Software": None})
         data = buf.getvalue()
         with open(f"{stem}.png", "wb") as fh:
             fh.write(data)
-        fig.set_layout_engine("none")  # keep the layout just computed (sizes are in points)
+        _without_layout_engine(fig)  # keep the layout just computed (sizes are in points)
         fig.savefig(f"{stem}.svg", format="svg", metadata={"Date": None, "Creator": None})
     return data

@@ -30,7 +30,7 @@ from ..studies.acceptance.safetycase import run_safety_case
 from ..studies.envelopes.envelope import run_envelope
 from .envelope import ENVELOPE_FIGURES, apply_envelope, envelope_section
 from .failuremodes import apply_failure_modes, passive_safety_horizon
-from .figurestyle import save_figure
+from .figurefiles import FigureFiles
 from .htmlreport import render_html as _render
 
 __all__ = ["run_and_write", "write_report", "build_summary", "render_html", "require_parquet",
@@ -232,7 +232,15 @@ def write_report(bundle, out_dir, parquet=False, evidence=None, samples_file=Non
         require_parquet()
         if samples_file is None:
             raise ValueError("parquet needs the nominal run's per-sample outcomes (samples_file)")
-    say = say or (lambda text: None)
+    # the figures' second process starts now, its imports done while the sections compute
+    with FigureFiles(out / "figures").start() as files:
+        return _write_report(bundle, out, files, parquet, evidence, samples_file, sections, context, section_counts,
+                             say or (lambda text: None), case, solar, envelope, operations)
+
+
+def _write_report(bundle, out, files, parquet, evidence, samples_file, sections, context, section_counts, say, case,
+                  solar, envelope, operations):
+    """:func:`write_report`'s work, the figures written by ``files`` (:class:`FigureFiles`)."""
     summary = build_summary(bundle, evidence, context, case)
     say("the report's figures")
     drawn = make_figures(bundle, summary)
@@ -292,11 +300,8 @@ def write_report(bundle, out_dir, parquet=False, evidence=None, samples_file=Non
     elif not ndm_available():
         summary["ccsds_skipped"] = f"The CCSDS release plan (ccsds/) was skipped: to write it, {ENABLE_TEXT}."
     say("writing report.html, figures/ and summary.json")
-    fig_dir = out / "figures"
-    fig_dir.mkdir(exist_ok=True)
-    images = {}
-    for stem, (fig, caption) in drawn.items():
-        images[stem] = save_figure(fig, str(fig_dir / stem))
+    images = files.write({stem: fig for stem, (fig, _) in drawn.items()})
+    for stem, (_, caption) in drawn.items():
         summary["figures"][stem] = {"title": {**FIGURES, **SOLAR_FIGURES, **ENVELOPE_FIGURES, **OPERATIONS_FIGURES}[stem],
                                     "caption": caption, "png": f"figures/{stem}.png",
                                     "svg": f"figures/{stem}.svg"}
