@@ -249,6 +249,38 @@ def test_a_minimum_at_the_windows_edge_is_the_edge_value(t_from):
     assert abs(d[0] - 1.5 * (1000.0 - t_from)) < 1e-6 and tm[0] == 1000.0
 
 
+def test_the_windows_of_one_pass_are_the_windows_one_at_a_time(model):
+    """Issue 31: :func:`safesep.physics.pathevents.window_events` forms each interval's cubics once
+    for every window; each window's minima and times (and the camera fractions) are the very bits
+    of :func:`trajectory_events` on that window alone: on the linear model's trajectories at the
+    truth engine's nodes (the three windows of the physical fields, release guard and all), on
+    windows that open and close between nodes, and on straight lines (ties everywhere: a constant
+    R-N distance)."""
+    from safesep.physics.pathevents import MinimumWindow, trajectory_events, window_events
+    dv1, x2, db = _linear_releases(model, 0, 40)
+    t2, te = linear_epochs_s(model)
+    t = event_nodes(t2, te, 2 * math.pi / model.n_rad_s, NODES_PER_REV)
+    p, v = linear_trajectory(model, dv1, x2, db, t)
+    g = guard_after_release_s(model.n_rad_s)
+    line_t = np.linspace(0.0, 1000.0, 11)
+    line_p, line_v = np.zeros((3, 2, 11)), np.zeros((3, 2, 11))
+    line_p[0], line_p[1], line_v[1] = 5.0, 2.0 * (line_t - 420.0), 2.0   # 5 m radial, along-track 2 m/s
+    cases = [(t, p, v, [MinimumWindow(0.0, te, g), MinimumWindow(t2, te, None, ("rn",)), MinimumWindow(0.0, t2, g)],
+              (t2, t2 + 3600.0)),
+             (t, p, v, [MinimumWindow(1234.5, te - 77.0), MinimumWindow(100.0, t2 + 50.0, g, ("3d",))], None),
+             (line_t, line_p, line_v, [MinimumWindow(0.0, 1000.0), MinimumWindow(50.0, 950.0, 10.0)], (0.0, 500.0))]
+    for tt, pp, vv, windows, cam in cases:
+        mins, fracs = window_events(tt, pp, vv, windows, cam, 0.1, 0.05, 8000.0)
+        for w, got in zip(windows, mins):
+            alone = trajectory_events(tt, pp, vv, (w.t_from_s, w.t_to_s), cam, 0.1, 0.05, 8000.0,
+                                      release_guard_s=w.release_guard_s)
+            assert set(got) == {k for k in alone if {"rn": "rn", "d3": "3d"}.get(k.split("_")[0]) in w.components}
+            for k in got:
+                np.testing.assert_array_equal(got[k], alone[k])
+            for k in fracs:
+                np.testing.assert_array_equal(fracs[k], alone[k])
+
+
 def test_first_below_and_the_nearest_tn_crossing_are_roots_on_the_trajectory(model):
     """On the linear model's trajectory at the truth engine's nodes (178 s apart): the first time
     after burn 2 the R-N distance falls below its minimum plus 5 m (a grazing approach: the

@@ -51,6 +51,7 @@ fractions with a brute-force 0.1 s evaluation.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -59,7 +60,8 @@ from ..constants import RELEASE_GUARD_RAD
 from .camerafractions import _cubic_roots, _interval_fractions
 from .hermite import _coefs, _d1, _d2, _ev, _hull_abs_low
 
-__all__ = ["trajectory_minimum", "window_fractions", "trajectory_events", "event_nodes", "first_below",
+__all__ = ["trajectory_minimum", "window_fractions", "trajectory_events", "window_events", "MinimumWindow",
+           "event_nodes", "first_below",
            "nearest_tn_crossing", "guard_after_release_s"]
 
 
@@ -140,45 +142,64 @@ def _end_value(t, p, v, i, t_to, comps, c):
 
 
 @njit(cache=True, nogil=True)
-def _events_kernel(t, p, v, m_from, m_to, do_min, include_start, guard, w_from, w_to, do_frac, tan_r, tan_n,
-                   r2, mins, fracs):
-    """One pass over each sample's intervals: the R-N and 3-D minima on [m_from, m_to]
-    (``mins`` (4, N): d_rn, t_rn, d_3d, t_3d) and the camera fractions on [w_from, w_to]
-    (``fracs`` (3, N))."""
-    n_s, n_t = p.shape[1], t.size
+def _events_kernel(t, p, v, win, keep_start, guard, want, w_from, w_to, do_frac, tan_r, tan_n, r2, mins, fracs):
+    """One pass over each sample's intervals for K windows of minima at once: on window k,
+    ``win[k]`` (t_from, t_to), the R-N and 3-D minima where ``want[k]`` (rn, 3d) says so
+    (``mins`` (K, 4, N): d_rn, t_rn, d_3d, t_3d), the window's start a candidate where
+    ``keep_start[k]`` and roots within ``guard[k]`` of it left out; and the camera fractions on
+    [w_from, w_to] (``fracs`` (3, N)). Each interval's cubics and Bernstein bounds are formed
+    once for every window (the windows' results are those of one window at a time)."""
+    n_s, n_t, nk = p.shape[1], t.size, win.shape[0]
     c = np.empty((3, 4))
     q = np.empty(4)
     roots = np.empty(32)
     acc = np.zeros(3)
+    bf = np.empty((nk, 2))
+    bt = np.empty((nk, 2))
     rn, d3 = np.array([0, 2]), np.array([0, 1, 2])
     span = w_to - w_from
     for i in range(n_s):
-        bf_rn = _end_value(t, p, v, i, m_to, rn, c) if do_min else 0.0
-        bf_3d = _end_value(t, p, v, i, m_to, d3, c) if do_min else 0.0
-        bt_rn, bt_3d = m_to, m_to
+        for k in range(nk):
+            bf[k, 0] = _end_value(t, p, v, i, win[k, 1], rn, c) if want[k, 0] else 0.0
+            bf[k, 1] = _end_value(t, p, v, i, win[k, 1], d3, c) if want[k, 1] else 0.0
+            bt[k, 0], bt[k, 1] = win[k, 1], win[k, 1]
         acc[:] = 0.0
         for j in range(n_t - 1):
             ta, tb = t[j], t[j + 1]
             h = tb - ta
-            in_min = do_min and tb > m_from and ta < m_to and h > 0.0
-            in_win = do_frac and tb > w_from and ta < w_to and h > 0.0
+            if not h > 0.0:
+                continue
+            in_min = False
+            for k in range(nk):
+                if (want[k, 0] or want[k, 1]) and tb > win[k, 0] and ta < win[k, 1]:
+                    in_min = True
+            in_win = do_frac and tb > w_from and ta < w_to
             if not (in_min or in_win):
                 continue
             _coefs(p, v, i, j, h, c)
             if in_min:
-                sa = max(0.0, (m_from - ta) / h)
-                sb = min(1.0, (m_to - tb) / h + 1.0)
-                keep = include_start and ta <= m_from
                 low_r, low_t, low_n = _hull_abs_low(c, 0), _hull_abs_low(c, 1), _hull_abs_low(c, 2)
                 low_rn = low_r * low_r + low_n * low_n
-                bf_rn, bt_rn = _interval_min(c, rn, low_rn, ta, h, sa, sb, keep, m_from, guard, bf_rn, bt_rn)
-                bf_3d, bt_3d = _interval_min(c, d3, low_rn + low_t * low_t, ta, h, sa, sb, keep, m_from, guard, bf_3d,
-                                             bt_3d)
+                low_3d = low_rn + low_t * low_t
+                for k in range(nk):
+                    m_from, m_to = win[k, 0], win[k, 1]
+                    if not (tb > m_from and ta < m_to):
+                        continue
+                    sa = max(0.0, (m_from - ta) / h)
+                    sb = min(1.0, (m_to - tb) / h + 1.0)
+                    keep = keep_start[k] and ta <= m_from
+                    if want[k, 0]:
+                        bf[k, 0], bt[k, 0] = _interval_min(c, rn, low_rn, ta, h, sa, sb, keep, m_from, guard[k],
+                                                           bf[k, 0], bt[k, 0])
+                    if want[k, 1]:
+                        bf[k, 1], bt[k, 1] = _interval_min(c, d3, low_3d, ta, h, sa, sb, keep, m_from, guard[k],
+                                                           bf[k, 1], bt[k, 1])
             if in_win:
                 _interval_fractions(c, q, roots, h, max(0.0, (w_from - ta) / h), min(1.0, (w_to - tb) / h + 1.0),
                                     tan_r, tan_n, r2, acc)
-        mins[0, i], mins[1, i] = math.sqrt(max(bf_rn, 0.0)), bt_rn
-        mins[2, i], mins[3, i] = math.sqrt(max(bf_3d, 0.0)), bt_3d
+        for k in range(nk):
+            mins[k, 0, i], mins[k, 1, i] = math.sqrt(max(bf[k, 0], 0.0)), bt[k, 0]
+            mins[k, 2, i], mins[k, 3, i] = math.sqrt(max(bf[k, 1], 0.0)), bt[k, 1]
         if do_frac:
             fracs[0, i], fracs[1, i], fracs[2, i] = acc[0] / span, acc[1] / span, acc[2] / span
 
@@ -223,27 +244,65 @@ def trajectory_events(t_s, p_m, v_m_s, min_window_s, camera_window_s, half_fov_r
     ``camera_window_s`` (t_from, t_to), the fractions ``cam_fov_out_frac``,
     ``cam_range_out_frac``, ``cam_out_frac`` (:func:`window_fractions`; the camera looks along
     ``boresight`` (+1 or -1) times T). Dict of ``(N,)``."""
+    windows = [] if min_window_s is None else [MinimumWindow(*min_window_s, release_guard_s)]
+    mins, cam = window_events(t_s, p_m, v_m_s, windows, camera_window_s, half_fov_r_rad, half_fov_n_rad, range_m,
+                              boresight)
+    return (mins[0] if windows else {}) | cam
+
+
+class MinimumWindow(NamedTuple):
+    """A window of minima for :func:`window_events`: [t_from_s, t_to_s] [s], the release guard
+    [s] (:func:`guard_after_release_s`: the window opens at the release, its start and the roots
+    within the guard are no closest approach; None: its start is a candidate) and the
+    components whose minima are wanted ("rn", "3d" or both)."""
+
+    t_from_s: float
+    t_to_s: float
+    release_guard_s: float | None = None
+    components: tuple = ("rn", "3d")
+
+
+def window_events(t_s, p_m, v_m_s, windows, camera_window_s=None, half_fov_r_rad=0.1, half_fov_n_rad=0.1,
+                  range_m=1.0, boresight=1.0):
+    """The minima on each of several windows (:class:`MinimumWindow`) and the camera fractions
+    of one relative trajectory (as :func:`trajectory_events`) in ONE pass over its intervals:
+    ``(minima, camera)``, ``minima`` a list of dicts per window (``rn_min_m``, ``rn_min_t_s``
+    and/or ``d3_min_m``, ``d3_min_t_s`` by its components), ``camera`` the fractions' dict
+    (empty without ``camera_window_s``). Each window's result is the one it has alone.
+
+    >>> t = np.linspace(0.0, 100.0, 3)
+    >>> p = np.zeros((3, 1, 3)); v = np.zeros((3, 1, 3))
+    >>> p[1, 0], v[1, 0] = 3.0 * (t - 42.0), 3.0          # along-track 3 m/s, 5 m below at 42 s
+    >>> p[0, 0] = 5.0
+    >>> wins = [MinimumWindow(0.0, 100.0), MinimumWindow(50.0, 100.0, None, ("3d",))]   # the second: from 50 s
+    >>> (a, b), _ = window_events(t, p, v, wins)
+    >>> round(float(a["d3_min_m"][0]), 9), round(float(b["d3_min_m"][0]), 9), sorted(b)
+    (5.0, 24.515301344, ['d3_min_m', 'd3_min_t_s'])
+    """
     t, p, v, finite = _prepare(t_s, p_m, v_m_s)
-    n = p.shape[1]
-    mins, fracs = np.full((4, n), np.nan), np.full((3, n), np.nan)
-    do_min, do_frac = min_window_s is not None, camera_window_s is not None
-    m0, m1 = (float(x) for x in (min_window_s if do_min else (0.0, 1.0)))
+    n, nk = p.shape[1], len(windows)
+    mins, fracs = np.full((nk, 4, n), np.nan), np.full((3, n), np.nan)
+    do_frac = camera_window_s is not None
     w0, w1 = (float(x) for x in (camera_window_s if do_frac else (0.0, 1.0)))
     if do_frac and not w1 > w0:
         raise ValueError("trajectory_events: the camera window must end after it starts")
+    win = np.array([[float(w.t_from_s), float(w.t_to_s)] for w in windows], dtype=float).reshape(nk, 2)
+    keep = np.array([w.release_guard_s is None for w in windows], dtype=np.bool_)
+    guard = np.array([-math.inf if w.release_guard_s is None else float(w.release_guard_s) for w in windows])
+    want = np.array([["rn" in w.components, "3d" in w.components] for w in windows], dtype=np.bool_).reshape(nk, 2)
     sign = 1.0 if boresight >= 0.0 else -1.0  # margins sign * tan(fov) * r_T -+ r_R: the same cubics
-    include_start = release_guard_s is None  # else the window opens at the release: its start is no minimum
-    guard = -math.inf if include_start else float(release_guard_s)
-    _events_kernel(t, p, v, m0, m1, do_min, include_start, guard, w0, w1, do_frac,
-                   sign * math.tan(half_fov_r_rad), sign * math.tan(half_fov_n_rad), float(range_m) ** 2, mins, fracs)
-    out = {}
-    if do_min:
-        for k, name in enumerate(("rn_min_m", "rn_min_t_s", "d3_min_m", "d3_min_t_s")):
-            out[name] = np.where(finite, mins[k], np.nan)
+    _events_kernel(t, p, v, win, keep, guard, want, w0, w1, do_frac, sign * math.tan(half_fov_r_rad),
+                   sign * math.tan(half_fov_n_rad), float(range_m) ** 2, mins, fracs)
+    out = []
+    for k, w in enumerate(windows):
+        names = (("rn_min_m", 0), ("rn_min_t_s", 1)) * ("rn" in w.components) + \
+            (("d3_min_m", 2), ("d3_min_t_s", 3)) * ("3d" in w.components)
+        out.append({name: np.where(finite, mins[k, row], np.nan) for name, row in names})
+    cam = {}
     if do_frac:
         for k, name in enumerate(("cam_fov_out_frac", "cam_range_out_frac", "cam_out_frac")):
-            out[name] = np.where(finite, fracs[k], np.nan)
-    return out
+            cam[name] = np.where(finite, fracs[k], np.nan)
+    return out, cam
 
 
 # ----------------------------------------------------------------------------------------

@@ -142,13 +142,15 @@ def truth_chunk(nm: NonlinearModel, seed, start, stop, settings: TruthSettings =
 
 
 def truth_fields_of_samples(nm: NonlinearModel, camera: CameraSetup, seed, indices, p_m_s, tol=None,
-                            settings: TruthSettings | None = None):
+                            settings: TruthSettings | None = None, workers=None):
     """The physical fields (:data:`safesep.truth.fields.PHYSICAL_FIELDS`) of the releases ``indices``
     (sample numbers of the Monte Carlo of ``seed``: the same draws as :func:`run_truth`'s) with
     burn 2 commanded at ``p_m_s`` [m/s] instead of the model's p, at ``settings`` (default the
     safety case's; ``tol`` replaces its tolerance): the envelope's p band propagates again only the
     releases whose events can change with p (issue 30), the accuracy contract compares the safety
-    case with :data:`REFERENCE` on its releases. Dict of ``(len(indices),)``.
+    case with :data:`REFERENCE` on its releases. Dict of ``(len(indices),)``; in chunks of
+    :data:`_PIECE` releases on ``workers`` threads (default 2 where the machine has them: the bits
+    depend on neither).
 
     >>> from safesep.mission.files import default_mission
     >>> from safesep.truth.fields import camera_setup
@@ -164,7 +166,22 @@ def truth_fields_of_samples(nm: NonlinearModel, camera: CameraSetup, seed, indic
         return {k: np.zeros(0, dtype=np.uint8 if k == "status" else float) for k in PHYSICAL_FIELDS}
     dv1, dv2, db = _releases_of(nm, seed, idx, p_m_s)
     settings = _settings(tol, settings)
-    exp = expansion_of(nm, settings, p_m_s)
+    workers = min(2, os.cpu_count() or 1) if workers is None else int(workers)
+    exp = expansion_of(nm, settings, p_m_s, workers=workers)
+    tasks = {i: (nm, camera, settings, exp, dv1[:, a:b], dv2[:, a:b], db[a:b])
+             for i, (a, b) in enumerate(_ranges(idx.size, _PIECE))}
+    parts = {}
+    run_tasks(_fields_task, tasks, parts.__setitem__, workers=workers)
+    return _concat([parts[i] for i in range(len(tasks))])
+
+
+#: Releases per chunk of :func:`truth_fields_of_samples`.
+_PIECE = 1024
+
+
+def _fields_task(args):
+    """The physical fields of executed releases: expanded where ``exp`` holds, else in full."""
+    nm, camera, settings, exp, dv1, dv2, db = args
     if exp is None:
         t, i2, states, st, finite = _propagated(nm, dv1, dv2, db, replace(settings, expansion=0))
         out = _physical(nm, t, i2, states, st, finite, camera)[0]
@@ -216,7 +233,7 @@ def _rows(nm, settings, camera, seed, start, stop, chunk, with_linear, workers, 
     ``scheduler``; the bits depend on neither."""
     ranges = [(start + a, start + b) for a, b in _ranges(stop - start, chunk)]
     ranges = [r for a, b in ranges for r in ((a, min(b, budget)), (max(a, budget), b)) if r[0] < r[1]]
-    exp = expansion_of(nm, settings)  # fitted once, before the chunks
+    exp = expansion_of(nm, settings, workers=workers if scheduler is None else 1)  # fitted once, before the chunks
     tasks = {i: (nm, settings, camera, seed, a, b, with_linear, a < budget, exp) for i, (a, b) in enumerate(ranges)}
     parts = {}
     run_tasks(_task, tasks, parts.__setitem__, workers=workers, scheduler=scheduler)
@@ -332,7 +349,7 @@ def _settings(tol, settings):
 def run_truth(mission: Mission | None = None, *, samples=None, seed=None, p_m_s=None, camera_window_s=None,
               camera_range_m=None, workers=None, scheduler=None, chunk_size=None, tol=None,
               model: NonlinearModel | None = None, linear_fields=None, settings: TruthSettings | None = None,
-              start=0, budget=0) -> TruthResult:
+              start=0, budget=0, linear=True) -> TruthResult:
     """The truth model's fields of the Monte Carlo's releases (J2 + drag on both bodies, burn 2
     at the carrier's mean u2) at ``settings`` (default :data:`safesep.truth.nonlinear.SAFETY_CASE`;
     ``tol`` replaces its tolerance), with the linear model's physical fields on the same draws and
@@ -342,7 +359,9 @@ def run_truth(mission: Mission | None = None, *, samples=None, seed=None, p_m_s=
     :func:`safesep.truth.fields.linear_physical_fields` when the caller has them (same mission,
     seed, p and camera; not computed again); ``start``: samples start..start+samples-1; the
     samples below ``budget`` (an index) also get the fidelity budget's trajectory fields
-    (:data:`BUDGET_TRAJECTORY`, NaN for the others)."""
+    (:data:`BUDGET_TRAJECTORY`, NaN for the others); ``linear=False``: without the linear model's
+    fields (``linear_fields`` None: a caller that reads the truth model's alone, the envelope's
+    scenarios)."""
     settings = _settings(tol, settings)
     mission, samples, seed, workers, chunk = _options(mission, samples, seed, workers, chunk_size, scheduler,
                                                       CHUNK_NODE_SAMPLES // settings.nodes_per_rev)
@@ -352,13 +371,14 @@ def run_truth(mission: Mission | None = None, *, samples=None, seed=None, p_m_s=
     setup_s = time.perf_counter() - wall
     if linear_fields is not None and any(np.shape(linear_fields[k]) != (samples,) for k in PHYSICAL_FIELDS):
         raise InputError("linear_fields", "shape", "-", f"the PHYSICAL_FIELDS of the same {samples} samples")
-    rows, linear = _rows(nm, settings, camera, seed, int(start), int(start) + samples, chunk, linear_fields is None,
-                         workers, scheduler, int(budget))
+    with_linear = bool(linear) and linear_fields is None
+    rows, linear = _rows(nm, settings, camera, seed, int(start), int(start) + samples, chunk, with_linear, workers,
+                         scheduler, int(budget))
     exp = expansion_of(nm, settings)
     check = None if exp is None else check_expansion(nm, exp, settings, camera, seed, int(start), rows, int(budget))
     if check is not None and not check["within_contract"]:  # not met in this run: every release in full
         rows, linear = _rows(nm, replace(settings, expansion=0), camera, seed, int(start), int(start) + samples, chunk,
-                             linear_fields is None, workers, scheduler, int(budget))
+                             with_linear, workers, scheduler, int(budget))
         check["fell_back"] = True
     timing = {"wall_s": time.perf_counter() - wall, "cpu_s": time.process_time() - cpu, "setup_s": setup_s,
               "load_average": os.getloadavg()[0]}

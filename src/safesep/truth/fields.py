@@ -18,8 +18,9 @@ curvilinear RTN position and rate at the nodes of :func:`safesep.physics.patheve
 
 The fields (:data:`PHYSICAL_FIELDS`) are the mean-ROE drift quantities (E2, E24 of each model),
 the minimum R-N and 3-D distances from the release to E24 with their times, and the camera
-fractions over the camera window, measured in seconds after each model's E2: one call of
-:func:`safesep.physics.pathevents.trajectory_events` (:func:`trajectory_fields`) for either model.
+fractions over the camera window, measured in seconds after each model's E2: one pass of
+:func:`safesep.physics.pathevents.window_events` over the trajectory's three windows
+(:func:`trajectory_fields`) for either model.
 """
 
 from __future__ import annotations
@@ -39,7 +40,8 @@ from ..mission.schema import Mission
 from ..mission.files import default_mission
 from ..engine.model import Model
 from .nonlinear import SAFETY_CASE, check_run_options, executed_impulses, linear_epochs
-from ..physics.pathevents import event_nodes, first_below, guard_after_release_s, nearest_tn_crossing, trajectory_events
+from ..physics.pathevents import (MinimumWindow, event_nodes, first_below, guard_after_release_s,
+                                  nearest_tn_crossing, window_events)
 
 __all__ = ["PHYSICAL_FIELDS", "TRAJECTORY_FIELDS", "NODES_PER_REV", "linear_physical_fields", "trajectory_fields",
            "camera_setup", "linear_trajectory", "linear_epochs_s", "CameraSetup", "warm_kernels"]
@@ -81,21 +83,23 @@ def trajectory_fields(t_s, p_m, v_m_s, t2_s, te24_s, camera: CameraSetup | None,
     motion ``n_rad_s``, for the release guard): dict of :data:`TRAJECTORY_FIELDS` arrays ``(N,)``
     (without a ``camera``, its fractions NaN). The same function for both models."""
     guard = guard_after_release_s(n_rad_s)  # the minima from the release: it is not a closest approach
+    windows = [MinimumWindow(0.0, te24_s, guard),
+               # after burn 2 alone: before it, every single-impulse release returns to r_R = r_N = 0 one
+               # revolution after the release (SPEC, Figure 9), where only the along-track distance protects
+               MinimumWindow(t2_s, te24_s, None, ("rn",)),
+               # the early phase (issue 30): release to burn 2, where only the along-track separation protects
+               MinimumWindow(0.0, t2_s, guard)]
     if camera is None:
-        out = trajectory_events(t_s, p_m, v_m_s, (0.0, te24_s), None, release_guard_s=guard)
+        (out, after, early), _ = window_events(t_s, p_m, v_m_s, windows)
         nan = np.full(np.shape(p_m)[1], np.nan)
         out.update(cam_fov_out_frac=nan, cam_range_out_frac=nan.copy(), cam_out_frac=nan.copy())
     else:
         w0, w1 = camera.window_s
-        out = trajectory_events(t_s, p_m, v_m_s, (0.0, te24_s), (t2_s + w0, t2_s + w1), camera.half_fov_r_rad,
-                                camera.half_fov_n_rad, camera.range_m, release_guard_s=guard,
-                                boresight=camera.boresight)
-    # after burn 2 alone: before it, every single-impulse release returns to r_R = r_N = 0 one
-    # revolution after the release (SPEC, Figure 9), where only the along-track distance protects
-    after = trajectory_events(t_s, p_m, v_m_s, (t2_s, te24_s), None)
+        (out, after, early), cam = window_events(t_s, p_m, v_m_s, windows, (t2_s + w0, t2_s + w1),
+                                                 camera.half_fov_r_rad, camera.half_fov_n_rad, camera.range_m,
+                                                 boresight=camera.boresight)
+        out.update(cam)
     out["rn_min_after_burn2_m"], out["rn_min_after_burn2_t_s"] = after["rn_min_m"], after["rn_min_t_s"]
-    # the early phase (issue 30): release to burn 2, where only the along-track separation protects
-    early = trajectory_events(t_s, p_m, v_m_s, (0.0, t2_s), None, release_guard_s=guard)
     out["d3_min_before_burn2_m"], out["d3_min_before_burn2_t_s"] = early["d3_min_m"], early["d3_min_t_s"]
     out["rn_min_before_burn2_m"] = early["rn_min_m"]
     return out

@@ -11,6 +11,7 @@ from dataclasses import replace
 import numpy as np
 
 from .. import status
+from ..engine.executors import run_tasks
 from ..dynamics.relative import curvilinear_path, finite_samples, stand_in
 from .expansion import DESIGN_POINTS, Expansion, contract_check, fit_expansion, parameters
 from .fields import _drift_fields, _with_status, trajectory_fields
@@ -89,11 +90,11 @@ def _physical(nm: NonlinearModel, t, i2, states, st, finite, camera, keep_trajec
 _EXPANSIONS: OrderedDict = OrderedDict()
 
 
-def expansion_of(nm: NonlinearModel, settings: TruthSettings, p_m_s=None):
+def expansion_of(nm: NonlinearModel, settings: TruthSettings, p_m_s=None, workers=1):
     """The fitted expansion (:mod:`safesep.truth.expansion`) of ``nm`` at ``settings`` about its
     undispersed release with burn 2 at ``p_m_s`` (default the model's p): None where the settings
     ask for none, a design release fails or the fit misses its validation releases; fitted once per
-    model, settings and p."""
+    model, settings and p (its releases propagated on ``workers`` threads: the same bits)."""
     if not settings.expansion:
         return None
     p_m_s = nm.p_m_s if p_m_s is None else float(p_m_s)
@@ -104,10 +105,20 @@ def expansion_of(nm: NonlinearModel, settings: TruthSettings, p_m_s=None):
         return hit[1]
     full = replace(settings, expansion=0)
 
-    def trajectories(dv1, dv2, db):
-        t, i2, states, st, finite = _propagated(nm, dv1, dv2, db, full)
+    def piece(args):
+        t, i2, states, st, finite = _propagated(nm, *args, full)
         aroe, _, path = _trajectory(nm, t, i2, states, finite)
         return path, aroe[0], aroe[1], st == status.OK
+
+    def trajectories(dv1, dv2, db):
+        cut = [0, dv1.shape[1] // 2, dv1.shape[1]] if workers > 1 else [0, dv1.shape[1]]
+        tasks = {i: (dv1[:, a:b], dv2[:, a:b], db[a:b]) for i, (a, b) in enumerate(zip(cut[:-1], cut[1:]))}
+        parts = {}
+        run_tasks(piece, tasks, parts.__setitem__, workers=workers)
+        got = [parts[i] for i in range(len(tasks))]
+        (p, v), a2, a24, ok = (tuple(np.concatenate([g[0][k] for g in got], axis=1) for k in range(2)),
+                               *(np.concatenate([g[j] for g in got], axis=-1) for j in (1, 2, 3)))
+        return (p, v), a2, a24, ok
 
     exp = fit_expansion(nm.linear, p_m_s, trajectories, settings.expansion)
     _EXPANSIONS[key] = (nm, exp)

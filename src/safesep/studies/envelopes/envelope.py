@@ -232,7 +232,7 @@ def _scenario(study, s, rho, *, samples, model, workers, scheduler, say):
     nm = NonlinearModel.from_mission(mm, "j2+drag", p_ref, design=case.design)
     cam = camera_setup(mm, camera_window_s(mm), mm.camera.detection_range_m)
     res = run_truth(mm, samples=samples, seed=study.seed, p_m_s=p_ref, camera_window_s=cam.window_s,
-                    camera_range_m=cam.range_m, workers=workers, scheduler=scheduler, model=nm)
+                    camera_range_m=cam.range_m, workers=workers, scheduler=scheduler, model=nm, linear=False)
     truth_s = {"wall_s": time.perf_counter() - wall, "cpu_s": time.process_time() - cpu}
     th = thresholds_of(mm, case.design.bounds_m["ade"][1], case.design.bounds_m["adi"][1])
     slopes = p_slopes(case.model, study.seed, samples, p_ref)
