@@ -312,3 +312,21 @@ def test_an_empty_p_grid_of_the_mission_names_the_mission_fields(monkeypatch):
         default_mission().replace(montecarlo={"p_grid_start_m_s": 0.1, "p_grid_stop_m_s": 0.05})
     assert str(info.value) == ("mission: montecarlo.p_grid_stop_m_s = 0.05 m/s: must be greater than "
                                "montecarlo.p_grid_start_m_s = 0.1 m/s")
+
+
+def test_chunks_on_local_threads_run_with_one_blas_thread_each():
+    """Issue 31: the worker threads already fill the cores; OpenBLAS's own threads beside them
+    spun (the expansion's products took 2.3x the CPU). Inside a chunk on local threads BLAS has one
+    thread; after the run, as many as before."""
+    from threadpoolctl import threadpool_info
+
+    from safesep.engine.executors import run_tasks
+
+    def blas_threads():
+        return [p["num_threads"] for p in threadpool_info() if p["user_api"] == "blas"]
+
+    before = blas_threads()
+    got = {}
+    run_tasks(lambda _: blas_threads(), {0: None, 1: None, 2: None}, got.__setitem__, workers=2)
+    assert before and all(v == [1] * len(before) for v in got.values())
+    assert blas_threads() == before

@@ -69,6 +69,33 @@ def test_the_expanded_fields_are_the_propagated_ones_within_the_contract(nm, mis
         assert np.array_equal(np.isnan(a[k]), np.isnan(b[k])), k
 
 
+def test_one_expansion_over_a_span_of_p_carries_every_p_of_it_within_the_contract(nm, mission):
+    """The envelope's p band (issue 31): one expansion over |p| in [0, 0.12] m/s (the built-in
+    grid) instead of one per grid value. At the span's two ends and its middle, 120 releases (the
+    first 100 and the 20 farthest from the span's centre) against the same releases propagated in
+    full at that p: within a millimetre and a millisecond, the same status; every one of them
+    carried (none left to full propagation), and the fit met its validation releases at the
+    span's radius."""
+    from safesep.truth.expansion import SPAN_RADIUS
+
+    seed, camera = mission.montecarlo.seed, camera_setup(mission)
+    span = (0.0, 0.12)
+    exp = expansion_of(nm, SAFETY_CASE, p_span_m_s=span, workers=2)
+    assert exp is not None and exp.radius == SPAN_RADIUS and exp.validation_m <= one_millimetre
+    window = camera.window_s[1] - camera.window_s[0]
+    for p in (0.0, 0.06, 0.12):
+        dv1, dv2, _, _, db = executed_impulses(nm.linear, seed, 0, 5000, p)
+        z, inside = exp.coordinates(parameters(dv1, dv2, db))
+        assert np.all(inside)
+        idx = np.concatenate([np.arange(100), np.argsort(-np.sum(z * z, axis=0))[:20]])
+        a = truth_fields_of_samples(nm, camera, seed, idx, p, p_span_m_s=span)
+        b = truth_fields_of_samples(nm, camera, seed, idx, p, settings=FULL)
+        assert np.array_equal(a["status"], b["status"])
+        for k in PHYSICAL_FIELDS[:-1]:
+            d = np.nanmax(np.abs(a[k] - b[k])) * (window if k.endswith("_frac") else 1.0)
+            assert d <= (1e-3 if k.endswith("_t_s") or k.endswith("_frac") else one_millimetre), (p, k)
+
+
 def test_a_release_outside_the_expansion_is_propagated_in_full(nm, mission):
     """Burn 2 at a p far from the model's: dv2 outside the design, every release propagated in full
     (the same bits as with no expansion), unless the expansion about that p is asked for."""

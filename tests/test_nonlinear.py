@@ -16,7 +16,7 @@ from safesep.truth.nonlinear import ROE_NAMES, NonlinearModel, executed_impulses
 from safesep.truth.engine import run_nonlinear, simulate_nonlinear
 from safesep.dynamics.forces import ForceModel
 from safesep.dynamics.relative import curvilinear_path, distance_minima
-from safesep.physics.pathevents import nearest_tn_crossing
+from safesep.physics.pathcrossings import nearest_tn_crossing
 from safesep.physics.roe import propagate_keplerian
 
 #: Tolerances with physical names.

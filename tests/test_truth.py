@@ -288,7 +288,7 @@ def test_first_below_and_the_nearest_tn_crossing_are_roots_on_the_trajectory(mod
     until then and within the interpolation's 2 mm of it there; the nearest crossing of the T-N plane before
     burn 2 (Figure 9) against a 0.1 s scan of the closed form and the linear engine's own
     closed-form crossing of the same releases, within a millimetre."""
-    from safesep.physics.pathevents import first_below, nearest_tn_crossing
+    from safesep.physics.pathcrossings import first_below, nearest_tn_crossing
     dv1, x2, db = _linear_releases(model, 0, 3)
     t2, te = linear_epochs_s(model)
     t = event_nodes(t2, te, 2 * math.pi / model.n_rad_s, NODES_PER_REV)

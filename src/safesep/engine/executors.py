@@ -204,13 +204,18 @@ def run_tasks(fn, tasks, finish, workers=1, scheduler=None, executor="threads"):
             finish(i, fn(t))
         return None
     if executor == "threads":
+        from threadpoolctl import threadpool_limits
+
         pool = cf.ThreadPoolExecutor(max_workers=workers, thread_name_prefix="safesep")
-        try:
-            _local(pool, fn, tasks, finish, 2 * workers)
-        except BaseException:  # Ctrl-C or an error: drop the queued chunks, let running ones end
-            pool.shutdown(wait=True, cancel_futures=True)
-            raise
-        pool.shutdown(wait=True)
+        # one BLAS thread per worker thread: the workers already fill the cores (OpenBLAS's own
+        # threads beside them spin: the expansion's products took 2.3x the CPU, benchmarks/bench_nonlinear.py)
+        with threadpool_limits(limits=1, user_api="blas"):
+            try:
+                _local(pool, fn, tasks, finish, 2 * workers)
+            except BaseException:  # Ctrl-C or an error: drop the queued chunks, let running ones end
+                pool.shutdown(wait=True, cancel_futures=True)
+                raise
+            pool.shutdown(wait=True)
         return None
     return _processes(workers, fn, tasks, finish)
 

@@ -44,13 +44,15 @@ from ..engine.montecarlo import simulate
 from ..engine.moments import summarise
 from ..engine.outcomes import EVENTS, event_flag_dict, quantity_values
 from ..engine.stats import Probability
-from ..physics.pathevents import guard_after_release_s, nearest_tn_crossing, trajectory_minimum
+from ..physics.pathcrossings import nearest_tn_crossing
+from ..physics.pathevents import guard_after_release_s, trajectory_minimum
 from ..physics.safety import min_rn_distance
 from .expansion import Expansion
 from .fields import PHYSICAL_FIELDS, CameraSetup, _concat, _linear_chunk, _options, _ranges, camera_setup
 from .nonlinear import (REFERENCE, ROE_NAMES, SAFETY_CASE, NonlinearModel, TruthSettings, executed_impulses,
                         linear_epochs)
-from .releases import _expanded, _fields, _physical, _propagated, _trajectory, check_expansion, expansion_of, merge_checks, propagate
+from .releases import (_expanded, _fields, _physical, _propagated, _settings, _trajectory, check_expansion,
+                       expansion_of, merge_checks, propagate, truth_fields_of_samples)
 
 __all__ = ["BUDGET_FIELDS", "TruthResult", "TruthRuns", "propagate", "truth_chunk", "truth_fields_of_samples",
            "run_truth", "simulate_nonlinear",
@@ -139,77 +141,6 @@ def truth_chunk(nm: NonlinearModel, seed, start, stop, settings: TruthSettings =
         out["t_s"], out["aroe_t"] = t, aroe_t
         out["r_carrier_t"], out["r_deployed_t"] = states[0], states[2]
     return out
-
-
-def truth_fields_of_samples(nm: NonlinearModel, camera: CameraSetup, seed, indices, p_m_s, tol=None,
-                            settings: TruthSettings | None = None, workers=None):
-    """The physical fields (:data:`safesep.truth.fields.PHYSICAL_FIELDS`) of the releases ``indices``
-    (sample numbers of the Monte Carlo of ``seed``: the same draws as :func:`run_truth`'s) with
-    burn 2 commanded at ``p_m_s`` [m/s] instead of the model's p, at ``settings`` (default the
-    safety case's; ``tol`` replaces its tolerance): the envelope's p band propagates again only the
-    releases whose events can change with p (issue 30), the accuracy contract compares the safety
-    case with :data:`REFERENCE` on its releases. Dict of ``(len(indices),)``; in chunks of
-    :data:`_PIECE` releases on ``workers`` threads (default 2 where the machine has them: the bits
-    depend on neither).
-
-    >>> from safesep.mission.files import default_mission
-    >>> from safesep.truth.fields import camera_setup
-    >>> m = default_mission()
-    >>> nm = NonlinearModel.from_mission(m, "j2+drag", 0.055)
-    >>> f = truth_fields_of_samples(nm, camera_setup(m), 1, [3, 1], 0.055)
-    >>> g = run_truth(m, samples=4, seed=1, model=nm, workers=1).fields
-    >>> bool(np.array_equal(f["rn_min_m"], g["rn_min_m"][[3, 1]]))
-    True
-    """
-    idx = np.asarray(indices, dtype=np.int64).reshape(-1)
-    if idx.size == 0:
-        return {k: np.zeros(0, dtype=np.uint8 if k == "status" else float) for k in PHYSICAL_FIELDS}
-    dv1, dv2, db = _releases_of(nm, seed, idx, p_m_s)
-    settings = _settings(tol, settings)
-    workers = min(2, os.cpu_count() or 1) if workers is None else int(workers)
-    exp = expansion_of(nm, settings, p_m_s, workers=workers)
-    tasks = {i: (nm, camera, settings, exp, dv1[:, a:b], dv2[:, a:b], db[a:b])
-             for i, (a, b) in enumerate(_ranges(idx.size, _PIECE))}
-    parts = {}
-    run_tasks(_fields_task, tasks, parts.__setitem__, workers=workers)
-    return _concat([parts[i] for i in range(len(tasks))])
-
-
-#: Releases per chunk of :func:`truth_fields_of_samples`.
-_PIECE = 1024
-
-
-def _fields_task(args):
-    """The physical fields of executed releases: expanded where ``exp`` holds, else in full."""
-    nm, camera, settings, exp, dv1, dv2, db = args
-    if exp is None:
-        t, i2, states, st, finite = _propagated(nm, dv1, dv2, db, replace(settings, expansion=0))
-        out = _physical(nm, t, i2, states, st, finite, camera)[0]
-    else:
-        t, i2, aroe, path, st = _expanded(nm, exp, dv1, dv2, db, settings)
-        out = _fields(nm, t, aroe, path, st, camera)
-    return {k: out[k] for k in PHYSICAL_FIELDS}
-
-
-#: Widest span of sample numbers drawn at once for :func:`truth_fields_of_samples` (its memory).
-_SPAN = 65536
-
-
-def _releases_of(nm: NonlinearModel, seed, idx, p_m_s):
-    """Executed impulses dv1, dv2 ``(3, N)`` and dB ``(N,)`` of the releases ``idx`` (sample
-    numbers, any order): drawn a span at a time (a sample's draws are the same whatever range
-    holds it), not one call per sample."""
-    dv1, dv2, db = np.empty((3, idx.size)), np.empty((3, idx.size)), np.empty(idx.size)
-    order = np.argsort(idx, kind="stable")
-    a = 0
-    while a < idx.size:
-        lo = int(idx[order[a]])
-        b = int(np.searchsorted(idx[order], lo + _SPAN, side="left"))
-        take = order[a:b]
-        r = executed_impulses(nm.linear, seed, lo, int(idx[order[b - 1]]) + 1, p_m_s)
-        dv1[:, take], dv2[:, take], db[take] = r[0][:, idx[take] - lo], r[1][:, idx[take] - lo], r[4][idx[take] - lo]
-        a = b
-    return dv1, dv2, db
 
 
 def simulate_nonlinear(nm: NonlinearModel, seed, start, stop, nominal=False, keep_trajectory=False,
@@ -334,16 +265,6 @@ class TruthResult:
 
 #: The result of :func:`run_nonlinear`: the one result type of the truth engine.
 NonlinearResult = TruthResult
-
-
-def _settings(tol, settings):
-    settings = SAFETY_CASE if settings is None else settings
-    if tol is None:
-        return settings
-    tol = float(tol)
-    if not (math.isfinite(tol) and 1e-16 <= tol <= 1e-6):
-        raise InputError("tol", tol, "-", "in [1e-16, 1e-6]")
-    return replace(settings, tol=tol)
 
 
 def run_truth(mission: Mission | None = None, *, samples=None, seed=None, p_m_s=None, camera_window_s=None,

@@ -35,8 +35,8 @@ import numpy as np
 from ..engine.rng import dispersion_sigmas
 from ..physics.execution import dispersions_of_normals, executed_impulse
 
-__all__ = ["DEGREE", "DESIGN_POINTS", "VALID_RADIUS", "BLOCK", "Expansion", "whitening", "design_parameters",
-           "fit_expansion", "parameters"]
+__all__ = ["DEGREE", "DESIGN_POINTS", "VALID_RADIUS", "BLOCK", "SPAN_SIGMA", "SPAN_RADIUS", "Expansion", "whitening",
+           "design_parameters", "fit_expansion", "parameters"]
 
 #: Degree of the polynomial (3: the measured choice, see the module docstring).
 DEGREE = 3
@@ -54,6 +54,12 @@ VALIDATION_POINTS = 32
 VALIDATION_TOLERANCE_M = 1e-3
 #: Rows per evaluation block (one matrix shape for every block: the same arithmetic for every row).
 BLOCK = 256
+#: An expansion over a span of |p| (the envelope's p band): the span's ends at this many standard
+#: deviations from its middle, releases expanded to :data:`SPAN_RADIUS` (the span's end plus a
+#: release's own 5.6 sigma, the largest of 1e5 draws, within it), the fit on more releases.
+SPAN_SIGMA = 3.0
+SPAN_RADIUS = 8.0
+SPAN_DESIGN_POINTS = 768
 
 
 def parameters(dv1, dv2, db):
@@ -71,10 +77,13 @@ def _q_of_normals(model, p_m_s, normals):
     return parameters(dv1, dv2, db)
 
 
-def whitening(model, p_m_s):
+def whitening(model, p_m_s, p_span_m_s=None):
     """``(q0 (7,), W (d, 7), W+ (7, d))``: the undispersed release's parameters and the map to
     whitened coordinates ``z = W (q - q0)`` (and back, ``q = q0 + W+ z``) of the model's
-    dispersions (:class:`safesep.engine.model.Model`) with burn 2 at ``p_m_s``.
+    dispersions (:class:`safesep.engine.model.Model`) with burn 2 at ``p_m_s``. With a span of
+    |p| ``p_span_m_s`` (lo, hi) [m/s] instead: about the undispersed release at its middle, the
+    covariance stretched along the commanded burn 2's change over the span, the span's ends
+    :data:`SPAN_SIGMA` from the middle (the releases of every |p| of the span in one expansion).
 
     >>> from safesep.mission.files import default_mission
     >>> from safesep.truth.nonlinear import NonlinearModel
@@ -83,9 +92,15 @@ def whitening(model, p_m_s):
     >>> w.shape, bool(np.allclose(w @ back, np.eye(w.shape[0])))
     ((7, 7), True)
     """
+    if p_span_m_s is not None:
+        lo, hi = (abs(float(x)) for x in p_span_m_s)
+        p_m_s = 0.5 * (lo + hi)
+        ends = _q_of_normals(model, hi, np.zeros((9, 1))) - _q_of_normals(model, lo, np.zeros((9, 1)))
     q0 = _q_of_normals(model, p_m_s, np.zeros((9, 1)))[:, 0]
     eye = np.eye(9)
     jac = (_q_of_normals(model, p_m_s, eye) - _q_of_normals(model, p_m_s, -eye)) / 2.0  # exact: linear in each
+    if p_span_m_s is not None:  # the span's half as SPAN_SIGMA standard deviations of one more normal
+        jac = np.hstack([jac, ends / (2.0 * SPAN_SIGMA)])
     lam, u = np.linalg.eigh(jac @ jac.T)
     keep = lam > 1e-14 * max(float(lam.max()), 1e-300)
     lam, u = lam[keep], u[:, keep]
@@ -197,15 +212,18 @@ def _position_error_m(y_fit, y_true, nodes):
     return max(float(np.max(np.sqrt(np.sum(dp * dp, axis=1)))), float(np.max(np.abs(y_fit - y_true)[:, 2 * t3:])))
 
 
-def fit_expansion(model, p_m_s, trajectories, degree=DEGREE, points=DESIGN_POINTS):
+def fit_expansion(model, p_m_s, trajectories, degree=DEGREE, points=DESIGN_POINTS, p_span_m_s=None):
     """Fit the expansion of a truth model: ``trajectories(dv1, dv2, db)`` propagates releases in
     full and returns ``(path (p, v), aroe_e2, aroe_e24, ok (N,))`` (the truth engine's). Every
     design and validation release must propagate, and the fit must meet its
     :data:`VALIDATION_POINTS` validation releases within :data:`VALIDATION_TOLERANCE_M` (else
-    ``None``: the releases are propagated in full)."""
-    q0, w, back = whitening(model, p_m_s)
+    ``None``: the releases are propagated in full). ``p_span_m_s`` (lo, hi): one expansion for
+    every |p| of the span (:func:`whitening`; :data:`SPAN_RADIUS`, :data:`SPAN_DESIGN_POINTS`)."""
+    radius = VALID_RADIUS if p_span_m_s is None else SPAN_RADIUS
+    points = points if p_span_m_s is None else max(points, SPAN_DESIGN_POINTS)
+    q0, w, back = whitening(model, p_m_s, p_span_m_s)
     q, z = design_parameters(q0, back, points)
-    zv = _validation_z(z.shape[0])
+    zv = _validation_z(z.shape[0], radius=radius)
     qa = np.hstack([q, q0[:, None] + back @ zv])
     path, a2, a24, ok = trajectories(qa[0:3], qa[3:6], qa[6])
     if not np.all(ok):
@@ -218,7 +236,7 @@ def fit_expansion(model, p_m_s, trajectories, degree=DEGREE, points=DESIGN_POINT
     qm, r = np.linalg.qr(a)
     coef = np.linalg.solve(r, qm.T @ (y - y0))
     nodes = int(path[0].shape[2])
-    exp = Expansion(q0, w, back, powers, coef, y0, nodes, _position_error_m(a @ coef + y0, y, nodes))
+    exp = Expansion(q0, w, back, powers, coef, y0, nodes, _position_error_m(a @ coef + y0, y, nodes), radius)
     zc, _ = exp.coordinates(q0[:, None] + back @ zv)
     p, v, e2, e24 = exp.evaluate(zc)
     error = _position_error_m(_outputs((p, v), e2, e24), yv, nodes)

@@ -40,8 +40,8 @@ from ..mission.schema import Mission
 from ..mission.files import default_mission
 from ..engine.model import Model
 from .nonlinear import SAFETY_CASE, check_run_options, executed_impulses, linear_epochs
-from ..physics.pathevents import (MinimumWindow, event_nodes, first_below, guard_after_release_s,
-                                  nearest_tn_crossing, window_events)
+from ..physics.pathcrossings import first_below, nearest_tn_crossing
+from ..physics.pathevents import MinimumWindow, event_nodes, guard_after_release_s, window_events
 
 __all__ = ["PHYSICAL_FIELDS", "TRAJECTORY_FIELDS", "NODES_PER_REV", "linear_physical_fields", "trajectory_fields",
            "camera_setup", "linear_trajectory", "linear_epochs_s", "CameraSetup", "warm_kernels"]

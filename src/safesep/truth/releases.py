@@ -5,19 +5,23 @@ every physical field is computed from. :mod:`safesep.truth.engine` runs them in 
 
 from __future__ import annotations
 
+import math
+import os
 from collections import OrderedDict
 from dataclasses import replace
 
 import numpy as np
 
 from .. import status
+from ..errors import InputError
 from ..engine.executors import run_tasks
 from ..dynamics.relative import curvilinear_path, finite_samples, stand_in
 from .expansion import DESIGN_POINTS, Expansion, contract_check, fit_expansion, parameters
-from .fields import _drift_fields, _with_status, trajectory_fields
-from .nonlinear import NonlinearModel, TruthSettings, mean_aroe_m
+from .fields import PHYSICAL_FIELDS, CameraSetup, _concat, _drift_fields, _ranges, _with_status, trajectory_fields
+from .nonlinear import SAFETY_CASE, NonlinearModel, TruthSettings, executed_impulses, mean_aroe_m
 
-__all__ = ["propagate", "expansion_of", "check_expansion", "merge_checks", "CHECK_SAMPLES", "CONTRACT"]
+__all__ = ["propagate", "expansion_of", "check_expansion", "merge_checks", "truth_fields_of_samples", "CHECK_SAMPLES",
+           "CONTRACT"]
 
 def propagate(nm: NonlinearModel, dv1, dv2_carrier, b_deployed, t, settings: TruthSettings):
     """Both bodies of each sample at times ``t``: states ``(r_c, v_c, r_d, v_d)`` each
@@ -90,15 +94,17 @@ def _physical(nm: NonlinearModel, t, i2, states, st, finite, camera, keep_trajec
 _EXPANSIONS: OrderedDict = OrderedDict()
 
 
-def expansion_of(nm: NonlinearModel, settings: TruthSettings, p_m_s=None, workers=1):
+def expansion_of(nm: NonlinearModel, settings: TruthSettings, p_m_s=None, workers=1, p_span_m_s=None):
     """The fitted expansion (:mod:`safesep.truth.expansion`) of ``nm`` at ``settings`` about its
-    undispersed release with burn 2 at ``p_m_s`` (default the model's p): None where the settings
-    ask for none, a design release fails or the fit misses its validation releases; fitted once per
-    model, settings and p (its releases propagated on ``workers`` threads: the same bits)."""
+    undispersed release with burn 2 at ``p_m_s`` (default the model's p), or over the span of |p|
+    ``p_span_m_s`` (lo, hi) [m/s]: None where the settings ask for none, a design release fails or
+    the fit misses its validation releases; fitted once per model, settings and p or span (its
+    releases propagated on ``workers`` threads: the same bits)."""
     if not settings.expansion:
         return None
     p_m_s = nm.p_m_s if p_m_s is None else float(p_m_s)
-    key = (id(nm), settings.key, p_m_s)
+    span = None if p_span_m_s is None else tuple(float(x) for x in p_span_m_s)
+    key = (id(nm), settings.key, p_m_s if span is None else span)
     hit = _EXPANSIONS.get(key)
     if hit is not None and hit[0] is nm:
         _EXPANSIONS.move_to_end(key)
@@ -120,7 +126,7 @@ def expansion_of(nm: NonlinearModel, settings: TruthSettings, p_m_s=None, worker
                                *(np.concatenate([g[j] for g in got], axis=-1) for j in (1, 2, 3)))
         return (p, v), a2, a24, ok
 
-    exp = fit_expansion(nm.linear, p_m_s, trajectories, settings.expansion)
+    exp = fit_expansion(nm.linear, p_m_s, trajectories, settings.expansion, p_span_m_s=span)
     _EXPANSIONS[key] = (nm, exp)
     while len(_EXPANSIONS) > 32:
         _EXPANSIONS.popitem(last=False)
@@ -175,9 +181,6 @@ def check_expansion(nm: NonlinearModel, exp: Expansion, settings: TruthSettings,
     full at ``settings`` (not among the samples below ``budget``, propagated in full for the
     fidelity budget's trajectory fields already). A dict: counts, the largest differences
     (:func:`contract_check`) and whether they meet :data:`CONTRACT` with the same status."""
-    from .fields import PHYSICAL_FIELDS
-    from .nonlinear import executed_impulses
-
     n = int(np.size(fields["status"]))
     dv1, dv2, _, _, db = executed_impulses(nm.linear, seed, start, start + n, nm.p_m_s)
     z, inside = _carried(nm, exp, dv1, dv2, db)
@@ -221,3 +224,88 @@ def merge_checks(checks):
         largest[kind], largest[kind + "_field"] = worst["largest"][kind], worst["largest"][kind + "_field"]
     out["largest"] = largest
     return out
+
+
+def _settings(tol, settings):
+    settings = SAFETY_CASE if settings is None else settings
+    if tol is None:
+        return settings
+    tol = float(tol)
+    if not (math.isfinite(tol) and 1e-16 <= tol <= 1e-6):
+        raise InputError("tol", tol, "-", "in [1e-16, 1e-6]")
+    return replace(settings, tol=tol)
+
+
+def truth_fields_of_samples(nm: NonlinearModel, camera: CameraSetup, seed, indices, p_m_s, tol=None,
+                            settings: TruthSettings | None = None, workers=None, p_span_m_s=None):
+    """The physical fields (:data:`safesep.truth.fields.PHYSICAL_FIELDS`) of the releases ``indices``
+    (sample numbers of the Monte Carlo of ``seed``: the same draws as :func:`run_truth`'s) with
+    burn 2 commanded at ``p_m_s`` [m/s] instead of the model's p, at ``settings`` (default the
+    safety case's; ``tol`` replaces its tolerance): the envelope's p band propagates again only the
+    releases whose events can change with p (issue 30), the accuracy contract compares the safety
+    case with :data:`REFERENCE` on its releases. Dict of ``(len(indices),)``; in chunks of
+    :data:`_PIECE` releases on ``workers`` threads (default 2 where the machine has them: the bits
+    depend on neither). ``p_span_m_s`` (lo, hi) [m/s], a span of |p| holding ``p_m_s``: the releases
+    carried by the one expansion of that span (the p band's walk along its grid), else by the
+    expansion at ``p_m_s``.
+
+    >>> from safesep.mission.files import default_mission
+    >>> from safesep.truth.fields import camera_setup
+    >>> m = default_mission()
+    >>> nm = NonlinearModel.from_mission(m, "j2+drag", 0.055)
+    >>> f = truth_fields_of_samples(nm, camera_setup(m), 1, [3, 1], 0.055)
+    >>> from safesep.truth.engine import run_truth
+    >>> g = run_truth(m, samples=4, seed=1, model=nm, workers=1).fields
+    >>> bool(np.array_equal(f["rn_min_m"], g["rn_min_m"][[3, 1]]))
+    True
+    """
+    idx = np.asarray(indices, dtype=np.int64).reshape(-1)
+    if idx.size == 0:
+        return {k: np.zeros(0, dtype=np.uint8 if k == "status" else float) for k in PHYSICAL_FIELDS}
+    dv1, dv2, db = _releases_of(nm, seed, idx, p_m_s)
+    settings = _settings(tol, settings)
+    workers = min(2, os.cpu_count() or 1) if workers is None else int(workers)
+    exp = None if p_span_m_s is None else expansion_of(nm, settings, workers=workers, p_span_m_s=p_span_m_s)
+    exp = expansion_of(nm, settings, p_m_s, workers=workers) if exp is None else exp
+    tasks = {i: (nm, camera, settings, exp, dv1[:, a:b], dv2[:, a:b], db[a:b])
+             for i, (a, b) in enumerate(_ranges(idx.size, _PIECE))}
+    parts = {}
+    run_tasks(_fields_task, tasks, parts.__setitem__, workers=workers)
+    return _concat([parts[i] for i in range(len(tasks))])
+
+
+#: Releases per chunk of :func:`truth_fields_of_samples`.
+_PIECE = 1024
+
+
+def _fields_task(args):
+    """The physical fields of executed releases: expanded where ``exp`` holds, else in full."""
+    nm, camera, settings, exp, dv1, dv2, db = args
+    if exp is None:
+        t, i2, states, st, finite = _propagated(nm, dv1, dv2, db, replace(settings, expansion=0))
+        out = _physical(nm, t, i2, states, st, finite, camera)[0]
+    else:
+        t, i2, aroe, path, st = _expanded(nm, exp, dv1, dv2, db, settings)
+        out = _fields(nm, t, aroe, path, st, camera)
+    return {k: out[k] for k in PHYSICAL_FIELDS}
+
+
+#: Widest span of sample numbers drawn at once for :func:`truth_fields_of_samples` (its memory).
+_SPAN = 65536
+
+
+def _releases_of(nm: NonlinearModel, seed, idx, p_m_s):
+    """Executed impulses dv1, dv2 ``(3, N)`` and dB ``(N,)`` of the releases ``idx`` (sample
+    numbers, any order): drawn a span at a time (a sample's draws are the same whatever range
+    holds it), not one call per sample."""
+    dv1, dv2, db = np.empty((3, idx.size)), np.empty((3, idx.size)), np.empty(idx.size)
+    order = np.argsort(idx, kind="stable")
+    a = 0
+    while a < idx.size:
+        lo = int(idx[order[a]])
+        b = int(np.searchsorted(idx[order], lo + _SPAN, side="left"))
+        take = order[a:b]
+        r = executed_impulses(nm.linear, seed, lo, int(idx[order[b - 1]]) + 1, p_m_s)
+        dv1[:, take], dv2[:, take], db[take] = r[0][:, idx[take] - lo], r[1][:, idx[take] - lo], r[4][idx[take] - lo]
+        a = b
+    return dv1, dv2, db

@@ -42,7 +42,7 @@ from ...status import failed
 from ...truth.engine import run_truth, truth_fields_of_samples
 from ...truth.fields import camera_setup
 from ...truth.nonlinear import NonlinearModel
-from .pband import hard_events, judge_grid, judge_p, p_slopes
+from .pband import grid_span_m_s, hard_events, judge_grid, judge_p, p_slopes
 from ..acceptance.safetycase import camera_window_s, thresholds_of
 from .solar import ScenarioRun, SolarStudy, scenario_mission
 from ..study import Case
@@ -246,7 +246,8 @@ def _scenario(study, s, rho, *, samples, model, workers, scheduler, say):
     if not judged[p_s]["minima"]:
         p_s = p_ref
     if not judged[p_s].get("exact"):  # the scheduled p's counts, every release settled
-        evaluate = (lambda idx, p: truth_fields_of_samples(nm, cam, study.seed, idx, p))
+        span = grid_span_m_s(ps, p_ref)  # the band's one expansion, as in its walk
+        evaluate = (lambda idx, p: truth_fields_of_samples(nm, cam, study.seed, idx, p, p_span_m_s=span))
         j, n_again = judge_p(evaluate, res.fields, slopes, p_s, p_ref, th, hard_events(mm.acceptance), exact=True)
         judged[p_s] = dict(j, repropagated=n_again, minima=True)
         again += n_again

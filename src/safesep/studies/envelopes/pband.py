@@ -36,7 +36,8 @@ from ...mission.events import EVENT_TABLE, flag, physical_rows
 from ...truth.engine import truth_fields_of_samples
 from ...truth.nonlinear import executed_impulses, linear_epochs
 
-__all__ = ["p_slopes", "band_rows", "judge_grid", "judge_p", "hard_events", "DRIFT_SLACK", "BOUND_FACTOR", "BOUND_SLACK_M"]
+__all__ = ["p_slopes", "band_rows", "judge_grid", "judge_p", "hard_events", "grid_span_m_s", "DRIFT_SLACK", "BOUND_FACTOR",
+           "BOUND_SLACK_M"]
 
 #: Relative error allowed to the linear slope of aδa at E2 and of aδλ at E24 on the truth model,
 #: and metres on top (measured in tests/test_envelope.py: 1e-4 and 4e-3 of the change).
@@ -153,10 +154,11 @@ def judge_grid(nm, camera, seed, ref, slopes, p_ref_m_s, grid_m_s, th, events, *
     "ratio", "exact", "minima", "repropagated"}}`` and the total of releases propagated again.
     ``extra``: values of p judged exactly in full (counts of every event); ``evaluate``: a
     stand-in of :func:`safesep.truth.engine.truth_fields_of_samples` (tests)."""
-    evaluate = evaluate or (lambda idx, p: truth_fields_of_samples(nm, camera, seed, idx, p))
+    ps = sorted(set(float(x) for x in grid_m_s) | set(float(x) for x in extra))
+    span = grid_span_m_s(ps, p_ref_m_s)
+    evaluate = evaluate or (lambda idx, p: truth_fields_of_samples(nm, camera, seed, idx, p, p_span_m_s=span))
     drift = [(e, t, s) for e, t, s in events if set(e.needs) <= set(DRIFT_FIELDS) | {"ada_e2", "adlambda_e24"}]
     out, total = {}, 0
-    ps = sorted(set(float(x) for x in grid_m_s) | set(float(x) for x in extra))
     up = [p for p in ps if p >= p_ref_m_s]
     down = [p for p in reversed(ps) if p < p_ref_m_s]
     for walk in (up, down):  # outward from p_ref: each release bounded from its nearest exact p
@@ -172,6 +174,14 @@ def judge_grid(nm, camera, seed, ref, slopes, p_ref_m_s, grid_m_s, th, events, *
             total += n2
             out[p] = dict(judged, repropagated=n1 + n2, minima=True)
     return out, total
+
+
+def grid_span_m_s(grid_m_s, p_ref_m_s):
+    """The span (lo, hi) [m/s] of |p| over a band's grid and its reference |p|: the releases
+    propagated again anywhere on it are carried by one expansion
+    (:func:`safesep.truth.engine.truth_fields_of_samples`)."""
+    ps = [abs(float(x)) for x in grid_m_s] + [abs(float(p_ref_m_s))]
+    return min(ps), max(ps)
 
 
 def _replace(rows, idx, fields):

@@ -21,7 +21,7 @@ for the R-N distance), by the one definition of events along a trajectory
   minimum R-N distance from the planned burn 2 on, with their times
   (:func:`safesep.physics.pathevents.trajectory_minimum`: the roots of the distance's derivative);
 - the first time the R-N distance falls below ``constraints.min_rn_distance_m`` after the
-  planned burn 2 (:func:`safesep.physics.pathevents.first_below`, a root on the trajectory; None
+  planned burn 2 (:func:`safesep.physics.pathcrossings.first_below`, a root on the trajectory; None
   if never) and the along-track distance then: the end of passive safety;
 - formation lost: the mean along-track separation (:func:`safesep.truth.nonlinear.mean_aroe_m`)
   beyond ``constraints.evaporation_m`` (evaporation) or on the wrong side of the carrier
@@ -48,7 +48,7 @@ from ...physics.execution import executed_impulse
 from ...mission.schema import Mission
 from ...mission.files import default_mission
 from ...truth.nonlinear import NonlinearModel, mean_aroe_m
-from ...physics.pathevents import first_below
+from ...physics.pathcrossings import first_below
 from ...dynamics.propagation import propagate_release
 from ...dynamics.relative import curvilinear_path, distance_minima, finite_samples
 from ..risk.rare import hard_body_radii_m
