@@ -55,7 +55,7 @@ from numba import njit
 
 from ..constants import RELEASE_GUARD_RAD
 from .camerafractions import _interval_fractions
-from .hermite import _coefs, _d1, _d2, _ev, _hull_abs_low
+from .hermite import _coefs, _d1, _d2, _ev
 
 __all__ = ["trajectory_minimum", "window_fractions", "trajectory_events", "window_events", "MinimumWindow",
            "event_nodes", "guard_after_release_s"]
@@ -127,6 +127,16 @@ def _interval_min(c, comps, low, ta, h, sa, sb, keep_start, t_from, guard, best_
     return best_f, best_t
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _node_hull_low(p, v, k, i, j, h):
+    """Lower bound of |component k| on interval j of sample i from the Bernstein points of its
+    cubic Hermite polynomial, p0, p0 + h v0 / 3, p1 - h v1 / 3, p1 (without forming the cubic)."""
+    p0, p1 = p[k, i, j], p[k, i, j + 1]
+    b1, b2 = p0 + h * v[k, i, j] / 3.0, p1 - h * v[k, i, j + 1] / 3.0
+    lo, hi = min(p0, b1, b2, p1), max(p0, b1, b2, p1)
+    return 0.0 if lo <= 0.0 <= hi else min(abs(lo), abs(hi))
+
+
 @njit(cache=True, nogil=True)
 def _end_value(t, p, v, i, t_to, comps, c):
     """Squared distance at t_to (the window's end, a candidate of every minimum)."""
@@ -143,8 +153,9 @@ def _events_kernel(t, p, v, win, keep_start, guard, want, w_from, w_to, do_frac,
     ``win[k]`` (t_from, t_to), the R-N and 3-D minima where ``want[k]`` (rn, 3d) says so
     (``mins`` (K, 4, N): d_rn, t_rn, d_3d, t_3d), the window's start a candidate where
     ``keep_start[k]`` and roots within ``guard[k]`` of it left out; and the camera fractions on
-    [w_from, w_to] (``fracs`` (3, N)). Each interval's cubics and Bernstein bounds are formed
-    once for every window (the windows' results are those of one window at a time)."""
+    [w_from, w_to] (``fracs`` (3, N)). Each interval's Bernstein bounds are formed once for every
+    window, from its nodes, and its cubics only where a bound may beat a window's best (the
+    windows' results are those of one window at a time)."""
     n_s, n_t, nk = p.shape[1], t.size, win.shape[0]
     c = np.empty((3, 4))
     q = np.empty(4)
@@ -172,22 +183,36 @@ def _events_kernel(t, p, v, win, keep_start, guard, want, w_from, w_to, do_frac,
             in_win = do_frac and tb > w_from and ta < w_to
             if not (in_min or in_win):
                 continue
-            _coefs(p, v, i, j, h, c)
-            if in_min:
-                low_r, low_t, low_n = _hull_abs_low(c, 0), _hull_abs_low(c, 1), _hull_abs_low(c, 2)
+            have_c = in_win
+            if in_win:
+                _coefs(p, v, i, j, h, c)
+            if in_min:  # the bounds from the nodes' Bernstein points; the cubics only where one may beat a best
+                low_r, low_n = _node_hull_low(p, v, 0, i, j, h), _node_hull_low(p, v, 2, i, j, h)
                 low_rn = low_r * low_r + low_n * low_n
-                low_3d = low_rn + low_t * low_t
+                low_3d = -1.0
                 for k in range(nk):
                     m_from, m_to = win[k, 0], win[k, 1]
                     if not (tb > m_from and ta < m_to):
                         continue
+                    go_rn = want[k, 0] and low_rn < bf[k, 0]
+                    go_3d = False
+                    if want[k, 1]:
+                        if low_3d < 0.0:
+                            low_t = _node_hull_low(p, v, 1, i, j, h)
+                            low_3d = low_rn + low_t * low_t
+                        go_3d = low_3d < bf[k, 1]
+                    if not (go_rn or go_3d):
+                        continue
+                    if not have_c:
+                        _coefs(p, v, i, j, h, c)
+                        have_c = True
                     sa = max(0.0, (m_from - ta) / h)
                     sb = min(1.0, (m_to - tb) / h + 1.0)
                     keep = keep_start[k] and ta <= m_from
-                    if want[k, 0]:
+                    if go_rn:
                         bf[k, 0], bt[k, 0] = _interval_min(c, rn, low_rn, ta, h, sa, sb, keep, m_from, guard[k],
                                                            bf[k, 0], bt[k, 0])
-                    if want[k, 1]:
+                    if go_3d:
                         bf[k, 1], bt[k, 1] = _interval_min(c, d3, low_3d, ta, h, sa, sb, keep, m_from, guard[k],
                                                            bf[k, 1], bt[k, 1])
             if in_win:
