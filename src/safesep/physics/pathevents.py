@@ -19,11 +19,8 @@ root-finding precision) rather than by sampling:
   window that opens at the release (``release_guard_s``, :func:`guard_after_release_s`): there
   the distance is 0 and grows as |dv1| t, and neither the start nor a root within the one
   release guard (:data:`safesep.constants.RELEASE_GUARD_RAD` of the orbit) is a closest approach.
-- :func:`first_below`: the first time on a window at which the distance falls below a limit
-  (the root of the squared distance minus the limit's square, bracketed as the minima are), with
-  the position there.
-- :func:`nearest_tn_crossing`: the crossing of the T-N plane (the roots of the cubic r_R, each
-  interval's sign changes in monotone pieces) nearest to the carrier in that plane (Figure 9).
+- the first time below a limit and the nearest crossing of the T-N plane, on the same cubics:
+  :mod:`safesep.physics.pathcrossings`.
 - :func:`window_fractions`: the fractions of a window with the deployed satellite outside the
   camera's half fields of view, judged at its own along-track distance,
   |atan2(r_R, r_T)| > fov_R or |atan2(r_N, r_T)| > fov_N (r_T -> -r_T for a camera looking
@@ -51,16 +48,17 @@ fractions with a brute-force 0.1 s evaluation.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
 from ..constants import RELEASE_GUARD_RAD
-from .camerafractions import _cubic_roots, _interval_fractions
-from .hermite import _coefs, _d1, _d2, _ev, _hull_abs_low
+from .camerafractions import _interval_fractions
+from .hermite import _coefs, _d1, _d2, _ev
 
-__all__ = ["trajectory_minimum", "window_fractions", "trajectory_events", "event_nodes", "first_below",
-           "nearest_tn_crossing", "guard_after_release_s"]
+__all__ = ["trajectory_minimum", "window_fractions", "trajectory_events", "window_events", "MinimumWindow",
+           "event_nodes", "guard_after_release_s"]
 
 
 def guard_after_release_s(n_rad_s):
@@ -129,6 +127,16 @@ def _interval_min(c, comps, low, ta, h, sa, sb, keep_start, t_from, guard, best_
     return best_f, best_t
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _node_hull_low(p, v, k, i, j, h):
+    """Lower bound of |component k| on interval j of sample i from the Bernstein points of its
+    cubic Hermite polynomial, p0, p0 + h v0 / 3, p1 - h v1 / 3, p1 (without forming the cubic)."""
+    p0, p1 = p[k, i, j], p[k, i, j + 1]
+    b1, b2 = p0 + h * v[k, i, j] / 3.0, p1 - h * v[k, i, j + 1] / 3.0
+    lo, hi = min(p0, b1, b2, p1), max(p0, b1, b2, p1)
+    return 0.0 if lo <= 0.0 <= hi else min(abs(lo), abs(hi))
+
+
 @njit(cache=True, nogil=True)
 def _end_value(t, p, v, i, t_to, comps, c):
     """Squared distance at t_to (the window's end, a candidate of every minimum)."""
@@ -140,45 +148,79 @@ def _end_value(t, p, v, i, t_to, comps, c):
 
 
 @njit(cache=True, nogil=True)
-def _events_kernel(t, p, v, m_from, m_to, do_min, include_start, guard, w_from, w_to, do_frac, tan_r, tan_n,
-                   r2, mins, fracs):
-    """One pass over each sample's intervals: the R-N and 3-D minima on [m_from, m_to]
-    (``mins`` (4, N): d_rn, t_rn, d_3d, t_3d) and the camera fractions on [w_from, w_to]
-    (``fracs`` (3, N))."""
-    n_s, n_t = p.shape[1], t.size
+def _events_kernel(t, p, v, win, keep_start, guard, want, w_from, w_to, do_frac, tan_r, tan_n, r2, mins, fracs):
+    """One pass over each sample's intervals for K windows of minima at once: on window k,
+    ``win[k]`` (t_from, t_to), the R-N and 3-D minima where ``want[k]`` (rn, 3d) says so
+    (``mins`` (K, 4, N): d_rn, t_rn, d_3d, t_3d), the window's start a candidate where
+    ``keep_start[k]`` and roots within ``guard[k]`` of it left out; and the camera fractions on
+    [w_from, w_to] (``fracs`` (3, N)). Each interval's Bernstein bounds are formed once for every
+    window, from its nodes, and its cubics only where a bound may beat a window's best (the
+    windows' results are those of one window at a time)."""
+    n_s, n_t, nk = p.shape[1], t.size, win.shape[0]
     c = np.empty((3, 4))
     q = np.empty(4)
     roots = np.empty(32)
     acc = np.zeros(3)
+    bf = np.empty((nk, 2))
+    bt = np.empty((nk, 2))
     rn, d3 = np.array([0, 2]), np.array([0, 1, 2])
     span = w_to - w_from
     for i in range(n_s):
-        bf_rn = _end_value(t, p, v, i, m_to, rn, c) if do_min else 0.0
-        bf_3d = _end_value(t, p, v, i, m_to, d3, c) if do_min else 0.0
-        bt_rn, bt_3d = m_to, m_to
+        for k in range(nk):
+            bf[k, 0] = _end_value(t, p, v, i, win[k, 1], rn, c) if want[k, 0] else 0.0
+            bf[k, 1] = _end_value(t, p, v, i, win[k, 1], d3, c) if want[k, 1] else 0.0
+            bt[k, 0], bt[k, 1] = win[k, 1], win[k, 1]
         acc[:] = 0.0
         for j in range(n_t - 1):
             ta, tb = t[j], t[j + 1]
             h = tb - ta
-            in_min = do_min and tb > m_from and ta < m_to and h > 0.0
-            in_win = do_frac and tb > w_from and ta < w_to and h > 0.0
+            if not h > 0.0:
+                continue
+            in_min = False
+            for k in range(nk):
+                if (want[k, 0] or want[k, 1]) and tb > win[k, 0] and ta < win[k, 1]:
+                    in_min = True
+            in_win = do_frac and tb > w_from and ta < w_to
             if not (in_min or in_win):
                 continue
-            _coefs(p, v, i, j, h, c)
-            if in_min:
-                sa = max(0.0, (m_from - ta) / h)
-                sb = min(1.0, (m_to - tb) / h + 1.0)
-                keep = include_start and ta <= m_from
-                low_r, low_t, low_n = _hull_abs_low(c, 0), _hull_abs_low(c, 1), _hull_abs_low(c, 2)
+            have_c = in_win
+            if in_win:
+                _coefs(p, v, i, j, h, c)
+            if in_min:  # the bounds from the nodes' Bernstein points; the cubics only where one may beat a best
+                low_r, low_n = _node_hull_low(p, v, 0, i, j, h), _node_hull_low(p, v, 2, i, j, h)
                 low_rn = low_r * low_r + low_n * low_n
-                bf_rn, bt_rn = _interval_min(c, rn, low_rn, ta, h, sa, sb, keep, m_from, guard, bf_rn, bt_rn)
-                bf_3d, bt_3d = _interval_min(c, d3, low_rn + low_t * low_t, ta, h, sa, sb, keep, m_from, guard, bf_3d,
-                                             bt_3d)
+                low_3d = -1.0
+                for k in range(nk):
+                    m_from, m_to = win[k, 0], win[k, 1]
+                    if not (tb > m_from and ta < m_to):
+                        continue
+                    go_rn = want[k, 0] and low_rn < bf[k, 0]
+                    go_3d = False
+                    if want[k, 1]:
+                        if low_3d < 0.0:
+                            low_t = _node_hull_low(p, v, 1, i, j, h)
+                            low_3d = low_rn + low_t * low_t
+                        go_3d = low_3d < bf[k, 1]
+                    if not (go_rn or go_3d):
+                        continue
+                    if not have_c:
+                        _coefs(p, v, i, j, h, c)
+                        have_c = True
+                    sa = max(0.0, (m_from - ta) / h)
+                    sb = min(1.0, (m_to - tb) / h + 1.0)
+                    keep = keep_start[k] and ta <= m_from
+                    if go_rn:
+                        bf[k, 0], bt[k, 0] = _interval_min(c, rn, low_rn, ta, h, sa, sb, keep, m_from, guard[k],
+                                                           bf[k, 0], bt[k, 0])
+                    if go_3d:
+                        bf[k, 1], bt[k, 1] = _interval_min(c, d3, low_3d, ta, h, sa, sb, keep, m_from, guard[k],
+                                                           bf[k, 1], bt[k, 1])
             if in_win:
                 _interval_fractions(c, q, roots, h, max(0.0, (w_from - ta) / h), min(1.0, (w_to - tb) / h + 1.0),
                                     tan_r, tan_n, r2, acc)
-        mins[0, i], mins[1, i] = math.sqrt(max(bf_rn, 0.0)), bt_rn
-        mins[2, i], mins[3, i] = math.sqrt(max(bf_3d, 0.0)), bt_3d
+        for k in range(nk):
+            mins[k, 0, i], mins[k, 1, i] = math.sqrt(max(bf[k, 0], 0.0)), bt[k, 0]
+            mins[k, 2, i], mins[k, 3, i] = math.sqrt(max(bf[k, 1], 0.0)), bt[k, 1]
         if do_frac:
             fracs[0, i], fracs[1, i], fracs[2, i] = acc[0] / span, acc[1] / span, acc[2] / span
 
@@ -223,176 +265,65 @@ def trajectory_events(t_s, p_m, v_m_s, min_window_s, camera_window_s, half_fov_r
     ``camera_window_s`` (t_from, t_to), the fractions ``cam_fov_out_frac``,
     ``cam_range_out_frac``, ``cam_out_frac`` (:func:`window_fractions`; the camera looks along
     ``boresight`` (+1 or -1) times T). Dict of ``(N,)``."""
+    windows = [] if min_window_s is None else [MinimumWindow(*min_window_s, release_guard_s)]
+    mins, cam = window_events(t_s, p_m, v_m_s, windows, camera_window_s, half_fov_r_rad, half_fov_n_rad, range_m,
+                              boresight)
+    return (mins[0] if windows else {}) | cam
+
+
+class MinimumWindow(NamedTuple):
+    """A window of minima for :func:`window_events`: [t_from_s, t_to_s] [s], the release guard
+    [s] (:func:`guard_after_release_s`: the window opens at the release, its start and the roots
+    within the guard are no closest approach; None: its start is a candidate) and the
+    components whose minima are wanted ("rn", "3d" or both)."""
+
+    t_from_s: float
+    t_to_s: float
+    release_guard_s: float | None = None
+    components: tuple = ("rn", "3d")
+
+
+def window_events(t_s, p_m, v_m_s, windows, camera_window_s=None, half_fov_r_rad=0.1, half_fov_n_rad=0.1,
+                  range_m=1.0, boresight=1.0):
+    """The minima on each of several windows (:class:`MinimumWindow`) and the camera fractions
+    of one relative trajectory (as :func:`trajectory_events`) in ONE pass over its intervals:
+    ``(minima, camera)``, ``minima`` a list of dicts per window (``rn_min_m``, ``rn_min_t_s``
+    and/or ``d3_min_m``, ``d3_min_t_s`` by its components), ``camera`` the fractions' dict
+    (empty without ``camera_window_s``). Each window's result is the one it has alone.
+
+    >>> t = np.linspace(0.0, 100.0, 3)
+    >>> p = np.zeros((3, 1, 3)); v = np.zeros((3, 1, 3))
+    >>> p[1, 0], v[1, 0] = 3.0 * (t - 42.0), 3.0          # along-track 3 m/s, 5 m below at 42 s
+    >>> p[0, 0] = 5.0
+    >>> wins = [MinimumWindow(0.0, 100.0), MinimumWindow(50.0, 100.0, None, ("3d",))]   # the second: from 50 s
+    >>> (a, b), _ = window_events(t, p, v, wins)
+    >>> round(float(a["d3_min_m"][0]), 9), round(float(b["d3_min_m"][0]), 9), sorted(b)
+    (5.0, 24.515301344, ['d3_min_m', 'd3_min_t_s'])
+    """
     t, p, v, finite = _prepare(t_s, p_m, v_m_s)
-    n = p.shape[1]
-    mins, fracs = np.full((4, n), np.nan), np.full((3, n), np.nan)
-    do_min, do_frac = min_window_s is not None, camera_window_s is not None
-    m0, m1 = (float(x) for x in (min_window_s if do_min else (0.0, 1.0)))
+    n, nk = p.shape[1], len(windows)
+    mins, fracs = np.full((nk, 4, n), np.nan), np.full((3, n), np.nan)
+    do_frac = camera_window_s is not None
     w0, w1 = (float(x) for x in (camera_window_s if do_frac else (0.0, 1.0)))
     if do_frac and not w1 > w0:
         raise ValueError("trajectory_events: the camera window must end after it starts")
+    win = np.array([[float(w.t_from_s), float(w.t_to_s)] for w in windows], dtype=float).reshape(nk, 2)
+    keep = np.array([w.release_guard_s is None for w in windows], dtype=np.bool_)
+    guard = np.array([-math.inf if w.release_guard_s is None else float(w.release_guard_s) for w in windows])
+    want = np.array([["rn" in w.components, "3d" in w.components] for w in windows], dtype=np.bool_).reshape(nk, 2)
     sign = 1.0 if boresight >= 0.0 else -1.0  # margins sign * tan(fov) * r_T -+ r_R: the same cubics
-    include_start = release_guard_s is None  # else the window opens at the release: its start is no minimum
-    guard = -math.inf if include_start else float(release_guard_s)
-    _events_kernel(t, p, v, m0, m1, do_min, include_start, guard, w0, w1, do_frac,
-                   sign * math.tan(half_fov_r_rad), sign * math.tan(half_fov_n_rad), float(range_m) ** 2, mins, fracs)
-    out = {}
-    if do_min:
-        for k, name in enumerate(("rn_min_m", "rn_min_t_s", "d3_min_m", "d3_min_t_s")):
-            out[name] = np.where(finite, mins[k], np.nan)
+    _events_kernel(t, p, v, win, keep, guard, want, w0, w1, do_frac, sign * math.tan(half_fov_r_rad),
+                   sign * math.tan(half_fov_n_rad), float(range_m) ** 2, mins, fracs)
+    out = []
+    for k, w in enumerate(windows):
+        names = (("rn_min_m", 0), ("rn_min_t_s", 1)) * ("rn" in w.components) + \
+            (("d3_min_m", 2), ("d3_min_t_s", 3)) * ("3d" in w.components)
+        out.append({name: np.where(finite, mins[k, row], np.nan) for name, row in names})
+    cam = {}
     if do_frac:
         for k, name in enumerate(("cam_fov_out_frac", "cam_range_out_frac", "cam_out_frac")):
-            out[name] = np.where(finite, fracs[k], np.nan)
-    return out
-
-
-# ----------------------------------------------------------------------------------------
-# The first time below a limit, and the nearest T-N crossing.
-
-@njit(cache=True, nogil=True)
-def _refine_level(c, comps, lo, hi, level):
-    """Root of f - level in [lo, hi] with f(lo) >= level > f(hi): safeguarded Newton (f' = 2 g)."""
-    x = 0.5 * (lo + hi)
-    for _ in range(80):
-        f, g, _ = _fg(c, comps, x)
-        if f >= level:
-            lo = x
-        else:
-            hi = x
-        if hi - lo <= 1e-13:
-            break
-        nx = x - (f - level) / (2.0 * g) if g < 0.0 else 0.5 * (lo + hi)
-        if not (lo < nx < hi):
-            nx = 0.5 * (lo + hi)
-        x = nx
-    return hi
-
-
-@njit(cache=True, nogil=True)
-def _interval_below(c, comps, sa, sb, level):
-    """First s in [sa, sb] where the squared distance of ``comps`` is below ``level``, or -1."""
-    f0, g0, _ = _fg(c, comps, sa)
-    if f0 < level:
-        return sa
-    sm = 0.5 * (sa + sb)
-    for lo, hi in ((sa, sm), (sm, sb)):
-        _, glo, _ = _fg(c, comps, lo)
-        fhi, ghi, _ = _fg(c, comps, hi)
-        if fhi < level:
-            return _refine_level(c, comps, lo, hi, level)
-        if glo < 0.0 and ghi >= 0.0:  # a local minimum inside: below the level there?
-            fm, sm_ = _refine_min(c, comps, lo, hi, glo, ghi)
-            if fm < level:
-                return _refine_level(c, comps, lo, sm_, level)
-    return -1.0
-
-
-@njit(cache=True, nogil=True)
-def _below_kernel(t, p, v, t_from, t_to, comps, levels, out):
-    """Per sample the first time in [t_from, t_to] with the squared distance below its
-    ``levels[i]`` and the position there: ``out`` (4, N) = t, r_R, r_T, r_N (left NaN where never)."""
-    n_s, n_t = p.shape[1], t.size
-    c = np.empty((3, 4))
-    for i in range(n_s):
-        level = levels[i]
-        for j in range(n_t - 1):
-            ta, tb = t[j], t[j + 1]
-            h = tb - ta
-            if not (tb >= t_from and ta <= t_to and h > 0.0):
-                continue
-            _coefs(p, v, i, j, h, c)
-            low = 0.0  # a lower bound of the squared distance on the interval (Bernstein hulls)
-            for k in comps:
-                x = _hull_abs_low(c, k)
-                low += x * x
-            sa, sb = max(0.0, (t_from - ta) / h), min(1.0, (t_to - ta) / h)
-            if low >= level or sb < sa:
-                continue
-            s = _interval_below(c, comps, sa, sb, level)
-            if s >= 0.0:
-                out[0, i] = ta + s * h
-                for k in range(3):
-                    out[1 + k, i] = _ev(c, k, s)
-                break
-
-
-def first_below(t_s, p_m, v_m_s, t_from_s, t_to_s, limit_m, components="rn"):
-    """The first time [s] ``(N,)`` in ``t_from_s <= t <= t_to_s`` at which the distance of the
-    relative trajectory ``p_m``, ``v_m_s`` ``(3, N, T)`` at nodes ``t_s`` falls below ``limit_m``
-    (``(N,)`` or one value; R-N, ``components="rn"``, or ``"3d"``), ``t_from_s`` itself where it
-    is below there, and
-    the position [m] ``(3, N)`` at that time: on the trajectory's Hermite cubics (a root of the
-    squared distance minus limit^2, bracketed on each interval's halves and by its local minima,
-    as :func:`trajectory_minimum`). NaN where it never does or a sample is not finite.
-
-    >>> t = np.linspace(0.0, 100.0, 3)
-    >>> p = np.zeros((3, 1, 3)); v = np.zeros((3, 1, 3))
-    >>> p[0, 0], v[0, 0] = 200.0 - 2.0 * t, -2.0          # r_R closing at 2 m/s from 200 m
-    >>> tb, pos = first_below(t, p, v, 0.0, 100.0, 150.0)
-    >>> round(float(tb[0]), 9), round(float(pos[0, 0]), 9)
-    (25.0, 150.0)
-    """
-    t, p, v, finite = _prepare(t_s, p_m, v_m_s)
-    out = np.full((4, p.shape[1]), np.nan)
-    comps = np.array({"rn": [0, 2], "3d": [0, 1, 2]}[components])
-    levels = np.ascontiguousarray(np.broadcast_to(np.asarray(limit_m, dtype=float) ** 2, finite.shape))
-    _below_kernel(t, p, v, float(t_from_s), float(t_to_s), comps, levels, out)
-    out[:, ~finite] = np.nan
-    return out[0], out[1:]
-
-
-@njit(cache=True, nogil=True)
-def _crossing_kernel(t, p, v, t_from, t_to, guard, out):
-    """Per sample the crossing of r_R = 0 in (t_from + guard, t_to] nearest to the carrier in
-    the T-N plane: ``out`` (2, N) = |r_T| and its time (left NaN where there is none)."""
-    n_s, n_t = p.shape[1], t.size
-    c = np.empty((3, 4))
-    q = np.empty(4)
-    roots = np.empty(4)
-    for i in range(n_s):
-        best = np.inf
-        for j in range(n_t - 1):
-            ta, tb = t[j], t[j + 1]
-            h = tb - ta
-            if not (tb > t_from and ta < t_to and h > 0.0):
-                continue
-            _coefs(p, v, i, j, h, c)
-            for k in range(4):
-                q[k] = c[0, k]
-            n = _cubic_roots(q, max(0.0, (t_from - ta) / h), min(1.0, (t_to - ta) / h), roots, 0)
-            for m in range(n):
-                s = roots[m]
-                if ta + s * h - t_from <= guard:
-                    continue
-                rt, rn = _ev(c, 1, s), _ev(c, 2, s)
-                d = rt * rt + rn * rn
-                if d < best:
-                    best = d
-                    out[0, i], out[1, i] = abs(rt), ta + s * h
-
-
-def nearest_tn_crossing(t_s, p_m, v_m_s, t_from_s, t_to_s, release_guard_s=0.0):
-    """Along-track distance |r_T| [m] ``(N,)`` at the crossing of the T-N plane (r_R = 0) nearest
-    to the carrier in that plane for ``t_from_s < t <= t_to_s`` (Figure 9), and its time [s]
-    ``(N,)``, on the Hermite cubics of the curvilinear relative trajectory ``p_m``, ``v_m_s``
-    ``(3, N, T)`` at nodes ``t_s``. Crossings within ``release_guard_s`` [s] of ``t_from_s`` are
-    left out (a window that opens at the release, where r_R = 0: :func:`guard_after_release_s`).
-    NaN where r_R keeps its sign (no crossing: a property of the trajectory, not a failure) or a
-    sample is not finite.
-
-    >>> t = np.linspace(0.0, 100.0, 3)
-    >>> p = np.zeros((3, 1, 3)); v = np.zeros((3, 1, 3))
-    >>> p[0, 0], v[0, 0] = 30.0 - t, -1.0                 # r_R through 0 at 30 s, r_T = 2800 m
-    >>> p[1, 0] = 2800.0
-    >>> d, tc = nearest_tn_crossing(t, p, v, 0.0, 100.0, guard_after_release_s(1.1e-3))
-    >>> round(float(d[0]), 9), round(float(tc[0]), 9)
-    (2800.0, 30.0)
-    """
-    t, p, v, finite = _prepare(t_s, p_m, v_m_s)
-    out = np.full((2, p.shape[1]), np.nan)
-    _crossing_kernel(t, p, v, float(t_from_s), float(t_to_s), float(release_guard_s), out)
-    out[:, ~finite] = np.nan
-    return out[0], out[1]
+            cam[name] = np.where(finite, fracs[k], np.nan)
+    return out, cam
 
 
 # ----------------------------------------------------------------------------------------

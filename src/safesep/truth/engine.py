@@ -44,13 +44,15 @@ from ..engine.montecarlo import simulate
 from ..engine.moments import summarise
 from ..engine.outcomes import EVENTS, event_flag_dict, quantity_values
 from ..engine.stats import Probability
-from ..physics.pathevents import guard_after_release_s, nearest_tn_crossing, trajectory_minimum
+from ..physics.pathcrossings import nearest_tn_crossing
+from ..physics.pathevents import guard_after_release_s, trajectory_minimum
 from ..physics.safety import min_rn_distance
 from .expansion import Expansion
 from .fields import PHYSICAL_FIELDS, CameraSetup, _concat, _linear_chunk, _options, _ranges, camera_setup
 from .nonlinear import (REFERENCE, ROE_NAMES, SAFETY_CASE, NonlinearModel, TruthSettings, executed_impulses,
                         linear_epochs)
-from .releases import _expanded, _fields, _physical, _propagated, _trajectory, check_expansion, expansion_of, merge_checks, propagate
+from .releases import (_expanded, _fields, _physical, _propagated, _settings, _trajectory, check_expansion,
+                       expansion_of, merge_checks, propagate, truth_fields_of_samples)
 
 __all__ = ["BUDGET_FIELDS", "TruthResult", "TruthRuns", "propagate", "truth_chunk", "truth_fields_of_samples",
            "run_truth", "simulate_nonlinear",
@@ -141,60 +143,6 @@ def truth_chunk(nm: NonlinearModel, seed, start, stop, settings: TruthSettings =
     return out
 
 
-def truth_fields_of_samples(nm: NonlinearModel, camera: CameraSetup, seed, indices, p_m_s, tol=None,
-                            settings: TruthSettings | None = None):
-    """The physical fields (:data:`safesep.truth.fields.PHYSICAL_FIELDS`) of the releases ``indices``
-    (sample numbers of the Monte Carlo of ``seed``: the same draws as :func:`run_truth`'s) with
-    burn 2 commanded at ``p_m_s`` [m/s] instead of the model's p, at ``settings`` (default the
-    safety case's; ``tol`` replaces its tolerance): the envelope's p band propagates again only the
-    releases whose events can change with p (issue 30), the accuracy contract compares the safety
-    case with :data:`REFERENCE` on its releases. Dict of ``(len(indices),)``.
-
-    >>> from safesep.mission.files import default_mission
-    >>> from safesep.truth.fields import camera_setup
-    >>> m = default_mission()
-    >>> nm = NonlinearModel.from_mission(m, "j2+drag", 0.055)
-    >>> f = truth_fields_of_samples(nm, camera_setup(m), 1, [3, 1], 0.055)
-    >>> g = run_truth(m, samples=4, seed=1, model=nm, workers=1).fields
-    >>> bool(np.array_equal(f["rn_min_m"], g["rn_min_m"][[3, 1]]))
-    True
-    """
-    idx = np.asarray(indices, dtype=np.int64).reshape(-1)
-    if idx.size == 0:
-        return {k: np.zeros(0, dtype=np.uint8 if k == "status" else float) for k in PHYSICAL_FIELDS}
-    dv1, dv2, db = _releases_of(nm, seed, idx, p_m_s)
-    settings = _settings(tol, settings)
-    exp = expansion_of(nm, settings, p_m_s)
-    if exp is None:
-        t, i2, states, st, finite = _propagated(nm, dv1, dv2, db, replace(settings, expansion=0))
-        out = _physical(nm, t, i2, states, st, finite, camera)[0]
-    else:
-        t, i2, aroe, path, st = _expanded(nm, exp, dv1, dv2, db, settings)
-        out = _fields(nm, t, aroe, path, st, camera)
-    return {k: out[k] for k in PHYSICAL_FIELDS}
-
-
-#: Widest span of sample numbers drawn at once for :func:`truth_fields_of_samples` (its memory).
-_SPAN = 65536
-
-
-def _releases_of(nm: NonlinearModel, seed, idx, p_m_s):
-    """Executed impulses dv1, dv2 ``(3, N)`` and dB ``(N,)`` of the releases ``idx`` (sample
-    numbers, any order): drawn a span at a time (a sample's draws are the same whatever range
-    holds it), not one call per sample."""
-    dv1, dv2, db = np.empty((3, idx.size)), np.empty((3, idx.size)), np.empty(idx.size)
-    order = np.argsort(idx, kind="stable")
-    a = 0
-    while a < idx.size:
-        lo = int(idx[order[a]])
-        b = int(np.searchsorted(idx[order], lo + _SPAN, side="left"))
-        take = order[a:b]
-        r = executed_impulses(nm.linear, seed, lo, int(idx[order[b - 1]]) + 1, p_m_s)
-        dv1[:, take], dv2[:, take], db[take] = r[0][:, idx[take] - lo], r[1][:, idx[take] - lo], r[4][idx[take] - lo]
-        a = b
-    return dv1, dv2, db
-
-
 def simulate_nonlinear(nm: NonlinearModel, seed, start, stop, nominal=False, keep_trajectory=False,
                        settings: TruthSettings = REFERENCE):
     """:func:`truth_chunk` at ``settings`` (default :data:`safesep.truth.nonlinear.REFERENCE`,
@@ -216,7 +164,7 @@ def _rows(nm, settings, camera, seed, start, stop, chunk, with_linear, workers, 
     ``scheduler``; the bits depend on neither."""
     ranges = [(start + a, start + b) for a, b in _ranges(stop - start, chunk)]
     ranges = [r for a, b in ranges for r in ((a, min(b, budget)), (max(a, budget), b)) if r[0] < r[1]]
-    exp = expansion_of(nm, settings)  # fitted once, before the chunks
+    exp = expansion_of(nm, settings, workers=workers if scheduler is None else 1)  # fitted once, before the chunks
     tasks = {i: (nm, settings, camera, seed, a, b, with_linear, a < budget, exp) for i, (a, b) in enumerate(ranges)}
     parts = {}
     run_tasks(_task, tasks, parts.__setitem__, workers=workers, scheduler=scheduler)
@@ -319,20 +267,10 @@ class TruthResult:
 NonlinearResult = TruthResult
 
 
-def _settings(tol, settings):
-    settings = SAFETY_CASE if settings is None else settings
-    if tol is None:
-        return settings
-    tol = float(tol)
-    if not (math.isfinite(tol) and 1e-16 <= tol <= 1e-6):
-        raise InputError("tol", tol, "-", "in [1e-16, 1e-6]")
-    return replace(settings, tol=tol)
-
-
 def run_truth(mission: Mission | None = None, *, samples=None, seed=None, p_m_s=None, camera_window_s=None,
               camera_range_m=None, workers=None, scheduler=None, chunk_size=None, tol=None,
               model: NonlinearModel | None = None, linear_fields=None, settings: TruthSettings | None = None,
-              start=0, budget=0) -> TruthResult:
+              start=0, budget=0, linear=True) -> TruthResult:
     """The truth model's fields of the Monte Carlo's releases (J2 + drag on both bodies, burn 2
     at the carrier's mean u2) at ``settings`` (default :data:`safesep.truth.nonlinear.SAFETY_CASE`;
     ``tol`` replaces its tolerance), with the linear model's physical fields on the same draws and
@@ -342,7 +280,9 @@ def run_truth(mission: Mission | None = None, *, samples=None, seed=None, p_m_s=
     :func:`safesep.truth.fields.linear_physical_fields` when the caller has them (same mission,
     seed, p and camera; not computed again); ``start``: samples start..start+samples-1; the
     samples below ``budget`` (an index) also get the fidelity budget's trajectory fields
-    (:data:`BUDGET_TRAJECTORY`, NaN for the others)."""
+    (:data:`BUDGET_TRAJECTORY`, NaN for the others); ``linear=False``: without the linear model's
+    fields (``linear_fields`` None: a caller that reads the truth model's alone, the envelope's
+    scenarios)."""
     settings = _settings(tol, settings)
     mission, samples, seed, workers, chunk = _options(mission, samples, seed, workers, chunk_size, scheduler,
                                                       CHUNK_NODE_SAMPLES // settings.nodes_per_rev)
@@ -352,13 +292,14 @@ def run_truth(mission: Mission | None = None, *, samples=None, seed=None, p_m_s=
     setup_s = time.perf_counter() - wall
     if linear_fields is not None and any(np.shape(linear_fields[k]) != (samples,) for k in PHYSICAL_FIELDS):
         raise InputError("linear_fields", "shape", "-", f"the PHYSICAL_FIELDS of the same {samples} samples")
-    rows, linear = _rows(nm, settings, camera, seed, int(start), int(start) + samples, chunk, linear_fields is None,
-                         workers, scheduler, int(budget))
+    with_linear = bool(linear) and linear_fields is None
+    rows, linear = _rows(nm, settings, camera, seed, int(start), int(start) + samples, chunk, with_linear, workers,
+                         scheduler, int(budget))
     exp = expansion_of(nm, settings)
     check = None if exp is None else check_expansion(nm, exp, settings, camera, seed, int(start), rows, int(budget))
     if check is not None and not check["within_contract"]:  # not met in this run: every release in full
         rows, linear = _rows(nm, replace(settings, expansion=0), camera, seed, int(start), int(start) + samples, chunk,
-                             linear_fields is None, workers, scheduler, int(budget))
+                             with_linear, workers, scheduler, int(budget))
         check["fell_back"] = True
     timing = {"wall_s": time.perf_counter() - wall, "cpu_s": time.process_time() - cpu, "setup_s": setup_s,
               "load_average": os.getloadavg()[0]}
