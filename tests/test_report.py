@@ -674,3 +674,28 @@ def test_every_added_section_is_in_the_summary_and_the_page(example_run):
         assert f'<figure id="{stem}">' in page
         w, _ = png_size((out / "figures" / f"{stem}.png").read_bytes())
         assert w == 1080  # the report's one width, 9 in at 120 dpi
+
+
+def test_failure_mode_panels_have_one_scale_and_their_labels_on_the_outer_panels():
+    """The small multiples of the failure modes (issue 31: limits set on each panel, no shared
+    axes): every panel on the same time and distance scale, the time labels on the lowest panel
+    of each column (also where the last row is short), the distance labels on the first column."""
+    from types import SimpleNamespace
+
+    from safesep.report.failuremodes import SEPARATION_YLIM_M, figure_separation
+
+    t = np.linspace(0.0, 3.0, 200)
+    cases = [SimpleNamespace(case=SimpleNamespace(label=f"mode {k}"), status="safe",
+                             series={"t_day": t * (1.0 + k / 10), "d3_m": 1e3 + t, "rn_m": 300.0 + t})
+             for k in range(6)]
+    fig = figure_separation(SimpleNamespace(cases=cases, limit_m=150.0))
+    shown = [ax for ax in fig.axes if ax.get_visible()]
+    assert len(shown) == 6 and len({ax.get_xlim() for ax in shown}) == 1
+    x0, x1 = t[1], 1.5 * t[-1]  # the data of every case (the longest ends last), matplotlib's 5 % margin
+    assert shown[0].get_xlim() == pytest.approx((x0 - 0.05 * (x1 - x0), x1 + 0.05 * (x1 - x0)), rel=1e-12)
+    assert all(ax.get_ylim() == SEPARATION_YLIM_M for ax in shown)
+
+    def labelled(axis):
+        return any(label.get_visible() and label.get_text() for label in axis.get_ticklabels())
+    assert [labelled(ax.xaxis) for ax in shown] == [False, False, True, True, True, True]
+    assert [labelled(ax.yaxis) for ax in shown] == [True, False, False, False, True, False]

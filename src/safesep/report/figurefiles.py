@@ -41,6 +41,13 @@ def _cores():
         return os.cpu_count() or 1
 
 
+def _worker_init():
+    """The worker leaves Ctrl-C to the parent (which stops it), instead of a traceback of its own."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 def _warm():
     """The worker's first task: the imports of drawing (done while the parent computes)."""
     import matplotlib.backends.backend_agg  # noqa: F401
@@ -81,7 +88,7 @@ class FigureFiles:
             from concurrent.futures import ProcessPoolExecutor
 
             # spawn, not fork: the parent runs thread pools (heyoka, numba) that a fork would copy mid-flight
-            self._pool = ProcessPoolExecutor(max_workers=self.processes - 1,
+            self._pool = ProcessPoolExecutor(max_workers=self.processes - 1, initializer=_worker_init,
                                              mp_context=multiprocessing.get_context("spawn"))
             self._warm = self._pool.submit(_warm)
         return self
