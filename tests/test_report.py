@@ -4,6 +4,7 @@ interrupted run), Parquet output, and the figures' geometry."""
 
 import json
 import math
+import os
 import re
 import struct
 import xml.etree.ElementTree as ET
@@ -470,39 +471,50 @@ def _report_like_figures(mission, design):
 
 
 def test_figures_drawn_in_two_processes_are_the_bytes_drawn_in_one(tmp_path, mission, design):
-    """Issue 31: the report's figures are drawn by the parent and a spawned worker (pickled
-    figures); every PNG and SVG is byte for byte the one drawn in a single process, and the
-    worker is gone when the writer is closed."""
-    import multiprocessing
-
+    """Issue 31: the report's figures are drawn by the parent and a worker process (pickled
+    figures). Two runs give the same bytes; against one process, every PNG is byte for byte the
+    same and every SVG too but for its clip-path ids (hashes of clip rectangles whose last bits
+    matplotlib's layout takes from what the process drew before); the worker is gone at the end."""
     from safesep.report.figurefiles import FigureFiles
 
     out = {}
-    for n in (1, 2):
-        with FigureFiles(tmp_path / str(n), processes=n).start() as files:
-            pngs = files.write(_report_like_figures(mission, design))
-        out[n] = {p.name: p.read_bytes() for p in sorted((tmp_path / str(n)).iterdir())}
-        assert list(pngs) == ["fig3", "fig5", "fig9", "modes"]
-        assert all(pngs[stem] == out[n][f"{stem}.png"] for stem in pngs)
-    assert len(out[2]) == 8 and out[1] == out[2]
-    assert multiprocessing.active_children() == []
+    for run, n in (("one", 1), ("two", 2), ("two again", 2)):
+        with FigureFiles(tmp_path / run, processes=n).start() as files:
+            pid = files.worker_pid()
+            figs = _report_like_figures(mission, design)
+            figs["lambda"] = Figure()  # a figure that does not pickle is drawn by the parent
+            figs["lambda"].add_subplot().xaxis.set_major_formatter(lambda x, pos: f"{x:.1f} d")
+            assert (pid is None) == (n == 1) and (n == 1 or "lambda" in files._split(figs)[1])
+            pngs = files.write(figs)
+        out[run] = {p.name: p.read_bytes() for p in sorted((tmp_path / run).iterdir())}
+        assert list(pngs) == ["fig3", "fig5", "fig9", "modes", "lambda"]
+        assert all(pngs[stem] == out[run][f"{stem}.png"] for stem in pngs)
+    assert len(out["two"]) == 10 and out["two"] == out["two again"]
+
+    def ids_out(svg):
+        return re.sub(rb"(clip-path=\"url\(#|<clipPath id=\")p[0-9a-f]+", rb"\1p", svg)
+    for name, data in out["one"].items():
+        assert (data if name.endswith(".png") else ids_out(data)) == \
+               (out["two"][name] if name.endswith(".png") else ids_out(out["two"][name])), name
+    with pytest.raises(ProcessLookupError):  # the worker was stopped (and reaped) by the context's end
+        os.kill(pid, 0)
 
 
 def test_a_figure_failing_in_the_worker_fails_the_writing_after_the_worker_stops(tmp_path, mission, design):
     """The worker's error is the writer's (raised in the parent), and the writer gives up only
     once the worker has stopped: nothing is written into the folder after the error."""
-    import multiprocessing
-
     from safesep.report.figurefiles import FigureFiles
 
     figs = _report_like_figures(mission, design)
     bad = Figure()
     bad.add_subplot().set_title(r"$\frac{$")  # a mathtext error, raised when drawn
     figs = {"modes": figs["modes"], "bad": bad}  # the largest to the parent, the bad one to the worker
-    with pytest.raises(ValueError), FigureFiles(tmp_path, processes=2) as files:
-        assert files._split(figs) == (["modes"], [["bad"]])
+    with pytest.raises(ValueError), FigureFiles(tmp_path, processes=2).start() as files:
+        assert files._split(figs) == (["modes"], ["bad"])
+        pid = files.worker_pid()
         files.write(figs)
-    assert multiprocessing.active_children() == []
+    with pytest.raises(ProcessLookupError):
+        os.kill(pid, 0)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["modes.png", "modes.svg"]
 
 

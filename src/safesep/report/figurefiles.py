@@ -1,14 +1,20 @@
-"""The figure files of a report, ``figures/STEM.png`` and ``figures/STEM.svg``, rendered in up
-to :data:`RENDER_PROCESSES` processes (issue 31): matplotlib draws on one core, and the report's
-twenty figures cost some 12 s of drawing. The parent keeps a share and a spawned worker draws the
-rest (each figure pickled: the same artists, so the same bytes as drawn in the parent; tests
-compare them). The worker is started when the report begins (:meth:`FigureFiles.start`), so that
-its imports (numpy, matplotlib) are done by the time the figures are written; each figure is
-assigned by its size (artists), the largest first, to the process with the least work.
+"""The figure files of a report, ``figures/STEM.png`` and ``figures/STEM.svg``, drawn in two
+processes (issue 31): matplotlib draws on one core, and the report's twenty figures cost some
+12 s of drawing. The parent keeps a share and a worker process draws the rest: each figure
+pickled (the same artists), sent over a pipe, drawn, its PNG bytes sent back. The worker is a
+plain ``python -c`` child (:func:`serve`), not a multiprocessing one, so that it never imports
+the caller's main script again (a script without ``if __name__ == "__main__"`` would run twice),
+and it is started when the report begins (:meth:`FigureFiles.start`), so that its imports
+(numpy, matplotlib) are done by the time the figures are written. Figures are assigned by their
+size (artists), the largest first, to the process with the least work: the same figures give
+the same split, so the same files. (matplotlib's layout carries the last bits of what a process
+drew before into an SVG's clip-path ids: a figure's SVG drawn after other figures may differ from
+one drawn alone in those ids; its PNG does not.)
 
-A failure in the worker (a full disk, a killed process) is raised in the parent, and the parent
-waits for the worker to stop before it raises anything: no file is written into a folder after
-its writer has given up (the command's folder is then removed whole, :mod:`safesep.io.outdir`).
+A failure in the worker (a full disk, a figure that fails to draw) is raised in the parent; if
+the parent fails, the worker is killed and waited for before the error goes on: no file is
+written into a folder after its writer has given up (the command's folder is then removed whole,
+:mod:`safesep.io.outdir`).
 
 >>> from matplotlib.figure import Figure
 >>> import tempfile
@@ -23,15 +29,20 @@ from __future__ import annotations
 
 import os
 import pickle
+import struct
+import subprocess
+import sys
 from pathlib import Path
 
 from .figurestyle import save_figure
 
-__all__ = ["FigureFiles", "RENDER_PROCESSES", "render_share"]
+__all__ = ["FigureFiles", "RENDER_PROCESSES", "render_share", "serve"]
 
-#: Processes that draw a report's figures at most (the parent and one worker): the machine's
-#: cores, at most two (the figures of one report keep two busy; a third gains little).
+#: Processes that draw a report's figures at most (the parent and one worker): the figures of
+#: one report keep two busy; fewer where the machine has fewer cores.
 RENDER_PROCESSES = 2
+
+_FRAME = struct.Struct("<Q")
 
 
 def _cores():
@@ -41,28 +52,55 @@ def _cores():
         return os.cpu_count() or 1
 
 
-def _worker_init():
-    """The worker leaves Ctrl-C to the parent (which stops it), instead of a traceback of its own."""
-    import signal
+def _send(stream, obj):
+    blob = pickle.dumps(obj, pickle.HIGHEST_PROTOCOL)
+    stream.write(_FRAME.pack(len(blob)))
+    stream.write(blob)
+    stream.flush()
 
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
-
-def _warm():
-    """The worker's first task: the imports of drawing (done while the parent computes)."""
-    import matplotlib.backends.backend_agg  # noqa: F401
-    import matplotlib.backends.backend_svg  # noqa: F401
-
-    return os.getpid()
+def _receive(stream):
+    head = stream.read(_FRAME.size)
+    if len(head) < _FRAME.size:
+        raise EOFError("the other end closed the pipe")
+    size = _FRAME.unpack(head)[0]
+    blob = stream.read(size)
+    if len(blob) < size:
+        raise EOFError("the other end closed the pipe")
+    return pickle.loads(blob)
 
 
 def render_share(folder, pickled):
     """Draw the pickled figures ``[(stem, bytes)]`` into ``folder`` (the worker's task): a list of
     ``(stem, PNG bytes)``."""
-    out = []
-    for stem, blob in pickled:
-        out.append((stem, save_figure(pickle.loads(blob), str(Path(folder) / stem))))
-    return out
+    return [(stem, save_figure(pickle.loads(blob), str(Path(folder) / stem))) for stem, blob in pickled]
+
+
+def serve():
+    """The worker's loop: read ``(folder, share)`` from stdin, draw it (:func:`render_share`),
+    write ``("ok", [(stem, PNG bytes)])`` or ``("error", exception)`` to stdout; stop at the end
+    of stdin. Ctrl-C is left to the parent, which stops the worker."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    import matplotlib.backends.backend_agg  # noqa: F401  (the imports of drawing, before any work)
+    import matplotlib.backends.backend_svg  # noqa: F401
+
+    inp, out = sys.stdin.buffer, sys.stdout.buffer
+    sys.stdout = sys.stderr  # nothing printed while drawing may enter the channel
+    while True:
+        try:
+            folder, share = _receive(inp)
+        except EOFError:
+            return
+        try:
+            answer = ("ok", render_share(folder, share))
+        except Exception as exc:  # the parent raises it
+            answer = ("error", exc)
+        try:
+            _send(out, answer)
+        except (pickle.PicklingError, TypeError, AttributeError):  # an exception that does not pickle
+            _send(out, ("error", RuntimeError(f"the figure worker failed: {answer[1]!r}")))
 
 
 def _cost(fig):
@@ -72,58 +110,82 @@ def _cost(fig):
 
 class FigureFiles:
     """Writes figures' PNG and SVG files into ``folder`` (:func:`safesep.report.figurestyle.save_figure`)
-    in ``processes`` processes (default :data:`RENDER_PROCESSES`, at most the cores; 1: all in
-    this one). Use as a context manager: leaving it stops the worker, whatever happened."""
+    in ``processes`` processes (default :data:`RENDER_PROCESSES`, at most the cores and two; 1:
+    all in this one). Use as a context manager: leaving it stops the worker, whatever happened."""
 
     def __init__(self, folder, processes=None):
         self.folder = Path(folder)
-        self.processes = max(1, min(int(RENDER_PROCESSES if processes is None else processes), _cores()))
-        self._pool = None
-        self._warm = None
+        self.processes = max(1, min(int(RENDER_PROCESSES if processes is None else processes), _cores(), 2))
+        self._proc = None
+        self._busy = False
 
     def start(self):
         """Start the worker (if any) and its imports now; returns self."""
-        if self.processes > 1 and self._pool is None:
-            import multiprocessing
-            from concurrent.futures import ProcessPoolExecutor
+        if self.processes > 1 and self._proc is None:
+            import safesep
 
-            # spawn, not fork: the parent runs thread pools (heyoka, numba) that a fork would copy mid-flight
-            self._pool = ProcessPoolExecutor(max_workers=self.processes - 1, initializer=_worker_init,
-                                             mp_context=multiprocessing.get_context("spawn"))
-            self._warm = self._pool.submit(_warm)
+            root = str(Path(safesep.__file__).resolve().parent.parent)  # this safesep, whatever the path
+            env = dict(os.environ, PYTHONPATH=os.pathsep.join([root] + [p for p in [os.environ.get("PYTHONPATH")]
+                                                                         if p]))
+            self._proc = subprocess.Popen([sys.executable, "-c", "from safesep.report.figurefiles import serve; serve()"],
+                                          stdin=subprocess.PIPE, stdout=subprocess.PIPE, env=env)
         return self
+
+    def worker_pid(self):
+        """The worker's process id (None without one)."""
+        return None if self._proc is None else self._proc.pid
 
     def write(self, figures):
         """Write every figure of ``figures`` (stem -> Figure) as ``STEM.png`` and ``STEM.svg``;
         returns stem -> PNG bytes, in the order of ``figures``."""
         self.folder.mkdir(exist_ok=True)
         self.start()
-        if self._pool is None or len(figures) < 2:
-            return {stem: save_figure(fig, str(self.folder / stem)) for stem, fig in figures.items()}
-        mine, theirs = self._split(figures)
-        futures = [self._pool.submit(render_share, str(self.folder),
-                                     [(stem, pickle.dumps(figures[stem], pickle.HIGHEST_PROTOCOL)) for stem in share])
-                   for share in theirs if share]
+        mine, theirs = (list(figures), []) if self._proc is None or len(figures) < 2 else self._split(figures)
+        sent = []
+        for stem in theirs:
+            try:
+                sent.append((stem, pickle.dumps(figures[stem], pickle.HIGHEST_PROTOCOL)))
+            except (pickle.PicklingError, TypeError, AttributeError):  # e.g. a lambda formatter: drawn here
+                mine.append(stem)
+        if sent:
+            self._busy = True
+            _send(self._proc.stdin, (str(self.folder), sent))
         images = {stem: save_figure(figures[stem], str(self.folder / stem)) for stem in mine}
-        for f in futures:
-            images.update(f.result())
+        if sent:
+            try:
+                status, payload = _receive(self._proc.stdout)
+            except EOFError:
+                raise RuntimeError(f"the figure worker stopped (exit status {self._proc.wait()})") from None
+            self._busy = False
+            if status != "ok":
+                raise payload
+            images.update(payload)
         return {stem: images[stem] for stem in figures}
 
     def _split(self, figures):
-        """(the parent's stems, [each worker's stems]): the largest figure first to the least loaded."""
-        loads = [[0, []] for _ in range(self.processes)]
+        """(the parent's stems, the worker's): the largest figure first to the least loaded."""
+        loads = [[0, []], [0, []]]
         costs = {stem: _cost(fig) for stem, fig in figures.items()}
         for stem in sorted(figures, key=lambda s: (-costs[s], s)):
-            least = min(range(self.processes), key=lambda k: (loads[k][0], k))
+            least = min((0, 1), key=lambda k: (loads[k][0], k))
             loads[least][0] += costs[stem]
             loads[least][1].append(stem)
-        return loads[0][1], [share for _, share in loads[1:]]
+        return loads[0][1], loads[1][1]
 
     def close(self):
-        """Stop the worker: pending work is cancelled, the running task is waited for."""
-        pool, self._pool = self._pool, None
-        if pool is not None:
-            pool.shutdown(wait=True, cancel_futures=True)
+        """Stop the worker: at once (killed) if it still draws, i.e. the writing failed; waited for."""
+        proc, self._proc = self._proc, None
+        if proc is None:
+            return
+        if self._busy:
+            proc.kill()
+        try:
+            proc.stdin.close()
+        except OSError:  # a pipe already broken by a dead worker
+            pass
+        proc.wait()
+        proc.stdout.close()
+        self._busy = False
 
     def __enter__(self):
         return self
