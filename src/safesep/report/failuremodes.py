@@ -179,12 +179,27 @@ def failure_modes_text(data):
 SEPARATION_YLIM_M = (1e-1, 2e5)
 
 
+#: The margins and gaps of :func:`figure_separation` [in]: left, right, bottom, top, between columns,
+#: between rows (what ``tight_layout`` found for its 6-point labels and titles, set without its pass).
+SEPARATION_LAYOUT_IN = (0.701, 0.150, 0.584, 0.303, 0.199, 0.363)
+
+
+def _fixed_layout(fig, rows, cols):
+    """The subplot parameters of :data:`SEPARATION_LAYOUT_IN` for a figure of ``rows`` x ``cols`` panels."""
+    left, right, bottom, top, wgap, hgap = SEPARATION_LAYOUT_IN
+    w_in, h_in = fig.get_size_inches()
+    ax_w = (w_in - left - right - (cols - 1) * wgap) / cols
+    ax_h = (h_in - bottom - top - (rows - 1) * hgap) / rows
+    fig.subplots_adjust(left=left / w_in, right=1.0 - right / w_in, bottom=bottom / h_in, top=1.0 - top / h_in,
+                        wspace=wgap / ax_w, hspace=hgap / ax_h)
+
+
 def figure_separation(fm_result, path=None):
     """Figure: small multiples, one panel per case: 3-D (black) and R-N (blue) distance of the
     undispersed release against time, log scale, with the limit (red). Every panel has the same
     limits, set on each (axes shared by 26 panels cost matplotlib a pass over all of them per
     axis and tick: a second per save); the time labels on the lowest panel of each column, the
-    distance labels on the first column."""
+    distance labels on the first column; margins fixed in inches (:data:`SEPARATION_LAYOUT_IN`)."""
     import matplotlib
     matplotlib.use("Agg")
     from matplotlib.figure import Figure
@@ -213,7 +228,7 @@ def figure_separation(fm_result, path=None):
         ax.set_visible(False)
     fig.supxlabel("time from the release [day]", fontsize=7)
     fig.supylabel("distance [m]: 3-D (black), R–N (blue)", fontsize=7)
-    fig.tight_layout()
+    _fixed_layout(fig, rows, cols)
     if path is not None:
         fig.savefig(path, dpi=120)
     return fig

@@ -103,9 +103,13 @@ def serve():
             _send(out, ("error", RuntimeError(f"the figure worker failed: {answer[1]!r}")))
 
 
+#: A figure's drawing cost besides its artists', in artists (measured: 0.1 s a figure, 0.9 ms an artist).
+_FIGURE_COST = 120
+
+
 def _cost(fig):
     """A figure's drawing cost, in artists (the time of a draw grows with them)."""
-    return len(fig.findobj())
+    return _FIGURE_COST + len(fig.findobj())
 
 
 class FigureFiles:
