@@ -259,10 +259,12 @@ def release_tn_crossing_m(dv1_rtn_m_s, n_rad_s, span_rad, drag_scale_m=0.0):
     return _or_none(x)
 
 
-def design_separation(mission: Mission | None = None) -> Design:
+def design_separation(mission: Mission | None = None, *, checks=True) -> Design:
     """Design the two-impulse separation of ``mission`` (default: BIROS/AVANTI), step by
     step: :func:`table2_bounds`, :func:`baseline_impulses`, :func:`admissible_k`,
-    :func:`p_range`.
+    :func:`p_range`; with its :func:`design_checks` at the mission's p (``checks=False``: its
+    ``checks`` left empty, for a search that checks each design at its own p; the nominal
+    trajectory's events are the costly part of a design).
 
     Raises :class:`InfeasibleDesignError` naming the failing constraint and by how much.
     """
@@ -290,7 +292,8 @@ def design_separation(mission: Mission | None = None) -> Design:
         drag_scale_m=c_drag, nearest_tn_crossing_m=release_tn_crossing_m(dv1, n, u2 - u1),
         nearest_tn_crossing_3sigma_m=release_tn_crossing_m(tuple(low * x for x in dv1), n, u2 - u1),
     )
-    object.__setattr__(design, "checks", design_checks(design, mission))
+    if checks:
+        object.__setattr__(design, "checks", design_checks(design, mission))
     return design
 
 

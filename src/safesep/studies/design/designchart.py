@@ -108,7 +108,7 @@ def design_chart_data(mission: Mission, result: OptimizeResult, size=30, samples
             adl[iy, ix] = want * final_adlambda_m(k, ada1, adl_star)
             cand = ev.at(x, y, k, p) if fixed_p else ev.evaluate(x, y, k=fixed_k)
             try:
-                d = design_separation(m)
+                d = design_separation(m, checks=False)
             except InfeasibleDesignError:
                 d = None
             if d is not None:  # the margins at the chart's k and p (the candidate's own where it is at them)

@@ -133,7 +133,7 @@ class CrnEvaluator:
         u1 = self.mission.deployer.u1_deg if u1_deg is None else float(u1_deg)
         try:
             mission = self.mission_for(ade_m, adi_m, k, u1)
-            design = design_separation(mission)
+            design = design_separation(mission, checks=False)
         except InfeasibleDesignError as exc:
             return self._infeasible(ade_m, adi_m, u1, exc)
         fl = self.flags(design, mission, p_m_s, crossing)
@@ -145,9 +145,9 @@ class CrnEvaluator:
         one aimed orbit."""
         u1 = self.mission.deployer.u1_deg if u1_deg is None else float(u1_deg)
         try:
-            ks = design_separation(self.mission_for(ade_m, adi_m, None, u1)).k_admissible
+            ks = design_separation(self.mission_for(ade_m, adi_m, None, u1), checks=False).k_admissible
             if k is not None:
-                ks = [k] if k in ks else design_separation(self.mission_for(ade_m, adi_m, k, u1)).k_admissible
+                ks = [k] if k in ks else design_separation(self.mission_for(ade_m, adi_m, k, u1), checks=False).k_admissible
         except InfeasibleDesignError as exc:
             c = self._infeasible(ade_m, adi_m, u1, exc)
             self.history.append(c)
@@ -155,7 +155,7 @@ class CrnEvaluator:
         best = None
         for k in ks:
             mission = self.mission_for(ade_m, adi_m, k, u1)
-            c = self._best_p(design_separation(mission), mission)
+            c = self._best_p(design_separation(mission, checks=False), mission)
             self.history.append(c)
             if best is None or _score(c) < _score(best):
                 best = c
@@ -273,7 +273,7 @@ def _score(c: Candidate):
 def _attach_interval(ev: CrnEvaluator, c: Candidate):
     """Per-sample flags of a feasible candidate, with its risk interval attached."""
     mission = ev.mission_for(c.ade_m, c.adi_m, c.k, c.u1_deg)
-    fl = ev.flags(design_separation(mission), mission, c.p_m_s)
+    fl = ev.flags(design_separation(mission, checks=False), mission, c.p_m_s)
     c.ci95, c.interval = _risk_interval(ev.weights, fl, ev.samples)
     c.counts = {**c.counts, **{e: int(v.sum()) for e, v in fl.items()}}  # every event (the weighted ones unchanged)
     c.acceptance = acceptance_status(c.counts, ev.samples, ev.roles)

@@ -84,7 +84,7 @@ def count_verdict_events(ev, c, workers=None):
     if c.k is None or c.p_m_s is None:
         return c
     mission = ev.mission_for(c.ade_m, c.adi_m, c.k, c.u1_deg)
-    design = design_separation(mission)
+    design = design_separation(mission, checks=False)
     counts, minima = physical_counts(mission, design, ev.samples, ev.seed, c.p_m_s, ev.start, workers, ev.fast)
     c.counts = {**c.counts, **counts}
     c.minima_m = minima
