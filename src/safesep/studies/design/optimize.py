@@ -88,6 +88,8 @@ class CrnEvaluator:
         self.grid = mission_p_grid(mission)
         self.n_rad_s = carrier_orbit(mission).n_rad_s
         self.history = []
+        #: :class:`safesep.studies.design.searchrule.VerdictCounts` whose counts this evaluator takes (None: none).
+        self.verdict_counts = None
         self.roles = event_roles(mission)
         self.penalty_weight = float(mission.optimize.advisory_penalty)
         #: Hard sweep events -> the largest count whose upper bound meets the threshold.
@@ -282,8 +284,22 @@ def _attach_interval(ev: CrnEvaluator, c: Candidate):
     return fl
 
 
+def _paired(ev: CrnEvaluator, best: Candidate, baseline: Candidate):
+    """The risk intervals of the best design and the baseline, and their exact McNemar test on
+    the common samples (None when the baseline has no design)."""
+    fb = _attach_interval(ev, best)
+    if baseline.k is None:
+        return None
+    fa = _attach_interval(ev, baseline) if baseline is not best else fb  # feasible or not (it says why when not)
+    only_best, only_base, pval = mcnemar_exact(_any_event(ev.weights, fb), _any_event(ev.weights, fa))
+    return {"test": "exact McNemar on the samples where exactly one design has a weighted event",
+            "only_best": only_best, "only_baseline": only_base, "p_value": pval,
+            "risk_difference": best.risk_estimate - baseline.risk_estimate,
+            "baseline_feasible": bool(baseline.feasible)}
+
+
 def optimize_design(mission: Mission | None = None, *, samples=None, seed=None, objective=None,
-                    candidates=None, dynamics=None, robust=False) -> OptimizeResult:
+                    candidates=None, dynamics=None, robust=False, verdict_counts=None) -> OptimizeResult:
     """Search the safest design of ``mission`` on ``samples`` common draws of run ``seed``
     (defaults: the mission's) under the chance constraints of its acceptance events
     (:mod:`safesep.studies.acceptance.chance`); ``objective`` overrides the weights; ``candidates`` the
@@ -291,7 +307,9 @@ def optimize_design(mission: Mission | None = None, *, samples=None, seed=None, 
     ``dynamics`` the fast model's name (:data:`safesep.dynamics.fastdynamics.FAST_MODELS`, default the
     mission's ``[dynamics] fast_model``; every design's model takes the one :class:`FastDynamics`);
     ``robust``: minimise the worst score over the missions of :func:`safesep.studies.design.robust.scaled_missions`
-    (each dispersion sigma 1.5 and 2 times, one at a time, on the same samples; 9 times the cost)."""
+    (each dispersion sigma 1.5 and 2 times, one at a time, on the same samples; 9 times the cost);
+    ``verdict_counts`` (:class:`safesep.studies.design.searchrule.VerdictCounts` of the same mission and
+    dynamics): the verdict's events of the baseline counted there while the search runs (the same numbers)."""
     mission = default_mission() if mission is None else mission
     if dynamics is not None:
         mission = mission.replace(dynamics={"fast_model": FastDynamics.named(dynamics, field="--dynamics").name})
@@ -308,6 +326,9 @@ def optimize_design(mission: Mission | None = None, *, samples=None, seed=None, 
         raise InputError("--candidates", budget, "-", "in [10, 100000]")
     ev = CrnEvaluator(mission, samples, seed, mission_weights(mission, objective), fast=fast)
     baseline = ev.at(mission.aim.ade_m, mission.aim.adi_m, mission.aim.k, mc.p_m_s)
+    if verdict_counts is not None:  # stage 2 counts the baseline first: begun now, beside the search
+        ev.verdict_counts = verdict_counts
+        verdict_counts.start(baseline, samples, seed)
     extra = {"roles": ev.roles, "fast": fast, "robust": bool(robust)}
     try:
         bounds = ev.bounds()
@@ -370,14 +391,7 @@ def optimize_design(mission: Mission | None = None, *, samples=None, seed=None, 
         return OptimizeResult(mission.name, samples, seed, ev.weights, ev.penalty_weight, bounds, None, baseline, cands,
                               len(cands), None, least.binding(), infeasible="no design of the search passes the "
                               f"verdict's hard events on its samples; closest: {least.reason}", **extra)
-    fb = _attach_interval(ev, best)
-    if baseline.k is not None:  # the baseline keeps its numbers, feasible or not (it says why when not)
-        fa = _attach_interval(ev, baseline) if baseline is not best else fb
-        only_best, only_base, pval = mcnemar_exact(_any_event(ev.weights, fb), _any_event(ev.weights, fa))
-        paired = {"test": "exact McNemar on the samples where exactly one design has a weighted event",
-                  "only_best": only_best, "only_baseline": only_base, "p_value": pval,
-                  "risk_difference": best.risk_estimate - baseline.risk_estimate,
-                  "baseline_feasible": bool(baseline.feasible)}
+    paired = _paired(ev, best, baseline)
     if opt.u1_in_contacts:  # where the best u1 is released: its contact, time and revolution
         extra["contact_release"] = contact_release_dict(mission, windows, best.u1_deg)
     return OptimizeResult(mission.name, samples, seed, ev.weights, ev.penalty_weight, bounds, best, baseline, cands, len(cands),

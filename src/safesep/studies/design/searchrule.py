@@ -27,6 +27,7 @@ samples:
 
 from __future__ import annotations
 
+import concurrent.futures as cf
 import math
 
 import numpy as np
@@ -36,8 +37,8 @@ from ..acceptance.chance import acceptance_status, advisory_penalty
 from ..acceptance.chance import violation as acceptance_violation
 from ..acceptance.safetycase import thresholds_of
 
-__all__ = ["VERDICT_STAGE_MAX", "KNIFE_EDGE_FRACTION", "PHYSICAL_EVENTS", "physical_counts", "count_verdict_events",
-           "apply_verdict_rule", "smallest_margins", "knife_edge"]
+__all__ = ["VERDICT_STAGE_MAX", "KNIFE_EDGE_FRACTION", "PHYSICAL_EVENTS", "physical_counts", "fields_counts",
+           "VerdictCounts", "count_verdict_events", "apply_verdict_rule", "smallest_margins", "knife_edge"]
 
 #: Designs of stage 1 (distinct aimed orbit, k and p, best first) counted on the verdict's events.
 VERDICT_STAGE_MAX = 6
@@ -61,6 +62,12 @@ def physical_counts(mission, design, samples, seed, p_m_s, start=0, workers=None
     fields = linear_physical_fields(mission, samples=int(samples), seed=int(seed), p_m_s=float(p_m_s),
                                     model=Model.from_mission(mission, design, fast), first_sample=int(start),
                                     workers=workers)
+    return fields_counts(mission, design, fields)
+
+
+def fields_counts(mission, design, fields):
+    """:func:`physical_counts` of the linear physical fields ``fields`` already computed
+    (:func:`safesep.truth.fields.linear_physical_fields`, e.g. the safety case's of the same releases)."""
     rows = physical_rows(fields)
     th = thresholds_of(mission, design.bounds_m["ade"][1], design.bounds_m["adi"][1])
     counts = {e.name: int(np.count_nonzero(flag(e, rows, th))) for e in EVENT_TABLE
@@ -68,6 +75,73 @@ def physical_counts(mission, design, samples, seed, p_m_s, start=0, workers=None
     minima = {k: float(np.nanmin(fields[k])) if np.any(np.isfinite(fields[k])) else math.nan
               for k in ("rn_min_after_burn2_m", "d3_min_m")}
     return counts, minima
+
+
+class VerdictCounts:
+    """The verdict's physical events (:func:`physical_counts`) of designs of one ``mission`` on
+    the fast dynamics ``fast``, counted in a background thread from the moment a design is known
+    (:meth:`start`; the kernels release the GIL, so they run while the search's Python evaluates
+    other designs), or given (:meth:`give`); :func:`count_verdict_events` of an evaluator of the
+    same mission and dynamics takes them (:meth:`take`) instead of counting again. The numbers are
+    those of :func:`physical_counts` (the bits depend on no thread). A context manager: on exit
+    its thread ends (a count not taken is dropped)."""
+
+    def __init__(self, mission, fast, workers=None):
+        self.mission, self.fast, self.workers = mission, fast, workers
+        self._pool = cf.ThreadPoolExecutor(max_workers=1, thread_name_prefix="safesep-verdict")
+        self._jobs = {}
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self._pool.shutdown(wait=True, cancel_futures=True)
+
+    @staticmethod
+    def _key(c, samples, seed, start):
+        return float(c.ade_m), float(c.adi_m), c.k, float(c.p_m_s), float(c.u1_deg), int(samples), int(seed), int(start)
+
+    def _design(self, c):
+        from ...mission.design import design_separation
+
+        mission = self.mission.replace(aim={"ade_m": float(c.ade_m), "adi_m": float(c.adi_m), "k": c.k},
+                                       deployer={"u1_deg": float(c.u1_deg)})  # CrnEvaluator.mission_for's
+        return mission, design_separation(mission, checks=False)
+
+    def start(self, c, samples, seed, start=0):
+        """Begin counting candidate ``c`` (its aimed orbit, k, p and u1) on samples ``start`` ..
+        ``start + samples - 1`` of run ``seed`` (once; a candidate without a design: nothing)."""
+        key = self._key(c, samples, seed, start) if c.k is not None and c.p_m_s is not None else None
+        if key is not None and key not in self._jobs:
+            mission, design = self._design(c)
+            self._jobs[key] = self._pool.submit(physical_counts, mission, design, samples, seed, c.p_m_s, start,
+                                                self.workers, self.fast)
+
+    def give(self, c, samples, seed, start, fields):
+        """Candidate ``c``'s counts from its linear physical ``fields`` of those samples, computed elsewhere."""
+        fut = cf.Future()
+        fut.set_result(fields_counts(*self._design(c), fields))
+        self._jobs[self._key(c, samples, seed, start)] = fut
+
+    def give_own(self, samples, seed, start, fields):
+        """The mission's own design at its own p (the search's baseline): its counts from its
+        linear physical ``fields`` of those samples (e.g. the report's safety case's releases)."""
+        from types import SimpleNamespace
+        from ...constants import DEG_RAD
+        from ...mission.design import design_separation
+
+        d = design_separation(self.mission, checks=False)
+        own = SimpleNamespace(ade_m=d.ade_f_m, adi_m=d.adi_f_m, k=d.k, p_m_s=float(self.mission.montecarlo.p_m_s),
+                              u1_deg=d.u1_rad / DEG_RAD)  # the baseline candidate's (CrnEvaluator.at)
+        self.give(own, samples, seed, start, fields)
+
+    def take(self, ev, c):
+        """(counts, minima) of candidate ``c`` on the samples of evaluator ``ev`` if started or
+        given for them (waits for it), else None."""
+        if ev.fast != self.fast or ev.mission != self.mission:
+            return None
+        fut = self._jobs.get(self._key(c, ev.samples, ev.seed, ev.start))
+        return None if fut is None else fut.result()
 
 
 def _key(c):
@@ -83,9 +157,13 @@ def count_verdict_events(ev, c, workers=None):
 
     if c.k is None or c.p_m_s is None:
         return c
-    mission = ev.mission_for(c.ade_m, c.adi_m, c.k, c.u1_deg)
-    design = design_separation(mission, checks=False)
-    counts, minima = physical_counts(mission, design, ev.samples, ev.seed, c.p_m_s, ev.start, workers, ev.fast)
+    vc = getattr(ev, "verdict_counts", None)  # counted already, or being counted (VerdictCounts)
+    got = None if vc is None else vc.take(ev, c)
+    if got is None:
+        mission = ev.mission_for(c.ade_m, c.adi_m, c.k, c.u1_deg)
+        got = physical_counts(mission, design_separation(mission, checks=False), ev.samples, ev.seed, c.p_m_s,
+                              ev.start, workers, ev.fast)
+    counts, minima = got
     c.counts = {**c.counts, **counts}
     c.minima_m = minima
     c.acceptance = acceptance_status(c.counts, ev.samples, ev.roles)
