@@ -14,8 +14,10 @@ import math
 
 from .figurestyle import FIG_WIDTH_IN
 from ..studies.risk.collision import report_numbers
-from ..studies.design.confirm import confirm_result
+from ..studies.design.confirm import FRESH_FIRST_SAMPLE, confirm_result
 from ..studies.design.designchart import design_chart_data, design_chart_section
+from ..studies.design.searchrule import VerdictCounts
+from ..dynamics.fastdynamics import fast_dynamics
 from ..studies.envelopes.horizon import safety_horizon
 from ..studies.design.optimize import optimize_design
 from ..studies.risk.rarecheck import check_importance, verdict_text
@@ -117,12 +119,32 @@ def _rare(study, n):
     return d, {"rare_min_distance": (_at_width(figure_min_distance(col)), cap)}
 
 
+def _own_fields(study, n):
+    """The linear physical fields of the study's releases 0..n-1 (the mission's design at its p),
+    if its truth runs (the safety case's) have them already; else None."""
+    if "truth" not in study.__dict__ or study.truth.propagated() < n:
+        return None
+    return study.truth.result(n).linear_fields
+
+
 def _design_chart(study, n):
     mission = study.mission
-    opt = optimize_design(mission, samples=n, seed=study.seed)
-    # Fresh draws at the section's sample count; the truth model on as many releases as Fidelity.
-    opt.confirmation = confirm_result(mission, opt, samples=n, nonlinear_samples=SECTION_SAMPLES_MAX["fidelity"],
-                                      study=study)
+    # The verdict's events of the search's and the confirmation's designs, counted in a background
+    # thread while the search's Python runs; the baseline's on the search's samples are the safety case's.
+    with VerdictCounts(mission, fast_dynamics(mission)) as vc:
+        own, fields = vc.own(), _own_fields(study, n)
+        if fields is not None:
+            vc.give(own, n, study.seed, 0, fields)
+        vc.start(own, n, study.seed, 0)  # (nothing when given)
+        vc.start(own, n, study.seed, FRESH_FIRST_SAMPLE)
+        opt = optimize_design(mission, samples=n, seed=study.seed, verdict_counts=vc)
+        if opt.best is not None:
+            vc.start(opt.best, n, study.seed, FRESH_FIRST_SAMPLE)
+        k = mission.aim.k if mission.aim.k is not None else opt.baseline.k
+        chart = design_chart_data(mission, opt, size=24, k=k, p_m_s=mission.montecarlo.p_m_s, fixed_p=True)
+        # Fresh draws at the section's sample count; the truth model on as many releases as Fidelity.
+        opt.confirmation = confirm_result(mission, opt, samples=n, nonlinear_samples=SECTION_SAMPLES_MAX["fidelity"],
+                                          study=study, verdict_counts=vc)
     d = design_chart_section(opt, figure_name="figures/design_chart.png")
     d["title"] = "Design chart and optimizer margins"
     units = {}
@@ -140,13 +162,11 @@ def _design_chart(study, n):
         "identifier": worst.identifier, "margin": worst.margin, "unit": worst.unit}
     # At the mission's own k and p: its square reads its own risk (the optimum's star, at its own
     # k and p, says so in the legend when those differ).
-    k = mission.aim.k if mission.aim.k is not None else opt.baseline.k
     cap = (f"Aimed aδe and aδi of the final relative orbit around the mission's design (square), at the mission's "
            f"k = {k} and |p| = {mission.montecarlo.p_m_s:g} m/s: shaded where every check passes, risk contours [%] "
            f"on {opt.samples} common samples (seed {opt.seed}), the limits of Table 1 and Eqs. (11)–(15); star: the "
            f"optimized design (at its own k and p).")
-    fig = figure_design_chart(design_chart_data(mission, opt, size=24, k=k, p_m_s=mission.montecarlo.p_m_s,
-                                                fixed_p=True))
+    fig = figure_design_chart(chart)
     return d, {"design_chart": (_at_width(fig), cap)}
 
 

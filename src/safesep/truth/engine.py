@@ -447,6 +447,12 @@ class TruthRuns:
         self._runs[settings.key] = (whole, with_budget)
         return whole.head(samples)
 
+    def propagated(self, settings: TruthSettings | None = None) -> int:
+        """How many releases (samples 0..n-1) are propagated at ``settings`` (default the study's):
+        :meth:`result` of at most that many propagates nothing."""
+        have, _ = self._runs.get((self.settings if settings is None else settings).key, (None, 0))
+        return 0 if have is None else int(have.samples)
+
 
 def _join(parts):
     """One result of consecutive runs' results (their samples in order)."""

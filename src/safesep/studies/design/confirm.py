@@ -150,18 +150,27 @@ def _robustness(mission, result, n, seed):
 
 
 def confirm_result(mission, result: OptimizeResult, *, samples=None, nonlinear_samples=NONLINEAR_SAMPLES,
-                   forces="j2+drag", robustness=True, study=None) -> dict:
+                   forces="j2+drag", robustness=True, study=None, verdict_counts=None) -> dict:
     """The confirmation of ``result`` (a search of ``mission``): fresh-draw numbers of the best
     design and the baseline (``samples``, default the mission's, the report's sample size),
     their exact McNemar test, the optimizer's bias, the recommendation; the truth model on
     ``nonlinear_samples`` of the same fresh releases (0: skipped; ``study``: the mission's
     :class:`safesep.studies.study.Study`, whose truth model a design equal to its own takes); the
-    dispersion robustness. Plain JSON."""
+    dispersion robustness. Plain JSON. ``verdict_counts``
+    (:class:`safesep.studies.design.searchrule.VerdictCounts`): both designs' events on the fresh draws
+    counted there, beside the truth model and the robustness runs (the same numbers)."""
     if result.best is None:
         return None
     n = int(mission.montecarlo.samples if samples is None else samples)
     seed = result.seed
     ev = CrnEvaluator(mission, n, seed, result.weights, FRESH_FIRST_SAMPLE, fast=result.fast)
+    if verdict_counts is not None:
+        ev.verdict_counts = verdict_counts
+        for c in (result.best, result.baseline):
+            verdict_counts.start(c, n, seed, FRESH_FIRST_SAMPLE)
+    # the truth model and the robustness first: the fresh draws' counts run meanwhile
+    nl = _nonlinear(mission, result, int(nonlinear_samples), seed, forces, study) if nonlinear_samples else None
+    rb = _robustness(mission, result, n, seed) if robustness else None
     best, fb = _design_numbers(ev, result.best)
     base, fa = _design_numbers(ev, result.baseline)
     only_best, only_base, pval = mcnemar_exact(_any_event(ev.weights, fb), _any_event(ev.weights, fa))
@@ -173,13 +182,12 @@ def confirm_result(mission, result: OptimizeResult, *, samples=None, nonlinear_s
            "mcnemar": {"test": "exact McNemar on the fresh samples where exactly one design has a weighted event",
                        "only_best": only_best, "only_baseline": only_base, "p_value": pval},
            "optimizer_bias": best["optimizer_bias"], "recommendation": rec, "recommendation_reason": why}
-    if nonlinear_samples:
-        nl = _nonlinear(mission, result, int(nonlinear_samples), seed, forces, study)
+    if nl is not None:
         linear_order = best["risk"] <= base["risk"]
         nl["reverses_ranking"] = bool(linear_order != (nl["best"]["risk"] <= nl["baseline"]["risk"]))
         out["nonlinear"] = nl
-    if robustness:
-        out["robustness"] = _robustness(mission, result, n, seed)
+    if rb is not None:
+        out["robustness"] = rb
     return out
 
 

@@ -123,17 +123,16 @@ class VerdictCounts:
         fut.set_result(fields_counts(*self._design(c), fields))
         self._jobs[self._key(c, samples, seed, start)] = fut
 
-    def give_own(self, samples, seed, start, fields):
-        """The mission's own design at its own p (the search's baseline): its counts from its
-        linear physical ``fields`` of those samples (e.g. the report's safety case's releases)."""
+    def own(self):
+        """The mission's own design at its own p as the search's baseline candidate has it
+        (:meth:`safesep.studies.design.optimize.CrnEvaluator.at`): its aimed orbit, k, p and u1."""
         from types import SimpleNamespace
         from ...constants import DEG_RAD
         from ...mission.design import design_separation
 
         d = design_separation(self.mission, checks=False)
-        own = SimpleNamespace(ade_m=d.ade_f_m, adi_m=d.adi_f_m, k=d.k, p_m_s=float(self.mission.montecarlo.p_m_s),
-                              u1_deg=d.u1_rad / DEG_RAD)  # the baseline candidate's (CrnEvaluator.at)
-        self.give(own, samples, seed, start, fields)
+        return SimpleNamespace(ade_m=d.ade_f_m, adi_m=d.adi_f_m, k=d.k, p_m_s=float(self.mission.montecarlo.p_m_s),
+                               u1_deg=d.u1_rad / DEG_RAD)
 
     def take(self, ev, c):
         """(counts, minima) of candidate ``c`` on the samples of evaluator ``ev`` if started or
