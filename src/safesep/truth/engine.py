@@ -448,10 +448,8 @@ class TruthRuns:
         return whole.head(samples)
 
     def propagated(self, settings: TruthSettings | None = None) -> int:
-        """How many releases (samples 0..n-1) are propagated at ``settings`` (default the study's):
-        :meth:`result` of at most that many propagates nothing."""
-        have, _ = self._runs.get((self.settings if settings is None else settings).key, (None, 0))
-        return 0 if have is None else int(have.samples)
+        """n: releases 0..n-1 propagated at ``settings`` (default the study's); :meth:`result` of n or fewer propagates none."""
+        return int(getattr(self._runs.get((settings or self.settings).key, (None,))[0], "samples", 0))
 
 
 def _join(parts):
