@@ -3,6 +3,7 @@ computation: designs of the search without design_separation's checks, the verdi
 counted in a background thread (VerdictCounts) or taken from the safety case's linear fields
 of the same releases, the study's truth runs asked what they hold (TruthRuns.propagated)."""
 
+import dataclasses
 import json
 
 import numpy as np
@@ -36,7 +37,7 @@ def test_a_design_without_its_checks_is_the_same_design():
     m = default_mission()
     full, bare = design_separation(m), design_separation(m, checks=False)
     assert bare.checks == [] and full.checks
-    assert bare == type(full)(**{**full.__dict__, "checks": []})
+    assert bare == dataclasses.replace(full, checks=[])
     assert design_checks(bare, m) == full.checks  # the checks at the mission's p, computed when asked
 
 
@@ -80,7 +81,8 @@ def test_the_given_fields_are_those_of_the_baseline_candidate(plain_and_backgrou
 def test_a_count_taken_equals_a_count_of_its_own():
     m = mission_small()
     ev = CrnEvaluator(m, 300, SEED, start=FRESH_FIRST_SAMPLE)
-    c = ev.at(600.0, 420.0, 3, 0.06)
+    c = ev.at(m.aim.ade_m - 10.0, m.aim.adi_m, m.aim.k, 0.06)
+    assert c.k is not None and c.p_m_s == 0.06
     with VerdictCounts(m, ev.fast) as vc:
         vc.start(c, 300, SEED, FRESH_FIRST_SAMPLE)
         got = vc.take(ev, c)

@@ -137,7 +137,7 @@ class VerdictCounts:
     def take(self, ev, c):
         """(counts, minima) of candidate ``c`` on the samples of evaluator ``ev`` if started or
         given for them (waits for it), else None."""
-        if ev.fast != self.fast or ev.mission != self.mission:
+        if c.k is None or c.p_m_s is None or ev.fast != self.fast or ev.mission != self.mission:
             return None
         fut = self._jobs.get(self._key(c, ev.samples, ev.seed, ev.start))
         return None if fut is None else fut.result()
