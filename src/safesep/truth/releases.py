@@ -275,7 +275,7 @@ def truth_fields_of_samples(nm: NonlinearModel, camera: CameraSetup, seed, indic
 
 
 #: Releases per chunk of :func:`truth_fields_of_samples`.
-_PIECE = 1024
+_PIECE = 256
 
 
 def _fields_task(args):
