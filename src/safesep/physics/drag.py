@@ -12,7 +12,7 @@ gives, from the separation u0 on (Eqs. 24-25):
 
 import numpy as np
 
-from .roe import propagate_keplerian, roe_to_rtn, roe_to_rtn_position
+from .roe import rtn_of_components
 
 __all__ = ["ballistic_drag_coefficient", "drag_scale_m", "drag_terms_m", "drag_roe_m", "relative_rtn"]
 
@@ -64,12 +64,16 @@ def relative_rtn(aroe_s_m, u_s_rad, u_rad, n_rad_s, drag_scale_m=0.0, velocity=T
     >>> (r.round(3) + 0.0).tolist(), (v.round(6) + 0.0).tolist()
     ([-1.4, 2.1, 0.0], [-0.0007, 0.0021, 0.0])
     """
-    kep = propagate_keplerian(aroe_s_m, u_s_rad, u_rad)
+    # Eq. (2) and Eqs. (24)-(25) per component, broadcast without a (6, ...) stack of the ROE at
+    # every u (the same arithmetic as propagate_keplerian + drag_roe_m, element by element)
+    roe = np.asarray(aroe_s_m, dtype=float)
+    du = np.asarray(u_rad, dtype=float) - u_s_rad
+    shape = np.broadcast_shapes(roe.shape[1:], du.shape)
+    x = roe.reshape((6,) + (1,) * (len(shape) - roe.ndim + 1) + roe.shape[1:])
     c = np.asarray(drag_scale_m, dtype=float)
-    drag = drag_roe_m(c, u_rad, u_s_rad)
-    roe = np.stack(np.broadcast_arrays(kep[0] + drag[0], kep[1] + drag[1], *kep[2:]))
+    dda, ddl = drag_terms_m(c, du)
+    comps = (x[0] + dda, (x[1] - 1.5 * du * x[0]) + ddl, x[2], x[3], x[4], x[5])
     if not velocity:
-        return roe_to_rtn_position(roe, u_rad), None
-    r, v = roe_to_rtn(roe, u_rad, n_rad_s)
-    v = np.stack(np.broadcast_arrays(v[0] - n_rad_s * c, v[1], v[2]))
-    return r, v
+        return rtn_of_components(*comps, u_rad), None
+    r, v = rtn_of_components(*comps, u_rad, n_rad_s)
+    return r, np.stack(np.broadcast_arrays(v[0] - n_rad_s * c, v[1], v[2]))

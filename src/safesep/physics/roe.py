@@ -27,6 +27,7 @@ __all__ = [
     "roe_from_keplerian",
     "roe_from_cartesian",
     "roe_to_rtn",
+    "rtn_of_components",
     "rtn_to_roe",
     "propagate_keplerian",
     "rtn_basis",
@@ -73,21 +74,28 @@ def roe_to_rtn(aroe_m, u_rad, n_rad_s):
     r_R = a da - a dex cos u - a dey sin u;  r_T = a dl + 2a dex sin u - 2a dey cos u;
     r_N = a dix sin u - a diy cos u; velocities are n d/du of these with dl' = -1.5 da (Eq. 2).
     """
-    da, dl, dex, dey, dix, diy = np.asarray(aroe_m, dtype=float)
+    return rtn_of_components(*np.asarray(aroe_m, dtype=float), u_rad, n_rad_s)
+
+
+def roe_to_rtn_position(aroe_m, u_rad):
+    """The position part of :func:`roe_to_rtn` alone [m] (the camera's searches need no velocity)."""
+    return rtn_of_components(*np.asarray(aroe_m, dtype=float), u_rad)
+
+
+def rtn_of_components(da, dl, dex, dey, dix, diy, u_rad, n_rad_s=None):
+    """:func:`roe_to_rtn` of the six dimensional ROE given apart [m], each broadcasting against
+    the others and ``u_rad`` (no ``(6, ...)`` array needed): position ``(3, ...)`` [m], and with
+    ``n_rad_s`` the velocity [m/s] (position and velocity), the one place of the map."""
     c, s = np.cos(u_rad), np.sin(u_rad)
     r = _rtn_position(da, dl, dex, dey, dix, diy, c, s)
+    if n_rad_s is None:
+        return r
     v = n_rad_s * np.stack(np.broadcast_arrays(
         dex * s - dey * c,
         -1.5 * da + 2.0 * (dex * c + dey * s),
         dix * c + diy * s,
     ))
     return r, v
-
-
-def roe_to_rtn_position(aroe_m, u_rad):
-    """The position part of :func:`roe_to_rtn` alone [m] (the camera's searches need no velocity)."""
-    da, dl, dex, dey, dix, diy = np.asarray(aroe_m, dtype=float)
-    return _rtn_position(da, dl, dex, dey, dix, diy, np.cos(u_rad), np.sin(u_rad))
 
 
 def _rtn_position(da, dl, dex, dey, dix, diy, c, s):

@@ -131,9 +131,20 @@ def linear_trajectory(model: Model, dv1, x2, delta_b, t_s):
     u = u1 + n * t
     c = (model.drag_m_per_delta_b * np.asarray(delta_b, dtype=float))[:, None]
     before = t < (u2 - u1) / n
-    r1, v1 = relative_rtn(impulse_roe_change(dv1, u1, n)[..., None], u1, u[None, before], n, c)
-    r2, v2 = relative_rtn(np.asarray(x2)[..., None], u2, u[None, ~before], n, c)
-    return np.concatenate([r1, r2], axis=-1), np.concatenate([v1, v2], axis=-1)
+    x1, x2 = impulse_roe_change(dv1, u1, n), np.asarray(x2, dtype=float)
+    size = x2.shape[1]
+    r, v = np.empty((3, size, t.size)), np.empty((3, size, t.size))
+    nb = int(np.count_nonzero(before))
+    early, late = (slice(0, nb), slice(nb, t.size)) if before[:nb].all() else (before, ~before)  # nodes in order
+    for a in range(0, size, _BLOCK):  # blocks whose temporaries stay in the cache (elementwise: the same bits)
+        b = min(size, a + _BLOCK)
+        r[:, a:b, early], v[:, a:b, early] = relative_rtn(x1[:, a:b, None], u1, u[None, early], n, c[a:b])
+        r[:, a:b, late], v[:, a:b, late] = relative_rtn(x2[:, a:b, None], u2, u[None, late], n, c[a:b])
+    return r, v
+
+
+#: Samples per block of :func:`linear_trajectory` (64 x 537 nodes: 270 kB per component).
+_BLOCK = 64
 
 
 def linear_epochs_s(model: Model):
