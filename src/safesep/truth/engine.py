@@ -368,6 +368,10 @@ class TruthRuns:
         self._runs[settings.key] = (whole, with_budget)
         return whole.head(samples)
 
+    def propagated(self, settings: TruthSettings | None = None) -> int:
+        """n: releases 0..n-1 propagated at ``settings`` (default the study's); :meth:`result` of n or fewer propagates none."""
+        return int(getattr(self._runs.get((settings or self.settings).key, (None,))[0], "samples", 0))
+
 
 def _join(parts):
     """One result of consecutive runs' results (their samples in order)."""
