@@ -76,6 +76,23 @@ def render_share(folder, pickled):
     return [(stem, save_figure(pickle.loads(blob), str(Path(folder) / stem))) for stem, blob in pickled]
 
 
+def _warm_up():
+    """The worker's first drawing, before any work (while the parent computes): the imports of
+    drawing, the fonts, the mathtext parser and both backends' first use (0.5 s the first figure of
+    a fresh process would pay on the report's time)."""
+    import io
+
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(2.0, 1.5), layout="constrained")
+    ax = fig.add_subplot()
+    ax.semilogy([0.0, 1.0], [1.0, 10.0], label=r"$a\delta\lambda$ [m]")
+    ax.hexbin([0.0, 0.5, 1.0], [1.0, 2.0, 3.0], gridsize=4)
+    ax.legend()
+    fig.suptitle("warm-up")
+    save_figure(fig, None, io.BytesIO(), io.BytesIO())
+
+
 def serve():
     """The worker's loop: read ``(folder, share)`` from stdin, draw it (:func:`render_share`),
     write ``("ok", [(stem, PNG bytes)])`` or ``("error", exception)`` to stdout; stop at the end
@@ -83,9 +100,7 @@ def serve():
     import signal
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    import matplotlib.backends.backend_agg  # noqa: F401  (the imports of drawing, before any work)
-    import matplotlib.backends.backend_svg  # noqa: F401
-
+    _warm_up()
     inp, out = sys.stdin.buffer, sys.stdout.buffer
     sys.stdout = sys.stderr  # nothing printed while drawing may enter the channel
     while True:

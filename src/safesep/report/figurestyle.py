@@ -169,9 +169,10 @@ def _without_layout_engine(fig):
         fig.set_layout_engine(None)
 
 
-def save_figure(fig, stem):
-    """Write ``stem``.png (120 dpi) and ``stem``.svg; returns the PNG bytes. The figure's
-    layout is frozen after the PNG (a figure laid out already, ``tight_layout()``, before it)."""
+def save_figure(fig, stem, png=None, svg=None):
+    """Write ``stem``.png (120 dpi) and ``stem``.svg (or into the binary files ``png`` and ``svg``);
+    returns the PNG bytes. The figure's layout is frozen after the PNG (a figure laid out
+    already, ``tight_layout()``, before it)."""
     import io
 
     from matplotlib.layout_engine import PlaceHolderLayoutEngine
@@ -182,8 +183,11 @@ def save_figure(fig, stem):
         buf = io.BytesIO()
         fig.savefig(buf, format="png", dpi=120, metadata={"Software": None})
         data = buf.getvalue()
-        with open(f"{stem}.png", "wb") as fh:
-            fh.write(data)
+        if png is None:
+            with open(f"{stem}.png", "wb") as fh:
+                fh.write(data)
+        else:
+            png.write(data)
         _without_layout_engine(fig)  # keep the layout just computed (sizes are in points)
-        fig.savefig(f"{stem}.svg", format="svg", metadata={"Date": None, "Creator": None})
+        fig.savefig(f"{stem}.svg" if svg is None else svg, format="svg", metadata={"Date": None, "Creator": None})
     return data
