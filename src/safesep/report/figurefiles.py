@@ -42,6 +42,11 @@ __all__ = ["FigureFiles", "RENDER_PROCESSES", "render_share", "serve"]
 #: one report keep two busy; fewer where the machine has fewer cores.
 RENDER_PROCESSES = 2
 
+#: The worker's time to draw a figure against the parent's (measured on the demo's report: 6.9 s
+#: against 5.6 s for shares of the same size): the parent built the figures, so their text's
+#: metrics and mathtext are in its caches, and the worker unpickles them first.
+WORKER_SLOWDOWN = 1.23
+
 _FRAME = struct.Struct("<Q")
 
 
@@ -183,11 +188,11 @@ class FigureFiles:
 
     def _split(self, figures):
         """(the parent's stems, the worker's): the largest figure first to the least loaded."""
-        loads = [[0, []], [0, []]]
+        loads = [[0.0, []], [0.0, []]]
         costs = {stem: _cost(fig) for stem, fig in figures.items()}
         for stem in sorted(figures, key=lambda s: (-costs[s], s)):
             least = min((0, 1), key=lambda k: (loads[k][0], k))
-            loads[least][0] += costs[stem]
+            loads[least][0] += costs[stem] * (WORKER_SLOWDOWN if least else 1.0)
             loads[least][1].append(stem)
         return loads[0][1], loads[1][1]
 
