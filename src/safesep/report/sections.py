@@ -131,7 +131,7 @@ def _design_chart(study, n):
     mission = study.mission
     # The verdict's events of the search's and the confirmation's designs, counted in a background
     # thread while the search's Python runs; the baseline's on the search's samples are the safety case's.
-    with VerdictCounts(mission, fast_dynamics(mission)) as vc:
+    with VerdictCounts(mission, fast_dynamics(mission), design=study.design) as vc:
         own, fields = vc.own(), _own_fields(study, n)
         if fields is not None:
             vc.give(own, n, study.seed, 0, fields)

@@ -86,10 +86,12 @@ class VerdictCounts:
     those of :func:`physical_counts` (the bits depend on no thread). A context manager: on exit
     its thread ends (a count not taken is dropped)."""
 
-    def __init__(self, mission, fast, workers=None):
+    def __init__(self, mission, fast, workers=None, design=None):
         self.mission, self.fast, self.workers = mission, fast, workers
+        self.design = design  # the mission's own design, made once per mission (None: designed here)
         self._pool = cf.ThreadPoolExecutor(max_workers=1, thread_name_prefix="safesep-verdict")
         self._jobs = {}
+        self._designs = {}  # candidate (aimed orbit, k, u1) -> (mission, design): each designed once
 
     def __enter__(self):
         return self
@@ -104,9 +106,12 @@ class VerdictCounts:
     def _design(self, c):
         from ...mission.design import design_separation
 
-        mission = self.mission.replace(aim={"ade_m": float(c.ade_m), "adi_m": float(c.adi_m), "k": c.k},
-                                       deployer={"u1_deg": float(c.u1_deg)})  # CrnEvaluator.mission_for's
-        return mission, design_separation(mission, checks=False)
+        key = (float(c.ade_m), float(c.adi_m), c.k, float(c.u1_deg))
+        if key not in self._designs:
+            mission = self.mission.replace(aim={"ade_m": float(c.ade_m), "adi_m": float(c.adi_m), "k": c.k},
+                                           deployer={"u1_deg": float(c.u1_deg)})  # CrnEvaluator.mission_for's
+            self._designs[key] = mission, design_separation(mission, checks=False)
+        return self._designs[key]
 
     def start(self, c, samples, seed, start=0):
         """Begin counting candidate ``c`` (its aimed orbit, k, p and u1) on samples ``start`` ..
@@ -130,9 +135,12 @@ class VerdictCounts:
         from ...constants import DEG_RAD
         from ...mission.design import design_separation
 
-        d = design_separation(self.mission, checks=False)
-        return SimpleNamespace(ade_m=d.ade_f_m, adi_m=d.adi_f_m, k=d.k, p_m_s=float(self.mission.montecarlo.p_m_s),
-                               u1_deg=d.u1_rad / DEG_RAD)
+        d = design_separation(self.mission, checks=False) if self.design is None else self.design
+        c = SimpleNamespace(ade_m=d.ade_f_m, adi_m=d.adi_f_m, k=d.k, p_m_s=float(self.mission.montecarlo.p_m_s),
+                            u1_deg=d.u1_rad / DEG_RAD)
+        if self.design is not None:  # the mission's own design is this candidate's (not designed again)
+            self._designs.setdefault((float(c.ade_m), float(c.adi_m), c.k, float(c.u1_deg)), (self.mission, d))
+        return c
 
     def take(self, ev, c):
         """(counts, minima) of candidate ``c`` on the samples of evaluator ``ev`` if started or
