@@ -12,7 +12,7 @@ gives, from the separation u0 on (Eqs. 24-25):
 
 import numpy as np
 
-from .roe import rtn_of_components
+from .roe import rtn_of_components, stack3
 
 __all__ = ["ballistic_drag_coefficient", "drag_scale_m", "drag_terms_m", "drag_roe_m", "relative_rtn"]
 
@@ -76,4 +76,4 @@ def relative_rtn(aroe_s_m, u_s_rad, u_rad, n_rad_s, drag_scale_m=0.0, velocity=T
     if not velocity:
         return rtn_of_components(*comps, u_rad), None
     r, v = rtn_of_components(*comps, u_rad, n_rad_s)
-    return r, np.stack(np.broadcast_arrays(v[0] - n_rad_s * c, v[1], v[2]))
+    return r, stack3(v[0] - n_rad_s * c, v[1], v[2])

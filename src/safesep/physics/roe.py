@@ -28,6 +28,7 @@ __all__ = [
     "roe_from_cartesian",
     "roe_to_rtn",
     "rtn_of_components",
+    "stack3",
     "rtn_to_roe",
     "propagate_keplerian",
     "rtn_basis",
@@ -90,20 +91,34 @@ def rtn_of_components(da, dl, dex, dey, dix, diy, u_rad, n_rad_s=None):
     r = _rtn_position(da, dl, dex, dey, dix, diy, c, s)
     if n_rad_s is None:
         return r
-    v = n_rad_s * np.stack(np.broadcast_arrays(
+    v = n_rad_s * stack3(
         dex * s - dey * c,
         -1.5 * da + 2.0 * (dex * c + dey * s),
         dix * c + diy * s,
-    ))
+    )
     return r, v
 
 
 def _rtn_position(da, dl, dex, dey, dix, diy, c, s):
-    return np.stack(np.broadcast_arrays(
+    return stack3(
         da - dex * c - dey * s,
         dl + 2.0 * (dex * s - dey * c),
         dix * s - diy * c,
-    ))
+    )
+
+
+def stack3(x, y, z):
+    """The three components ``(3, ...)`` of arrays (or numbers) that broadcast together: what
+    ``np.stack(np.broadcast_arrays(x, y, z))`` gives, with two numpy calls instead of about twenty
+    (the nominal trajectory's searches call it tens of thousands of times on a few values).
+
+    >>> stack3(1.0, np.zeros(2), np.array([[2.0], [3.0]])).tolist()
+    [[[1.0, 1.0], [1.0, 1.0]], [[0.0, 0.0], [0.0, 0.0]], [[2.0, 2.0], [3.0, 3.0]]]
+    """
+    out = np.empty((3,) + np.broadcast_shapes(np.shape(x), np.shape(y), np.shape(z)),
+                   dtype=np.result_type(x, y, z, 1.0))
+    out[0], out[1], out[2] = x, y, z
+    return out
 
 
 def rtn_to_roe(r_m, v_m_s, u_rad, n_rad_s):
