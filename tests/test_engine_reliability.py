@@ -330,21 +330,3 @@ def test_chunks_on_local_threads_run_with_one_blas_thread_each():
     run_tasks(lambda _: blas_threads(), {0: None, 1: None, 2: None}, got.__setitem__, workers=2)
     assert before and all(v == [1] * len(before) for v in got.values())
     assert blas_threads() == before
-
-
-@pytest.mark.parametrize("samples", [1, 2, 7, 5001])
-def test_the_kernel_in_two_halves_gives_the_rows_of_one_call(samples):
-    """Issue 31: the design search runs the compiled loop on its common draws in two halves on two
-    threads (engine.kernel.kernel_rows_halves); each sample's row is its own, so the rows are the
-    bits of one call, whatever the split (an odd count, one sample alone)."""
-    from safesep.engine.kernel import dispersion_halves, kernel_rows_halves, simulate_rows
-    from safesep.engine.model import Model
-    from safesep.engine.rng import draw_dispersions
-    from safesep.mission.files import default_mission
-
-    model = Model.from_mission(default_mission())
-    disp = draw_dispersions(model, 5, 3, 3 + samples)
-    for p in (0.0, 0.055):
-        one = simulate_rows(model, disp, p)
-        halves = kernel_rows_halves(dispersion_halves(disp), model.kernel_params(p))
-        assert halves.shape == one.shape and np.array_equal(halves, one, equal_nan=True)

@@ -239,32 +239,3 @@ def simulate_rows(model, disp, p_m_s):
     mc_kernel(disp.f1, disp.f2, disp.eps1_rad, disp.eps2_rad,
               disp.delta_b_m2_kg, model.kernel_params(abs(float(p_m_s))), out)
     return out
-
-
-def kernel_rows_halves(halves, prm):
-    """Rows (N_FIELDS, n) of the kernel parameters ``prm`` on dispersions given as two
-    :class:`safesep.engine.rng.Dispersions` halves (:func:`dispersion_halves`), the second half on
-    a thread of its own (the compiled loop releases the GIL; each sample's row is its own: the
-    same bits as one call): the design search's hundreds of runs on the same draws (6.0 -> 3.9 ms
-    for 50 000 samples on two idle cores)."""
-    import threading
-
-    out = [np.empty((N_FIELDS, h.f1.size)) for h in halves]
-
-    def run(i):
-        h = halves[i]
-        mc_kernel(h.f1, h.f2, h.eps1_rad, h.eps2_rad, h.delta_b_m2_kg, prm, out[i])
-
-    other = threading.Thread(target=run, args=(1,), name="safesep-kernel-half")
-    other.start()
-    try:
-        run(0)
-    finally:
-        other.join()
-    return np.concatenate(out, axis=1)
-
-
-def dispersion_halves(disp):
-    """The first and second halves of dispersions (contiguous copies) for :func:`kernel_rows_halves`."""
-    h = disp.f1.size // 2
-    return tuple(type(disp)(*(np.ascontiguousarray(x[..., s]) for x in disp)) for s in (slice(0, h), slice(h, None)))

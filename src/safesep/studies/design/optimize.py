@@ -41,7 +41,7 @@ from ...constants import DEG_RAD
 from ...mission.camera import nominal_events
 from ...mission.design import design_checks, design_separation, table2_bounds, carrier_orbit
 from ...errors import InfeasibleDesignError, InputError
-from ...engine.kernel import dispersion_halves, kernel_rows_halves
+from ...engine.kernel import N_FIELDS, mc_kernel, simulate_rows
 from ...mission.schema import Mission
 from ...mission.files import default_mission
 from .objective import WEIGHTED_EVENTS, mission_weights, parse_objective
@@ -85,7 +85,6 @@ class CrnEvaluator:
         self.start = int(start)
         self.weights = mission_weights(mission) if weights is None else dict(weights)
         self.disp = None  # drawn with the first model built: the draws do not depend on the design
-        self._halves = None  # its two halves, for the kernel on two threads
         self.grid = mission_p_grid(mission)
         self.n_rad_s = carrier_orbit(mission).n_rad_s
         self.history = []
@@ -116,9 +115,13 @@ class CrnEvaluator:
         model = Model.from_mission(mission, design, self.fast)
         if self.disp is None:
             self.disp = draw_dispersions(model, self.seed, self.start, self.start + self.samples)
-            self._halves = dispersion_halves(self.disp)
-        prm = model.kernel_params(abs(float(p)))  # simulate_rows's; without the crossing, span 0
-        return model, rows_dict(kernel_rows_halves(self._halves, prm if crossing else prm._replace(span_rad=0.0)))
+        if crossing:
+            return model, rows_dict(simulate_rows(model, self.disp, p))
+        prm = model.kernel_params(abs(float(p)))._replace(span_rad=0.0)
+        out = np.empty((N_FIELDS, self.samples))
+        d = self.disp
+        mc_kernel(d.f1, d.f2, d.eps1_rad, d.eps2_rad, d.delta_b_m2_kg, prm, out)
+        return model, rows_dict(out)
 
     def flags(self, design, mission, p, crossing=True):
         """event -> per-sample bool flags of ``design`` at |p| = ``p`` [m/s] (every event;
