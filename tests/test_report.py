@@ -502,6 +502,34 @@ def test_figures_drawn_in_two_processes_are_the_bytes_drawn_in_one(tmp_path, mis
         os.kill(pid, 0)
 
 
+def test_figures_sent_ahead_are_drawn_by_the_worker_while_the_report_computes(tmp_path, mission, design):
+    """Issue 31: the report's own figures go to the worker as soon as they are made
+    (FigureFiles.submit) and are drawn while the sections compute; write() collects them with the
+    others, in the order asked: the PNGs are the one-process bytes, the files written once each.
+    A figure that fails in the share sent ahead fails the writing, after the worker has stopped."""
+    from safesep.report.figurefiles import FigureFiles
+
+    figs = _report_like_figures(mission, design)
+    with FigureFiles(tmp_path / "one", processes=1) as files:
+        one = files.write(figs)
+    ahead = {k: figs[k] for k in ("fig5", "modes")}
+    with FigureFiles(tmp_path / "ahead", processes=2).start() as files:
+        files.submit(ahead)
+        assert files._ahead == ["fig5", "modes"]
+        files._split = lambda f: ([s for s in f if s != "fig9"], ["fig9"])  # the worker's second share
+        pngs = files.write(figs)
+    assert list(pngs) == list(figs) and pngs == one
+    assert sorted(p.name for p in (tmp_path / "ahead").iterdir()) == sorted(p.name for p in (tmp_path / "one").iterdir())
+    bad = Figure()
+    bad.add_subplot().set_title(r"$\frac{$")  # a mathtext error, raised when drawn
+    with pytest.raises(ValueError), FigureFiles(tmp_path / "bad", processes=2).start() as files:
+        files.submit({"bad": bad})
+        pid = files.worker_pid()
+        files.write({"bad": bad, "fig3": figs["fig3"]})
+    with pytest.raises(ProcessLookupError):
+        os.kill(pid, 0)
+
+
 def test_a_figure_failing_in_the_worker_fails_the_writing_after_the_worker_stops(tmp_path, mission, design):
     """The worker's error is the writer's (raised in the parent), and the writer gives up only
     once the worker has stopped: nothing is written into the folder after the error."""

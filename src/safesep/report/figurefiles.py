@@ -5,7 +5,9 @@ pickled (the same artists), sent over a pipe, drawn, its PNG bytes sent back. Th
 plain ``python -c`` child (:func:`serve`), not a multiprocessing one, so that it never imports
 the caller's main script again (a script without ``if __name__ == "__main__"`` would run twice),
 and it is started when the report begins (:meth:`FigureFiles.start`), so that its imports
-(numpy, matplotlib) are done by the time the figures are written. Figures are assigned by their
+(numpy, matplotlib) are done by the time the figures are written; the figures made first (the
+report's own, before its sections) are sent to it at once (:meth:`FigureFiles.submit`) and drawn
+while the sections compute. The others are assigned by their
 size (artists), the largest first, to the process with the least work: the same figures give
 the same split, so the same files. (matplotlib's layout carries the last bits of what a process
 drew before into an SVG's clip-path ids: a figure's SVG drawn after other figures may differ from
@@ -142,6 +144,7 @@ class FigureFiles:
         self.processes = max(1, min(int(RENDER_PROCESSES if processes is None else processes), _cores(), 2))
         self._proc = None
         self._busy = False
+        self._ahead = []  # stems sent ahead (:meth:`submit`), their answer not read yet
 
     def start(self):
         """Start the worker (if any) and its imports now; returns self."""
@@ -159,31 +162,58 @@ class FigureFiles:
         """The worker's process id (None without one)."""
         return None if self._proc is None else self._proc.pid
 
+    def submit(self, figures):
+        """Send ``figures`` (stem -> Figure, final: not changed after this) to the worker now, to be
+        drawn while this process computes the rest of the report; :meth:`write` collects them
+        (without a worker, or with a figure that does not pickle, nothing is sent: :meth:`write`
+        draws them). Once, before :meth:`write`."""
+        self.start()
+        if self._proc is None or self._ahead or not figures:
+            return
+        try:
+            sent = [(stem, pickle.dumps(fig, pickle.HIGHEST_PROTOCOL)) for stem, fig in figures.items()]
+        except (pickle.PicklingError, TypeError, AttributeError):  # e.g. a lambda formatter: all drawn later
+            return
+        self.folder.mkdir(exist_ok=True)
+        self._busy = True
+        _send(self._proc.stdin, (str(self.folder), sent))
+        self._ahead = [stem for stem, _ in sent]
+
+    def _answer(self):
+        """The worker's answer to its last share: stem -> PNG bytes (its error raised here)."""
+        try:
+            status, payload = _receive(self._proc.stdout)
+        except EOFError:
+            raise RuntimeError(f"the figure worker stopped (exit status {self._proc.wait()})") from None
+        self._busy = False
+        if status != "ok":
+            raise payload
+        return dict(payload)
+
     def write(self, figures):
         """Write every figure of ``figures`` (stem -> Figure) as ``STEM.png`` and ``STEM.svg``;
-        returns stem -> PNG bytes, in the order of ``figures``."""
+        returns stem -> PNG bytes, in the order of ``figures`` (those sent ahead by :meth:`submit`
+        collected from the worker)."""
         self.folder.mkdir(exist_ok=True)
         self.start()
-        mine, theirs = (list(figures), []) if self._proc is None or len(figures) < 2 else self._split(figures)
+        images = {}
+        if self._ahead:
+            images.update(self._answer())
+            self._ahead = []
+        rest = {stem: fig for stem, fig in figures.items() if stem not in images}
+        mine, theirs = (list(rest), []) if self._proc is None or len(rest) < 2 else self._split(rest)
         sent = []
         for stem in theirs:
             try:
-                sent.append((stem, pickle.dumps(figures[stem], pickle.HIGHEST_PROTOCOL)))
+                sent.append((stem, pickle.dumps(rest[stem], pickle.HIGHEST_PROTOCOL)))
             except (pickle.PicklingError, TypeError, AttributeError):  # e.g. a lambda formatter: drawn here
                 mine.append(stem)
         if sent:
             self._busy = True
             _send(self._proc.stdin, (str(self.folder), sent))
-        images = {stem: save_figure(figures[stem], str(self.folder / stem)) for stem in mine}
+        images.update({stem: save_figure(rest[stem], str(self.folder / stem)) for stem in mine})
         if sent:
-            try:
-                status, payload = _receive(self._proc.stdout)
-            except EOFError:
-                raise RuntimeError(f"the figure worker stopped (exit status {self._proc.wait()})") from None
-            self._busy = False
-            if status != "ok":
-                raise payload
-            images.update(payload)
+            images.update(self._answer())
         return {stem: images[stem] for stem in figures}
 
     def _split(self, figures):

@@ -244,6 +244,7 @@ def _write_report(bundle, out, files, parquet, evidence, samples_file, sections,
     summary = build_summary(bundle, evidence, context, case)
     say("the report's figures")
     drawn = make_figures(bundle, summary)
+    files.submit({stem: fig for stem, (fig, _) in drawn.items()})  # drawn by the worker while the sections compute
     summary["sections"] = {}
     if case is not None:  # the per-sample safety case (without it the verdict is on the engine's counts alone)
         summary["sections"]["safety_case"] = {"title": "Safety case: every event on the truth and the linear model",
