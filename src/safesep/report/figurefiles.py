@@ -6,8 +6,8 @@ plain ``python -c`` child (:func:`serve`), not a multiprocessing one, so that it
 the caller's main script again (a script without ``if __name__ == "__main__"`` would run twice),
 and it is started when the report begins (:meth:`FigureFiles.start`), so that its imports
 (numpy, matplotlib) are done by the time the figures are written; the figures made first (the
-report's own, before its sections) are sent to it at once (:meth:`FigureFiles.submit`) and drawn
-while the sections compute. The others are assigned by their
+report's own, before its sections, then each section's as it ends) are sent to it at once
+(:meth:`FigureFiles.submit`) and drawn while the sections compute. The others are assigned by their
 size (artists), the largest first, to the process with the least work: the same figures give
 the same split, so the same files. (matplotlib's layout carries the last bits of what a process
 drew before into an SVG's clip-path ids: a figure's SVG drawn after other figures may differ from
@@ -77,10 +77,14 @@ def _receive(stream):
     return pickle.loads(blob)
 
 
-def render_share(folder, pickled):
+def render_share(folder, pickled, with_bytes=True):
     """Draw the pickled figures ``[(stem, bytes)]`` into ``folder`` (the worker's task): a list of
-    ``(stem, PNG bytes)``."""
-    return [(stem, save_figure(pickle.loads(blob), str(Path(folder) / stem))) for stem, blob in pickled]
+    ``(stem, PNG bytes)`` (``with_bytes=False``: ``(stem, None)``, the PNG read from its file)."""
+    out = []
+    for stem, blob in pickled:
+        png = save_figure(pickle.loads(blob), str(Path(folder) / stem))
+        out.append((stem, png if with_bytes else None))
+    return out
 
 
 def _warm_up():
@@ -106,17 +110,31 @@ def serve():
     of stdin. Ctrl-C is left to the parent, which stops the worker."""
     import signal
 
+    import queue
+    import threading
+
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    _warm_up()
     inp, out = sys.stdin.buffer, sys.stdout.buffer
     sys.stdout = sys.stderr  # nothing printed while drawing may enter the channel
+    shares = queue.Queue()
+
+    def read():  # the pipe drained at once: the parent's sends never wait for a drawing
+        while True:
+            try:
+                shares.put(_receive(inp))
+            except EOFError:
+                shares.put(None)
+                return
+
+    threading.Thread(target=read, daemon=True).start()
+    _warm_up()
     while True:
-        try:
-            folder, share = _receive(inp)
-        except EOFError:
+        got = shares.get()
+        if got is None:
             return
+        folder, share, with_bytes = got
         try:
-            answer = ("ok", render_share(folder, share))
+            answer = ("ok", render_share(folder, share, with_bytes))
         except Exception as exc:  # the parent raises it
             answer = ("error", exc)
         try:
@@ -144,7 +162,7 @@ class FigureFiles:
         self.processes = max(1, min(int(RENDER_PROCESSES if processes is None else processes), _cores(), 2))
         self._proc = None
         self._busy = False
-        self._ahead = []  # stems sent ahead (:meth:`submit`), their answer not read yet
+        self._ahead = []  # shares sent ahead (:meth:`submit`), their answers not read yet
 
     def start(self):
         """Start the worker (if any) and its imports now; returns self."""
@@ -166,9 +184,11 @@ class FigureFiles:
         """Send ``figures`` (stem -> Figure, final: not changed after this) to the worker now, to be
         drawn while this process computes the rest of the report; :meth:`write` collects them
         (without a worker, or with a figure that does not pickle, nothing is sent: :meth:`write`
-        draws them). Once, before :meth:`write`."""
+        draws them). Any number of times before :meth:`write`: the worker draws the shares in
+        order, and its short answers (the stems; the PNGs are read from their files) never fill
+        the pipe."""
         self.start()
-        if self._proc is None or self._ahead or not figures:
+        if self._proc is None or not figures:
             return
         try:
             sent = [(stem, pickle.dumps(fig, pickle.HIGHEST_PROTOCOL)) for stem, fig in figures.items()]
@@ -176,19 +196,20 @@ class FigureFiles:
             return
         self.folder.mkdir(exist_ok=True)
         self._busy = True
-        _send(self._proc.stdin, (str(self.folder), sent))
-        self._ahead = [stem for stem, _ in sent]
+        _send(self._proc.stdin, (str(self.folder), sent, False))
+        self._ahead.append([stem for stem, _ in sent])
 
     def _answer(self):
-        """The worker's answer to its last share: stem -> PNG bytes (its error raised here)."""
+        """The worker's answer to its oldest share: stem -> PNG bytes (read from the file where the
+        answer has none; its error raised here)."""
         try:
             status, payload = _receive(self._proc.stdout)
         except EOFError:
             raise RuntimeError(f"the figure worker stopped (exit status {self._proc.wait()})") from None
-        self._busy = False
         if status != "ok":
+            self._busy = bool(self._ahead)
             raise payload
-        return dict(payload)
+        return {stem: (self.folder / f"{stem}.png").read_bytes() if png is None else png for stem, png in payload}
 
     def write(self, figures):
         """Write every figure of ``figures`` (stem -> Figure) as ``STEM.png`` and ``STEM.svg``;
@@ -197,9 +218,10 @@ class FigureFiles:
         self.folder.mkdir(exist_ok=True)
         self.start()
         images = {}
-        if self._ahead:
+        while self._ahead:
+            self._ahead.pop(0)
             images.update(self._answer())
-            self._ahead = []
+        self._busy = False
         rest = {stem: fig for stem, fig in figures.items() if stem not in images}
         mine, theirs = (list(rest), []) if self._proc is None or len(rest) < 2 else self._split(rest)
         sent = []
@@ -210,10 +232,11 @@ class FigureFiles:
                 mine.append(stem)
         if sent:
             self._busy = True
-            _send(self._proc.stdin, (str(self.folder), sent))
+            _send(self._proc.stdin, (str(self.folder), sent, True))
         images.update({stem: save_figure(rest[stem], str(self.folder / stem)) for stem in mine})
         if sent:
             images.update(self._answer())
+            self._busy = False
         return {stem: images[stem] for stem in figures}
 
     def _split(self, figures):

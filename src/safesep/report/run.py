@@ -253,7 +253,8 @@ def _write_report(bundle, out, files, parquet, evidence, samples_file, sections,
         from .conjunctions import write_cdms
         from .sections import build_sections
 
-        more, extra = build_sections(bundle, counts=section_counts, say=say)
+        more, extra = build_sections(bundle, counts=section_counts, say=say,
+                                     ready=lambda figs: files.submit({stem: fig for stem, (fig, _) in figs.items()}))
         if "horizon" in more:  # the horizon's camera row: the one camera of the verdict's box, computed once
             cam = summary["verdict"]["camera"]
             more["horizon"]["camera"] = {k: cam[k] for k in ("in_view", "cause", "first_out_s", "window_s", "range_m",

@@ -180,12 +180,13 @@ def _conjunctions(study, n):
     return conjunction_section(study, min(int(n), study.mission.conjunction.mc_samples), nm=study.truth_model)
 
 
-def build_sections(bundle, counts=None, say=None):
+def build_sections(bundle, counts=None, say=None, ready=None):
     """The added sections of the report of ``bundle`` (:class:`safesep.studies.pipeline.RunBundle`;
     its study's design and model, never designed again): (``{ID: data}``,
     ``{stem: (Figure, caption)}``). ``counts`` (section ID -> samples) replaces the default
-    sizes of :func:`section_samples`; ``say(text)`` is told each section as it starts. The
-    sample count and seed of each are in its data."""
+    sizes of :func:`section_samples`; ``say(text)`` is told each section as it starts;
+    ``ready(figures)`` is given each section's figures (final) as it ends (the figure worker draws
+    them while the next sections compute). The sample count and seed of each are in its data."""
     study = bundle.study
     sizes = section_sizes(study.samples, counts)
     sections, figures = {}, {}
@@ -200,4 +201,6 @@ def build_sections(bundle, counts=None, say=None):
         d["report_samples"] = int(study.samples)
         sections[key] = d
         figures.update(figs)
+        if ready is not None:
+            ready(figs)
     return sections, figures
