@@ -185,7 +185,8 @@ def test_nrlmsis_density_rises_with_solar_activity():
 def _small_run(tmp_path, monkeypatch, *args):
     """`safesep run [MISSION] --samples 2000` on the linear model, without the report's slow added
     sections (Fidelity, horizon, rare events, design chart, failure modes: tests/test_report.py)."""
-    monkeypatch.setattr(safesep.report.sections, "build_sections", lambda bundle, counts=None, say=None: ({}, {}))
+    monkeypatch.setattr(safesep.report.sections, "build_sections",
+                        lambda bundle, counts=None, say=None, ready=None: ({}, {}))
     out = tmp_path / "rep"
     stdout, stderr = io.StringIO(), io.StringIO()
     with contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(stderr):
