@@ -12,7 +12,7 @@ gives, from the separation u0 on (Eqs. 24-25):
 
 import numpy as np
 
-from .roe import rtn_of_components, stack3
+from .roe import keplerian_dlambda, roe_against, rtn_of_components, stack3
 
 __all__ = ["ballistic_drag_coefficient", "drag_scale_m", "drag_terms_m", "drag_roe_m", "relative_rtn"]
 
@@ -65,14 +65,11 @@ def relative_rtn(aroe_s_m, u_s_rad, u_rad, n_rad_s, drag_scale_m=0.0, velocity=T
     ([-1.4, 2.1, 0.0], [-0.0007, 0.0021, 0.0])
     """
     # Eq. (2) and Eqs. (24)-(25) per component, broadcast without a (6, ...) stack of the ROE at
-    # every u (the same arithmetic as propagate_keplerian + drag_roe_m, element by element)
-    roe = np.asarray(aroe_s_m, dtype=float)
-    du = np.asarray(u_rad, dtype=float) - u_s_rad
-    shape = np.broadcast_shapes(roe.shape[1:], du.shape)
-    x = roe.reshape((6,) + (1,) * (len(shape) - roe.ndim + 1) + roe.shape[1:])
+    # every u (propagate_keplerian's and drag_roe_m's arithmetic, element by element)
+    x, du = roe_against(aroe_s_m, u_s_rad, u_rad)
     c = np.asarray(drag_scale_m, dtype=float)
     dda, ddl = drag_terms_m(c, du)
-    comps = (x[0] + dda, (x[1] - 1.5 * du * x[0]) + ddl, x[2], x[3], x[4], x[5])
+    comps = (x[0] + dda, keplerian_dlambda(x[1], x[0], du) + ddl, x[2], x[3], x[4], x[5])
     if not velocity:
         return rtn_of_components(*comps, u_rad), None
     r, v = rtn_of_components(*comps, u_rad, n_rad_s)

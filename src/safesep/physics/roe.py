@@ -31,6 +31,8 @@ __all__ = [
     "stack3",
     "rtn_to_roe",
     "propagate_keplerian",
+    "keplerian_dlambda",
+    "roe_against",
     "rtn_basis",
 ]
 
@@ -148,13 +150,25 @@ def propagate_keplerian(aroe_m, u0_rad, u_rad):
     >>> propagate_keplerian(np.array([-295.0, 0, 0, 0, 0, 0]), 0.0, 2 * np.pi)[1].round(1)
     np.float64(2780.3)
     """
+    roe, du = roe_against(aroe_m, u0_rad, u_rad)
+    out = np.array(np.broadcast_to(roe, (6,) + np.broadcast_shapes(roe.shape[1:], du.shape)))
+    out[1] = keplerian_dlambda(out[1], out[0], du)
+    return out
+
+
+def keplerian_dlambda(dlambda0, da0, du_rad):
+    """Eq. (2): dlambda after ``du_rad`` of mean argument of latitude from (dlambda0, da0), the one
+    place of the drift (broadcasts; dimensional or not)."""
+    return dlambda0 - 1.5 * du_rad * da0
+
+
+def roe_against(aroe_m, u0_rad, u_rad):
+    """``(roe, du)``: the ROE ``(6, ...)`` reshaped to broadcast against ``du = u - u0`` [rad]
+    (the ROE's sample axes last), for the maps of the relative motion over times."""
     roe = np.asarray(aroe_m, dtype=float)
     du = np.asarray(u_rad, dtype=float) - u0_rad
-    shape = np.broadcast_shapes(roe.shape[1:], du.shape)
-    out = np.array(np.broadcast_to(roe.reshape((6,) + (1,) * (len(shape) - roe.ndim + 1) + roe.shape[1:]),
-                                   (6,) + shape))
-    out[1] = out[1] - 1.5 * du * out[0]
-    return out
+    lead = len(np.broadcast_shapes(roe.shape[1:], du.shape)) - roe.ndim + 1
+    return roe.reshape((6,) + (1,) * lead + roe.shape[1:]), du
 
 
 def rtn_basis(r_carrier_m, v_carrier_m_s):
