@@ -121,10 +121,10 @@ def expansion_of(nm: NonlinearModel, settings: TruthSettings, p_m_s=None, worker
         tasks = {i: (dv1[:, a:b], dv2[:, a:b], db[a:b]) for i, (a, b) in enumerate(zip(cut[:-1], cut[1:]))}
         parts = {}
         run_tasks(piece, tasks, parts.__setitem__, workers=workers)
-        got = [parts[i] for i in range(len(tasks))]
-        (p, v), a2, a24, ok = (tuple(np.concatenate([g[0][k] for g in got], axis=1) for k in range(2)),
-                               *(np.concatenate([g[j] for g in got], axis=-1) for j in (1, 2, 3)))
-        return (p, v), a2, a24, ok
+        got = [parts[i] for i in range(len(tasks))]  # (path (p, v), aroe_e2, aroe_e24, ok) of each piece
+        path = tuple(np.concatenate([g[0][k] for g in got], axis=1) for k in (0, 1))
+        a2, a24, ok = (np.concatenate([g[j] for g in got], axis=-1) for j in (1, 2, 3))
+        return path, a2, a24, ok
 
     exp = fit_expansion(nm.linear, p_m_s, trajectories, settings.expansion, p_span_m_s=span)
     _EXPANSIONS[key] = (nm, exp)
