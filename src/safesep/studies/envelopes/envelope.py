@@ -237,8 +237,10 @@ def _scenario(study, s, rho, *, samples, model, workers, scheduler, say):
     th = thresholds_of(mm, case.design.bounds_m["ade"][1], case.design.bounds_m["adi"][1])
     slopes = p_slopes(case.model, study.seed, samples, p_ref)
     extra = (p_mission,) if env.schedule == "fixed" else (p_ref,)
+    span = grid_span_m_s(list(grid) + list(extra), p_ref)  # the band's one expansion, its walk's and the exact p's
+    evaluate = (lambda idx, p: truth_fields_of_samples(nm, cam, study.seed, idx, p, p_span_m_s=span))
     judged, again = judge_grid(nm, cam, study.seed, res.fields, slopes, p_ref, grid, th,
-                               hard_events(mm.acceptance), extra=extra)
+                               hard_events(mm.acceptance), extra=extra, evaluate=evaluate)
     ps = sorted(judged)
     ok_t = [judged[p]["admissible"] and judged[p]["minima"] for p in ps]
     ratio_t = [judged[p]["ratio"] if judged[p]["minima"] else math.inf for p in ps]
@@ -246,8 +248,6 @@ def _scenario(study, s, rho, *, samples, model, workers, scheduler, say):
     if not judged[p_s]["minima"]:
         p_s = p_ref
     if not judged[p_s].get("exact"):  # the scheduled p's counts, every release settled
-        span = grid_span_m_s(ps, p_ref)  # the band's one expansion, as in its walk
-        evaluate = (lambda idx, p: truth_fields_of_samples(nm, cam, study.seed, idx, p, p_span_m_s=span))
         j, n_again = judge_p(evaluate, res.fields, slopes, p_s, p_ref, th, hard_events(mm.acceptance), exact=True)
         judged[p_s] = dict(j, repropagated=n_again, minima=True)
         again += n_again

@@ -152,8 +152,10 @@ def judge_p(evaluate, ref, slopes, p, p_ref_m_s, th, events, *, minima=True, exa
 def judge_grid(nm, camera, seed, ref, slopes, p_ref_m_s, grid_m_s, th, events, *, extra=(), evaluate=None):
     """Every grid |p| judged on the truth model (module docstring): ``{p: {"events", "admissible",
     "ratio", "exact", "minima", "repropagated"}}`` and the total of releases propagated again.
-    ``extra``: values of p judged exactly in full (counts of every event); ``evaluate``: a
-    stand-in of :func:`safesep.truth.engine.truth_fields_of_samples` (tests)."""
+    ``extra``: values of p judged exactly in full (counts of every event); ``evaluate(idx, p)``:
+    the fields of releases ``idx`` at p (default :func:`safesep.truth.engine.truth_fields_of_samples`
+    with the one expansion of the grid's span, :func:`grid_span_m_s`; a caller's own, or a test's
+    stand-in)."""
     ps = sorted(set(float(x) for x in grid_m_s) | set(float(x) for x in extra))
     span = grid_span_m_s(ps, p_ref_m_s)
     evaluate = evaluate or (lambda idx, p: truth_fields_of_samples(nm, camera, seed, idx, p, p_span_m_s=span))
