@@ -119,6 +119,44 @@ def test_judging_a_p_propagates_only_the_undecided_releases_again(truth_pair):
     assert again == sum(len(i) for _, i in seen) < 48
 
 
+@pytest.mark.parametrize("events_at_p", [60, 0])
+def test_an_inadmissible_p_stops_at_the_events_that_prove_it_and_an_admissible_one_is_settled_in_full(
+        truth_pair, monkeypatch, events_at_p):
+    """``stop_early``: the releases near the R-N limit propagated again the most likely first
+    (smallest R-N minimum), in batches; p proven inadmissible by the first batch's events stops
+    there (``exact`` False, the same admissibility as settling all), an admissible p is settled in
+    full with the exact counts."""
+    m, study, cam, fields = truth_pair
+    th = thresholds_of(m, study.design.bounds_m["ade"][1], study.design.bounds_m["adi"][1])
+    reps = 10  # 480 releases: the 48 of the fixture ten times
+    ref = {k: np.tile(v, reps) for k, v in fields[0.055].items()}
+    slopes = tuple(np.tile(s, reps) for s in pband.p_slopes(study.model, 7, 48, 0.055))
+    n = ref["status"].size
+    ref["status"][:] = 0
+    ref["rn_min_after_burn2_m"] = th.min_rn_m + np.linspace(1.0, 2.0, n)  # every release near the limit
+    at_p = {k: np.array(v, copy=True) for k, v in ref.items()}
+    at_p["rn_min_after_burn2_m"] = np.where(np.arange(n) < events_at_p, th.min_rn_m - 1.0, th.min_rn_m + 50.0)
+    rn = [(e, 0.05, src) for e, _, src in pband.hard_events(m.acceptance) if e.name == "rn_below_min"]
+    calls = []
+
+    def evaluate(idx, p):
+        calls.append(len(idx))
+        return {k: v[idx] for k, v in at_p.items()}
+
+    monkeypatch.setattr(pband, "FIRST_BATCH", 16)
+    full, n_full = pband.judge_p(evaluate, ref, slopes, 0.068, 0.055, th, rn)
+    early, n_early = pband.judge_p(evaluate, ref, slopes, 0.068, 0.055, th, rn, stop_early=True)
+    assert early["admissible"] == full["admissible"] == (events_at_p == 0)
+    assert n_full == n
+    if events_at_p:  # 16 events of 480 already put the 95 % bound above 5 %
+        assert (n_early, early["exact"], full["exact"]) == (16, False, True)
+        assert calls[-1] == 16
+    else:
+        assert n_early == n and early["exact"]
+        assert early["events"] == full["events"]
+        assert calls[1:] == [16, 32, 64, 128, 240]  # doubling batches, all 480
+
+
 def test_the_envelope_judges_every_scenario_on_the_truth_model():
     m = default_mission()
     study = Study.from_mission(m, samples=300, seed=3)

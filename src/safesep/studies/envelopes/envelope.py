@@ -132,6 +132,7 @@ class ScenarioVerdict:
                 "repropagated_at_p": at.get("repropagated", 0), "truth_run": self.truth, "advice": self.advice,
                 "sigma_delta_b": self.case.mission.errors.delta_b_sigma_fraction,
                 "grid": [{"p_m_s": p, "admissible": g["admissible"], "ratio": g["ratio"], "minima": g["minima"],
+                          "exact": bool(g.get("exact", False)),
                           "events": {k: v["count"] for k, v in g["events"].items()}}
                          for p, g in sorted(self.grid.items())]}
 

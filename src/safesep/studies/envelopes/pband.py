@@ -107,7 +107,7 @@ def _flags(rows, events, th):
 
 def _judged(flags, events, samples, undecided=None):
     """Counts, 95 % upper bounds and admissibility; with ``undecided`` indices, the bounds over
-    every outcome of those samples: (judged, decided)."""
+    every outcome of those samples: (judged, decided, proven inadmissible)."""
     out, lo_ok, hi_ok = {}, True, True
     for e, thr, source in events:
         f = flags[e.name]
@@ -121,31 +121,58 @@ def _judged(flags, events, samples, undecided=None):
     ratio = max((c["upper95"] / c["threshold"] if c["threshold"] > 0 else math.inf) for c in out.values())
     decided = undecided is None or not undecided.size or not lo_ok or hi_ok
     admissible = bool(ratio <= 1.0) if undecided is None or not undecided.size else bool(hi_ok)
-    return {"samples": samples, "events": out, "admissible": admissible, "ratio": float(ratio)}, decided
+    return {"samples": samples, "events": out, "admissible": admissible, "ratio": float(ratio)}, decided, not lo_ok
 
 
-def judge_p(evaluate, ref, slopes, p, p_ref_m_s, th, events, *, minima=True, exact=False, state=None):
+#: Releases propagated again per batch when a |p| may be proven inadmissible part way
+#: (:func:`judge_p`'s ``stop_early``): the first batch, doubled after each.
+FIRST_BATCH = 256
+
+
+def _likely_first(rows, cand, minima):
+    """``cand`` ordered with the releases most likely to hold an event first: the smallest estimated
+    R-N minimum after burn 2 (the minima's bound), else as given."""
+    if not minima or cand.size < 2:
+        return cand
+    return cand[np.argsort(rows["rn_min_after_burn2_m"][cand], kind="stable")]
+
+
+def judge_p(evaluate, ref, slopes, p, p_ref_m_s, th, events, *, minima=True, exact=False, state=None,
+            stop_early=False):
     """One |p| judged on the truth model: the estimated rows, and the releases the estimate
     cannot settle propagated again at p, unless (``exact=False``) the settled ones alone decide
-    the admissibility. ``state`` (fields, p per sample): each release's last exact fields, which
-    the releases propagated again here update (a walk along the grid bounds each release from
-    its nearest exact p). Returns (judged, releases propagated again)."""
+    the admissibility. ``stop_early`` (with ``exact=False``): the releases propagated again in
+    batches, the most likely events first (:func:`_likely_first`), until the events found prove p
+    inadmissible (then ``exact`` is False: the counts are those found plus the estimate of the
+    rest); an admissible p is always settled in full, as without it. ``state`` (fields, p per
+    sample): each release's last exact fields, which the releases propagated again here update (a
+    walk along the grid bounds each release from its nearest exact p). Returns (judged, releases
+    propagated again)."""
     samples = int(ref["status"].size)
     if state is not None:
         ref, p_ref_m_s = state
     rows, cand = band_rows(ref, slopes, p, p_ref_m_s, th, minima=minima)
     if not exact and cand.size:
-        judged, decided = _judged(_flags(rows, events, th), events, samples, cand)
+        judged, decided, _ = _judged(_flags(rows, events, th), events, samples, cand)
         if decided:
             return dict(judged, exact=False), 0
-    fields = evaluate(cand, p) if cand.size else None
-    rows = _replace(rows, cand, fields)
-    if state is not None and fields is not None:
-        for k in ref:
-            if k in fields:
-                ref[k][cand] = fields[k]
-        p_ref_m_s[cand] = p
-    judged, _ = _judged(_flags(rows, events, th), events, samples)
+    order = _likely_first(rows, cand, minima) if stop_early and not exact else cand
+    a, size = 0, (FIRST_BATCH if stop_early and not exact else max(order.size, 1))
+    while a < order.size:
+        part = order[a:a + size]
+        fields = evaluate(part, p)
+        rows = _replace(rows, part, fields)
+        if state is not None:
+            for k in ref:
+                if k in fields:
+                    ref[k][part] = fields[k]
+            p_ref_m_s[part] = p
+        a, size = a + part.size, 2 * size
+        if a < order.size:
+            judged, _, inadmissible = _judged(_flags(rows, events, th), events, samples, order[a:])
+            if inadmissible:
+                return dict(judged, exact=False), a
+    judged, _, _ = _judged(_flags(rows, events, th), events, samples)
     return dict(judged, exact=True), int(cand.size)
 
 
@@ -172,7 +199,11 @@ def judge_grid(nm, camera, seed, ref, slopes, p_ref_m_s, grid_m_s, th, events, *
             if not first["admissible"] and not full:
                 out[p] = dict(first, repropagated=n1, minima=False)
                 continue
-            judged, n2 = judge_p(evaluate, ref, slopes, p, p_ref_m_s, th, events, exact=full, state=state)
+            # once the band holds an admissible p, the schedule chooses among admissible ones only:
+            # an inadmissible p needs no more than the events that prove it
+            early = any(g["admissible"] and g["minima"] for g in out.values())
+            judged, n2 = judge_p(evaluate, ref, slopes, p, p_ref_m_s, th, events, exact=full, state=state,
+                                 stop_early=early)
             total += n2
             out[p] = dict(judged, repropagated=n1 + n2, minima=True)
     return out, total
