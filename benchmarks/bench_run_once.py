@@ -76,8 +76,10 @@ def section_table(timings):
         for c in cols:
             v = timings[c]["sections"].get(n)
             cells.append(f"  {v['wall_s']:12.2f} {v['cpu_s']:11.2f}" if v else f"  {'-':>12} {'-':>11}")
-        lines.append(f"    {n[:72]:<72}" + "".join(cells))
-    lines.append(f"    {'sum':<72}" + "".join(f"  {timings[c]['wall_s']:12.2f} {timings[c]['cpu_s']:11.2f}"
+        beside = any((timings[c]["sections"].get(n) or {}).get("beside") for c in cols)
+        label = (n[:63] + " [beside]") if beside else n[:72]  # computed in a second process
+        lines.append(f"    {label:<72}" + "".join(cells))
+    lines.append(f"    {'sum (wall: the command; CPU: with the sections computed beside)':<72}" + "".join(f"  {timings[c]['wall_s']:12.2f} {timings[c]['cpu_s']:11.2f}"
                                          for c in cols))
     return lines
 

@@ -138,3 +138,26 @@ def test_the_program_freezes_what_is_left_before_python_exits():
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.splitlines() == ["in-process 0", "at exit True"]
+
+
+BLAS_PROBE = """
+import contextlib, io, json, sys
+from safesep.cli import main
+sys.argv = ["safesep", "design", "--json"]
+with contextlib.redirect_stdout(io.StringIO()):
+    status = main()
+from threadpoolctl import threadpool_info
+print(json.dumps({"status": status, "blas": [i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"]}))
+"""
+
+
+@pytest.mark.parametrize("given, expected", [(None, 1), ("2", 2)])
+def test_the_program_runs_blas_on_one_thread_unless_the_environment_says_otherwise(given, expected):
+    """The program (``main()`` without arguments) sets OPENBLAS_NUM_THREADS to 1 before numpy
+    loads its BLAS (the same bits on any number of cores); a value the user gives is kept."""
+    env = {k: v for k, v in os.environ.items() if k not in ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")}
+    if given is not None:
+        env["OPENBLAS_NUM_THREADS"] = given
+    out = subprocess.run([sys.executable, "-c", BLAS_PROBE], capture_output=True, text=True, env=env, check=True)
+    probe = json.loads(out.stdout.strip().splitlines()[-1])
+    assert probe["status"] == 0 and probe["blas"] and set(probe["blas"]) == {expected}

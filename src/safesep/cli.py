@@ -216,11 +216,21 @@ def build_parser(command=None):
 PROGRAM_GC_THRESHOLD = 100_000
 
 
+#: The BLAS libraries' thread counts the program sets unless the environment gives them: one
+#: thread each. The program's own threads and processes are its parallelism (a BLAS pool beside
+#: them spins on the same cores), and OpenBLAS's threaded reductions change a result's last digits
+#: with the number of cores: with one thread the same seed gives the same bits on any machine.
+BLAS_THREADS = {"OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+
+
 def main(argv=None):
     if argv is None:  # the program (in tests, main(argv) leaves the collector as it is)
         import gc
+        import os
 
         gc.set_threshold(PROGRAM_GC_THRESHOLD, *gc.get_threshold()[1:])
+        for name, value in BLAS_THREADS.items():  # read when numpy loads its BLAS: before any import of it
+            os.environ.setdefault(name, value)
     argv_list = list(sys.argv[1:] if argv is None else argv)
     args = build_parser(command_of(argv_list)).parse_args(argv_list)
     args.argv = argv_list  # the document control's command line

@@ -13,7 +13,26 @@ __all__ = ["SafesepError", "InputError", "InfeasibleDesignError", "OutputError",
 
 
 class SafesepError(Exception):
-    """Base class of every error safesep raises on purpose."""
+    """Base class of every error safesep raises on purpose. It pickles (an error raised in a
+    worker process is raised again in its caller) as it is: its class, message and attributes,
+    whatever its subclass's arguments.
+
+    >>> import pickle
+    >>> e = pickle.loads(pickle.dumps(InputError("samples", -1, "-", ">= 1")))
+    >>> type(e).__name__, str(e), e.field
+    ('InputError', 'samples = -1: must be >= 1', 'samples')
+    """
+
+    def __reduce__(self):
+        return _rebuilt, (type(self), self.args, dict(self.__dict__))
+
+
+def _rebuilt(cls, args, attributes):
+    """The error of :meth:`SafesepError.__reduce__`, made without its class's ``__init__``."""
+    err = cls.__new__(cls)
+    err.args = args
+    err.__dict__.update(attributes)
+    return err
 
 
 class InputError(SafesepError, ValueError):

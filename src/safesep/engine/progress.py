@@ -34,6 +34,7 @@ class SectionTimes:
 
     def __init__(self):
         self._sections = {}  # name -> [wall_s, cpu_s, spells]
+        self._beside = {}  # name -> (wall_s, cpu_s) of a section computed in another process
         self._current = None
         self._mark = None
         self._token = None
@@ -56,6 +57,12 @@ class SectionTimes:
         """End the section that runs."""
         self._switch(None)
 
+    def add(self, name, wall_s, cpu_s):
+        """A section computed beside these in another process (:class:`safesep.engine.beside.Beside`),
+        with its own wall and CPU time [s]: its CPU time counts in the sum, its wall time (spent
+        while these ran) does not."""
+        self._beside[name] = (float(wall_s), float(cpu_s))
+
     @contextlib.contextmanager
     def part(self, name):
         """Time the block as the section ``name``, then go on with the one that ran before it."""
@@ -76,12 +83,16 @@ class SectionTimes:
 
     def to_dict(self):
         """``{"sections": {name: {"wall_s", "cpu_s"}}, "wall_s", "cpu_s"}``: the sections in the order
-        they first started, and their sums (a section that still runs counts up to now)."""
+        they first started, and their sums (a section that still runs counts up to now); then the
+        sections computed beside (:meth:`add`, ``"beside": true``), their CPU time in the sum."""
         if self._current is not None:
             self._switch(self._current)
         out = {name: {"wall_s": w, "cpu_s": c} for name, (w, c, _) in self._sections.items()}
-        return {"sections": out, "wall_s": sum(v["wall_s"] for v in out.values()),
-                "cpu_s": sum(v["cpu_s"] for v in out.values())}
+        wall, cpu = sum(v["wall_s"] for v in out.values()), sum(v["cpu_s"] for v in out.values())
+        for name, (w, c) in self._beside.items():
+            out[name] = {"wall_s": w, "cpu_s": c, "beside": True}
+            cpu += c
+        return {"sections": out, "wall_s": wall, "cpu_s": cpu}
 
 
 def section(name):

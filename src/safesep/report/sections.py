@@ -13,6 +13,8 @@ from __future__ import annotations
 import math
 
 from .figurestyle import FIG_WIDTH_IN
+from ..engine.beside import Beside
+from ..engine.progress import current_times
 from ..studies.risk.collision import report_numbers
 from ..studies.design.confirm import FRESH_FIRST_SAMPLE, confirm_result
 from ..studies.design.designchart import design_chart_data, design_chart_section
@@ -180,27 +182,57 @@ def _conjunctions(study, n):
     return conjunction_section(study, min(int(n), study.mission.conjunction.mc_samples), nm=study.truth_model)
 
 
-def build_sections(bundle, counts=None, say=None, ready=None):
+#: The sections computed in order, and those of them computed beside the others in a second
+#: process (:class:`safesep.engine.beside.Beside`): numpy on one core, while the design chart's
+#: Python and the failure modes leave the second core half idle.
+SECTION_ORDER = ("fidelity", "horizon", "rare", "design_chart", "failure_modes", "conjunctions")
+SECTIONS_BESIDE = ("horizon", "rare", "conjunctions")
+_SECTION_FUNCTIONS = {"fidelity": _fidelity, "horizon": _horizon, "rare": _rare, "design_chart": _design_chart,
+                      "failure_modes": _failure_modes, "conjunctions": _conjunctions}
+
+
+def build_sections(bundle, counts=None, say=None, ready=None, beside=None):
     """The added sections of the report of ``bundle`` (:class:`safesep.studies.pipeline.RunBundle`;
     its study's design and model, never designed again): (``{ID: data}``,
     ``{stem: (Figure, caption)}``). ``counts`` (section ID -> samples) replaces the default
     sizes of :func:`section_samples`; ``say(text)`` is told each section as it starts;
     ``ready(figures)`` is given each section's figures (final) as it ends (the figure worker draws
-    them while the next sections compute). The sample count and seed of each are in its data."""
+    them while the next sections compute). The sample count and seed of each are in its data.
+    :data:`SECTIONS_BESIDE` are computed in a second process while the others compute
+    (``beside=False``, or one core: each in its turn), the same numbers; their figures are given to
+    ``ready`` in :data:`SECTION_ORDER` after the others', their times are in the current
+    :class:`safesep.engine.progress.SectionTimes` as sections computed beside."""
     study = bundle.study
     sizes = section_sizes(study.samples, counts)
+    tasks = {key: (lambda fn=_SECTION_FUNCTIONS[key], n=sizes[key]: fn(study, n)) for key in SECTIONS_BESIDE}
+    done = {}
+
+    def label(key):
+        return f"{SECTION_NAMES[key]} ({sizes[key] if sizes[key] is not None else 'the mission’s'} samples)"
+
+    with Beside(tasks, enabled=beside) as side:
+        order = [k for k in SECTION_ORDER if k not in SECTIONS_BESIDE] + list(SECTIONS_BESIDE) if side.beside \
+            else list(SECTION_ORDER)
+        for key in order:
+            if key in SECTIONS_BESIDE:
+                if say is not None:
+                    say(f"waiting for {label(key)}, computed beside" if side.beside else label(key))
+                d, figs = side.result(key)
+                times = current_times()
+                if times is not None and side.beside:
+                    times.add(label(key), **side.timing(key))
+            else:
+                if say is not None:
+                    say(label(key))
+                d, figs = _SECTION_FUNCTIONS[key](study, sizes[key])
+            d["section_samples"] = sizes[key] if sizes[key] is not None else d.get("samples_per_case")
+            d["seed"] = int(study.seed)
+            d["report_samples"] = int(study.samples)
+            done[key] = (d, figs)
+            if ready is not None:
+                ready(figs)
     sections, figures = {}, {}
-    for key, fn in (("fidelity", _fidelity), ("horizon", _horizon), ("rare", _rare),
-                    ("design_chart", _design_chart), ("failure_modes", _failure_modes),
-                    ("conjunctions", _conjunctions)):
-        if say is not None:
-            say(f"{SECTION_NAMES[key]} ({sizes[key] if sizes[key] is not None else 'the mission’s'} samples)")
-        d, figs = fn(study, sizes[key])
-        d["section_samples"] = sizes[key] if sizes[key] is not None else d.get("samples_per_case")
-        d["seed"] = int(study.seed)
-        d["report_samples"] = int(study.samples)
-        sections[key] = d
-        figures.update(figs)
-        if ready is not None:
-            ready(figs)
+    for key in SECTION_ORDER:
+        sections[key] = done[key][0]
+        figures.update(done[key][1])
     return sections, figures
