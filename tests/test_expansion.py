@@ -96,6 +96,50 @@ def test_one_expansion_over_a_span_of_p_carries_every_p_of_it_within_the_contrac
             assert d <= (1e-3 if k.endswith("_t_s") or k.endswith("_frac") else one_millimetre), (p, k)
 
 
+def test_the_band_measures_its_span_expansions_error_on_releases_it_propagated_again(nm, mission, monkeypatch):
+    """check_span_expansion (issue 31): of the releases given at several p (as the p band's walk
+    gives them), up to 64 checked in full at their own p (half the farthest from the span's centre),
+    within the contract and the same status; a contract of zero is missed."""
+    import safesep.truth.releases as releases
+
+    seed, camera, span = mission.montecarlo.seed, camera_setup(mission), (0.0, 0.12)
+    evaluated = [(np.arange(40) + 40 * k, p, truth_fields_of_samples(nm, camera, seed, np.arange(40) + 40 * k, p,
+                                                                     p_span_m_s=span)) for k, p in enumerate((0.03, 0.09))]
+    rec = releases.check_span_expansion(nm, camera, seed, evaluated, span)
+    assert (rec["evaluated"], rec["expanded"]) == (80, 80) and 32 <= rec["checked"] <= 64  # the two halves may meet
+    assert rec["within_contract"] and rec["same_status"]
+    assert rec["largest"]["distance_m"] <= CONTRACT["distance_m"] / 10
+    monkeypatch.setattr(releases, "CONTRACT", {k: 0.0 for k in CONTRACT})
+    assert not releases.check_span_expansion(nm, camera, seed, evaluated, span)["within_contract"]
+
+
+def test_a_band_whose_check_fails_is_judged_again_in_full(monkeypatch):
+    """The envelope's p band: where the span expansion misses the contract in the run, the band is
+    judged again with every release propagated in full, and the record says so."""
+    import safesep.studies.envelopes.envelope as envelope
+    from safesep.studies.study import Study
+
+    calls = []
+    real = envelope.truth_fields_of_samples
+
+    def spy(*args, **kwargs):
+        calls.append(kwargs.get("settings"))
+        return real(*args, **kwargs)
+
+    real_check = envelope.check_span_expansion
+
+    def failing(*args, **kwargs):
+        return dict(real_check(*args, **kwargs), within_contract=False)
+
+    monkeypatch.setattr(envelope, "truth_fields_of_samples", spy)
+    monkeypatch.setattr(envelope, "check_span_expansion", failing)
+    m = default_mission().replace(solar_scenarios={"names": ["mean"]})
+    env = envelope.run_envelope(Study.from_mission(m, samples=5000, seed=3), workers=1)  # enough for 0.1 %
+    (s,) = env.scenarios
+    assert s.truth["band_expansion"]["fell_back"]
+    assert calls and calls[-1] is not None and calls[-1].expansion == 0  # the band's last releases: in full
+
+
 def test_a_release_outside_the_expansion_is_propagated_in_full(nm, mission):
     """Burn 2 at a p far from the model's: dv2 outside the design, every release propagated in full
     (the same bits as with no expansion), unless the expansion about that p is asked for."""

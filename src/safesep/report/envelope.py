@@ -14,7 +14,7 @@ import matplotlib
 from ..mission.events import EVENT
 from .figurestyle import LIMIT, STYLE, _figure
 
-__all__ = ["apply_envelope", "envelope_section", "figure_schedule", "ENVELOPE_FIGURES", "ENVELOPE_TITLE"]
+__all__ = ["apply_envelope", "band_expansion_text", "envelope_section", "figure_schedule", "ENVELOPE_FIGURES", "ENVELOPE_TITLE"]
 
 ENVELOPE_FIGURES = {"envelope_schedule": "Solar envelope: the admissible |p| band against the activity, and the schedule"}
 ENVELOPE_TITLE = "Solar envelope and the p schedule"
@@ -48,9 +48,32 @@ def apply_envelope(summary, env, mission):
             + ("no |p| is admissible at this activity: the release is not allowed there, or the design must change"
                if not band else f"|p| = {e['p_m_s']:g} m/s outside the admissible band")
             + (f"; at the scheduled |p| = {e['p_m_s']:g} m/s: {', '.join(bad)} above the threshold" if bad else ""))
+    v["envelope_expansion"] = band_expansion_text([s.truth.get("band_expansion") for s in env.scenarios],
+                                                  [s.scenario.name for s in env.scenarios])
     if v["reasons"]:
         v["status"] = "FAIL"
     return summary
+
+
+def band_expansion_text(checks, names):
+    """The verdict's line on the p bands' releases propagated again (issue 31: each scenario's one
+    expansion over its span of |p|, its error bound measured in the run), or None (none expanded)."""
+    recs = [(c, n) for c, n in zip(checks, names) if c]
+    if not recs or not any(c["expanded"] for c, _ in recs):
+        return None
+    from ..truth.releases import CONTRACT  # here: the truth package loads with a nonlinear run only
+
+    worst = {k: max((c for c, _ in recs), key=lambda c: c["largest"][k])["largest"] for k in ("distance_m", "time_s")}
+    how = (f"the p bands propagated {sum(c['evaluated'] for c, _ in recs)} releases again at other |p|, "
+           f"{sum(c['expanded'] for c, _ in recs)} of them by each scenario's cubic expansion over its span of |p|; "
+           f"its error on {sum(c['checked'] for c, _ in recs)} of those propagated in full in this run: at most "
+           f"{worst['distance_m']['distance_m'] * 1e3:.3g} mm ({worst['distance_m']['distance_m_field']}) and "
+           f"{worst['time_s']['time_s']:.2g} s ({worst['time_s']['time_s_field']})")
+    contract = f"the accuracy contract ({CONTRACT['distance_m'] * 100:g} cm, {CONTRACT['time_s']:g} s)"
+    back = [n for c, n in recs if c.get("fell_back")]
+    if back:
+        return how + f", outside {contract} in {', '.join(back)}: that band was judged again in full."
+    return how + f", within {contract}."
 
 
 def envelope_section(env, mission):

@@ -16,12 +16,12 @@ from .. import status
 from ..errors import InputError
 from ..engine.executors import run_tasks
 from ..dynamics.relative import curvilinear_path, finite_samples, stand_in
-from .expansion import DESIGN_POINTS, Expansion, contract_check, fit_expansion, parameters
+from .expansion import DESIGN_POINTS, SPAN_DESIGN_POINTS, Expansion, contract_check, fit_expansion, parameters
 from .fields import PHYSICAL_FIELDS, CameraSetup, _concat, _drift_fields, _ranges, _with_status, trajectory_fields
 from .nonlinear import SAFETY_CASE, NonlinearModel, TruthSettings, executed_impulses, mean_aroe_m
 
-__all__ = ["propagate", "expansion_of", "check_expansion", "merge_checks", "truth_fields_of_samples", "CHECK_SAMPLES",
-           "CONTRACT"]
+__all__ = ["propagate", "expansion_of", "check_expansion", "check_span_expansion", "merge_checks",
+           "truth_fields_of_samples", "CHECK_SAMPLES", "CONTRACT"]
 
 def propagate(nm: NonlinearModel, dv1, dv2_carrier, b_deployed, t, settings: TruthSettings):
     """Both bodies of each sample at times ``t``: states ``(r_c, v_c, r_d, v_d)`` each
@@ -204,6 +204,51 @@ def check_expansion(nm: NonlinearModel, exp: Expansion, settings: TruthSettings,
     d = contract_check(mine, {k: full[k] for k in PHYSICAL_FIELDS}, window)
     same = bool(np.array_equal(mine["status"], full["status"]))
     out.update(checked=int(pick.size), largest=d, same_status=same,
+               within_contract=same and all(d[k] <= CONTRACT[k] for k in CONTRACT))
+    return out
+
+
+def check_span_expansion(nm: NonlinearModel, camera, seed, evaluated, p_span_m_s, settings=None):
+    """The error bound, in a run, of the one expansion of a span of |p| (the p band's, issue 31):
+    ``evaluated`` [(indices, p [m/s], fields)], the releases :func:`truth_fields_of_samples` gave
+    with ``p_span_m_s``; of those the expansion carried, :data:`CHECK_SAMPLES` spread evenly over
+    them (in the order given) propagated in full at their p and compared (:func:`contract_check`).
+    A dict: counts, the largest differences and whether they meet :data:`CONTRACT` with the same
+    status (None: no expansion of the span)."""
+    settings = _settings(None, settings)
+    exp = expansion_of(nm, settings, p_span_m_s=p_span_m_s)
+    if exp is None:
+        return None
+    carried = []  # (p, sample, its position in the fields given)
+    for idx, p, fields in evaluated:
+        idx = np.asarray(idx, dtype=np.int64).reshape(-1)
+        if idx.size:
+            dv1, dv2, db = _releases_of(nm, seed, idx, p)
+            z, inside = _carried(nm, exp, dv1, dv2, db)
+            r = np.sum(z * z, axis=0)
+            carried += [(float(p), int(i), fields, j, float(r[j])) for j, i in enumerate(idx) if inside[j]]
+    out = {"degree": int(settings.expansion), "terms": exp.terms, "design_releases": SPAN_DESIGN_POINTS,
+           "radius_sigma": exp.radius, "validation_m": exp.validation_m, "p_span_m_s": list(p_span_m_s),
+           "evaluated": int(sum(np.size(i) for i, _, _ in evaluated)), "expanded": len(carried), "checked": 0,
+           "largest": contract_check({}, {}, 0.0), "same_status": True, "within_contract": True}
+    if not carried:
+        return out
+    far = np.argsort([-c[4] for c in carried], kind="stable")[:CHECK_SAMPLES // 2]
+    even = np.linspace(0, len(carried) - 1, min(len(carried), CHECK_SAMPLES // 2)).astype(int)
+    pick = [carried[k][:4] for k in np.unique(np.concatenate([far, even]))]
+    mine, full = {k: [] for k in PHYSICAL_FIELDS}, {k: [] for k in PHYSICAL_FIELDS}
+    for p in dict.fromkeys(q for q, _, _, _ in pick):
+        group = [(i, f, j) for q, i, f, j in pick if q == p]
+        got = truth_fields_of_samples(nm, camera, seed, [i for i, _, _ in group], p, workers=1,
+                                      settings=replace(settings, expansion=0))
+        for k in PHYSICAL_FIELDS:
+            mine[k].append(np.array([np.asarray(f[k])[j] for _, f, j in group]))
+            full[k].append(got[k])
+    mine, full = ({k: np.concatenate(v) for k, v in d.items()} for d in (mine, full))
+    window = 0.0 if camera is None else float(camera.window_s[1] - camera.window_s[0])
+    d = contract_check(mine, full, window)
+    same = bool(np.array_equal(mine["status"], full["status"]))
+    out.update(checked=len(pick), largest=d, same_status=same,
                within_contract=same and all(d[k] <= CONTRACT[k] for k in CONTRACT))
     return out
 

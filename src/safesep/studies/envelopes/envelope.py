@@ -31,7 +31,7 @@ Per scenario, in this order and each once:
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -40,8 +40,9 @@ from ...engine.stats import wilson_interval
 from ...mission.solar import Scenario
 from ...status import failed
 from ...truth.engine import run_truth, truth_fields_of_samples
+from ...truth.releases import check_span_expansion
 from ...truth.fields import camera_setup
-from ...truth.nonlinear import NonlinearModel
+from ...truth.nonlinear import SAFETY_CASE, NonlinearModel
 from .pband import grid_span_m_s, hard_events, judge_grid, judge_p, p_slopes
 from ..acceptance.safetycase import camera_window_s, thresholds_of
 from .solar import ScenarioRun, SolarStudy, scenario_mission
@@ -204,6 +205,23 @@ def _per_event(grid):
     return out
 
 
+def _judge_band(nm, cam, seed, ref, slopes, p_ref, grid, th, events, extra, p_mission, schedule, evaluate):
+    """The truth band over ``grid`` from the truth fields ``ref`` at ``p_ref`` (:func:`judge_grid`),
+    the scheduled p and its exact counts: (judged, releases propagated again, p)."""
+    judged, again = judge_grid(nm, cam, seed, ref, slopes, p_ref, grid, th, events, extra=extra, evaluate=evaluate)
+    ps = sorted(judged)
+    ok_t = [judged[p]["admissible"] and judged[p]["minima"] for p in ps]
+    ratio_t = [judged[p]["ratio"] if judged[p]["minima"] else math.inf for p in ps]
+    p_s = p_mission if schedule == "fixed" else _choose(ps, ok_t, ratio_t, p_mission)
+    if not judged[p_s]["minima"]:
+        p_s = p_ref
+    if not judged[p_s].get("exact"):  # the scheduled p's counts, every release settled
+        j, n_again = judge_p(evaluate, ref, slopes, p_s, p_ref, th, events, exact=True)
+        judged[p_s] = dict(j, repropagated=n_again, minima=True)
+        again += n_again
+    return judged, again, p_s
+
+
 def _scenario(study, s, rho, *, samples, model, workers, scheduler, say):
     """One scenario of :func:`run_envelope` (the module docstring's steps 1-4)."""
     import time
@@ -239,24 +257,27 @@ def _scenario(study, s, rho, *, samples, model, workers, scheduler, say):
     slopes = p_slopes(case.model, study.seed, samples, p_ref)
     extra = (p_mission,) if env.schedule == "fixed" else (p_ref,)
     span = grid_span_m_s(list(grid) + list(extra), p_ref)  # the band's one expansion, its walk's and the exact p's
-    evaluate = (lambda idx, p: truth_fields_of_samples(nm, cam, study.seed, idx, p, p_span_m_s=span))
-    judged, again = judge_grid(nm, cam, study.seed, res.fields, slopes, p_ref, grid, th,
-                               hard_events(mm.acceptance), extra=extra, evaluate=evaluate)
-    ps = sorted(judged)
-    ok_t = [judged[p]["admissible"] and judged[p]["minima"] for p in ps]
-    ratio_t = [judged[p]["ratio"] if judged[p]["minima"] else math.inf for p in ps]
-    p_s = p_mission if env.schedule == "fixed" else _choose(ps, ok_t, ratio_t, p_mission)
-    if not judged[p_s]["minima"]:
-        p_s = p_ref
-    if not judged[p_s].get("exact"):  # the scheduled p's counts, every release settled
-        j, n_again = judge_p(evaluate, res.fields, slopes, p_s, p_ref, th, hard_events(mm.acceptance), exact=True)
-        judged[p_s] = dict(j, repropagated=n_again, minima=True)
-        again += n_again
+    evaluated = []  # (indices, p, fields) of every release propagated again: the expansion's check below
+
+    def evaluate(idx, p):
+        fields = truth_fields_of_samples(nm, cam, study.seed, idx, p, p_span_m_s=span)
+        evaluated.append((np.array(idx, copy=True), float(p), fields))
+        return fields
+
+    band = (nm, cam, study.seed, res.fields, slopes, p_ref, grid, th, hard_events(mm.acceptance), extra, p_mission,
+            env.schedule)
+    judged, again, p_s = _judge_band(*band, evaluate)
+    band_check = check_span_expansion(nm, cam, study.seed, evaluated, span)
+    if band_check is not None and not band_check["within_contract"]:  # not met in this run: again, in full
+        full = replace(SAFETY_CASE, expansion=0)
+        judged, again, p_s = _judge_band(*band, lambda idx, p: truth_fields_of_samples(nm, cam, study.seed, idx, p,
+                                                                                        settings=full))
+        band_check["fell_back"] = True
     out.grid, out.p_m_s = judged, p_s
     out.status = "PASS" if judged[p_s]["admissible"] else "FAIL"
     out.truth = {"samples": samples, "p_m_s": p_ref, "tol": res.tol, "timing": dict(res.timing, **truth_s),
                  "band_cpu_s": time.process_time() - cpu - truth_s["cpu_s"], "repropagated": int(again),
-                 "failed": int(np.count_nonzero(failed(res.fields["status"])))}
+                 "failed": int(np.count_nonzero(failed(res.fields["status"]))), "band_expansion": band_check}
     if out.status == "FAIL":
         out.advice = _resolution(mm, samples) + what_would_change(case, grid, study.samples, study.seed,
                                                                  _per_event(judged))
