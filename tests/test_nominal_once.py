@@ -85,3 +85,25 @@ def test_camera_view_is_the_events_own_numbers():
     full, view = nominal_events(d, m, p), camera_view(d, m, p)
     assert set(view) == {"cam_out_frac", "first_out_s", "range_max_m", "range_max_t_s"}
     assert all(np.array_equal(view[k], full[k], equal_nan=True) for k in view)
+
+
+def test_a_charts_designs_together_give_each_designs_own_bits_and_fill_its_memo(counted):
+    """nominal_events_of (the design chart's 576 designs at one k and p): the trajectories of
+    designs that share n, u1, u2 and drag in one NominalPath, every field of every design the same
+    bits as the design alone; a design at another k computed in its own group; afterwards each
+    design's nominal_events comes from its memo (no computation)."""
+    m = default_mission()
+    designs = [design_separation(m.replace(aim={"ade_m": a, "adi_m": i}), checks=False)
+               for a in np.linspace(520.0, 590.0, 6) for i in np.linspace(300.0, 420.0, 5)]
+    other_k = next(k for k in designs[0].k_admissible if k != designs[0].k)
+    designs.append(design_separation(m.replace(aim={"k": other_k}), checks=False))
+    assert len({d.u2_rad for d in designs}) == 2
+    alone = [cam_mod._events(d, m, 0.06, camera_of(m), True) for d in designs]
+    counted.clear()
+    together = cam_mod.nominal_events_of(designs, m, 0.06)
+    assert counted == []  # none computed alone
+    for a, b in zip(alone, together):
+        assert a.keys() == b.keys()
+        for k in a:
+            assert a[k] == b[k] or (np.isnan(a[k]) and np.isnan(b[k])), k
+    assert [nominal_events(d, m, 0.06) for d in designs] == together and counted == []

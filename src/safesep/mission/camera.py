@@ -50,8 +50,8 @@ from ..physics.execution import reduced_tangential_m_s
 from ..physics.impulses import impulse_roe_change
 from ..physics.roe import propagate_keplerian
 
-__all__ = ["CameraSetup", "camera_of", "NominalPath", "nominal_path", "nominal_events", "camera_view", "NODES_PER_REV",
-           "CAMERA_NODES_PER_REV"]
+__all__ = ["CameraSetup", "camera_of", "NominalPath", "nominal_path", "nominal_events", "nominal_events_of",
+           "camera_view", "NODES_PER_REV", "CAMERA_NODES_PER_REV"]
 
 #: Grid nodes per revolution of the nominal trajectory's minima (89 s at 515 km); each minimum
 #: is refined on the closed form, so the grid only has to find the right one.
@@ -116,7 +116,8 @@ def camera_of(mission, camera_window_s=None, camera_range_m=None) -> CameraSetup
 class NominalPath:
     """The nominal relative trajectory (module docstring) of M values of |p|: ROE [m] after the
     release ``x1`` (6,) and after burn 2 ``x2`` (6, M), burn 2 at ``t2_s`` and E24 at ``te24_s``
-    [s from the release], drag scale ``c_m`` [m] (Eq. 25, the nominal dB)."""
+    [s from the release], drag scale ``c_m`` [m] (Eq. 25, the nominal dB). ``x1`` may also be
+    (6, M): M designs' trajectories that share n, u1, u2, E24 and c (:func:`nominal_events_of`)."""
 
     n_rad_s: float
     u1_rad: float
@@ -137,8 +138,9 @@ class NominalPath:
         t = np.asarray(t_s, dtype=float)
         shape = (3, self.x2.shape[1]) + t.shape[-1:]
         before = t < self.t2_s
+        x1 = (self.x1 if self.x1.ndim == 2 else self.x1[:, None])[:, :, None]  # (6, M or 1, 1)
         if t.ndim == 1 and not before.any() or before.all():  # one side of burn 2 only
-            x = self.x1[:, None, None] if before.all() else self.x2[:, :, None]
+            x = x1 if before.all() else self.x2[:, :, None]
             u0 = self.u1_rad if before.all() else self.u2_rad
             r, _ = relative_rtn(x, u0, self.u1_rad + self.n_rad_s * t, self.n_rad_s, self.c_m, velocity=False)
             return np.broadcast_to(r, shape)
@@ -148,14 +150,14 @@ class NominalPath:
             out[..., ~before] = self.rtn(t[~before])
             return out
         u = self.u1_rad + self.n_rad_s * t
-        r1, _ = relative_rtn(self.x1[:, None, None], self.u1_rad, u, self.n_rad_s, self.c_m, velocity=False)
+        r1, _ = relative_rtn(x1, self.u1_rad, u, self.n_rad_s, self.c_m, velocity=False)
         r2, _ = relative_rtn(self.x2[:, :, None], self.u2_rad, u, self.n_rad_s, self.c_m, velocity=False)
         return np.where(before, np.broadcast_to(r1, shape), np.broadcast_to(r2, shape))
 
     def subset(self, index):
         """The trajectories of the |p| values ``index``."""
-        return NominalPath(self.n_rad_s, self.u1_rad, self.u2_rad, self.t2_s, self.te24_s, self.c_m, self.x1,
-                           self.x2[:, index])
+        return NominalPath(self.n_rad_s, self.u1_rad, self.u2_rad, self.t2_s, self.te24_s, self.c_m,
+                           self.x1[:, index] if self.x1.ndim == 2 else self.x1, self.x2[:, index])
 
 
 def nominal_path(design, mission, p_m_s) -> NominalPath:
@@ -325,10 +327,52 @@ def _memo_key(mission, p_m_s, camera, camera_events):
     return float(p_m_s), camera, bool(mission.drag.enabled), float(mission.montecarlo.e24_hours), bool(camera_events)
 
 
+def nominal_events_of(designs, mission, p_m_s, camera: CameraSetup | None = None, camera_events=True) -> list:
+    """:func:`nominal_events` of several designs (of ``mission``'s drag and E24) at one |p| =
+    ``p_m_s`` [m/s] (a number): those whose trajectories share n, u1, u2 and the drag scale (a
+    design chart's, at one k) computed as the M trajectories of one :class:`NominalPath`, each
+    element of every array as alone (the same bits), and kept in each design's memo; a list of
+    dicts.
+
+    >>> from safesep.mission.files import default_mission
+    >>> from safesep.mission.design import design_separation
+    >>> m = default_mission()
+    >>> ds = [design_separation(m.replace(aim={"ade_m": a}), checks=False) for a in (530.0, 570.0)]
+    >>> both = nominal_events_of(ds, m, 0.055)
+    >>> alone = _events(ds[1], m, 0.055, camera_of(m), True)
+    >>> all(both[1][k] == alone[k] for k in alone), both[1] is not both[0]
+    (True, True)
+    """
+    camera = camera_of(mission) if camera is None else camera
+    key = _memo_key(mission, p_m_s, camera, camera_events)
+    out = [None] * len(designs)
+    groups = {}
+    for i, d in enumerate(designs):
+        memo = d.__dict__.get(_MEMO, {})
+        if key in memo:
+            out[i] = dict(memo[key])
+        else:
+            path = nominal_path(d, mission, p_m_s)
+            groups.setdefault((path.n_rad_s, path.u1_rad, path.u2_rad, path.t2_s, path.te24_s, path.c_m), []).append(
+                (i, path))
+    for (n, u1, u2, t2, te, c), members in groups.items():
+        path = NominalPath(n, u1, u2, t2, te, c, np.stack([q.x1 for _, q in members], axis=1),
+                           np.concatenate([q.x2 for _, q in members], axis=1))
+        ev = _path_events(path, camera, camera_events, (len(members),))
+        for j, (i, _) in enumerate(members):
+            one = {k: (float(v[j]) if np.ndim(v) else v) for k, v in ev.items()}
+            designs[i].__dict__.setdefault(_MEMO, {})[key] = dict(one)
+            out[i] = one
+    return out
+
+
 def _events(design, mission, p_m_s, camera, camera_events):
     """:func:`nominal_events` computed."""
-    shape = np.shape(p_m_s)
-    path = nominal_path(design, mission, p_m_s)
+    return _path_events(nominal_path(design, mission, p_m_s), camera, camera_events, np.shape(p_m_s))
+
+
+def _path_events(path, camera, camera_events, shape):
+    """:func:`nominal_events` of the trajectories ``path``, each array of ``shape``."""
     per, t2, te = path.period_s, path.t2_s, path.te24_s
     out = {}
     after = _grid(t2, te, per, NODES_PER_REV)

@@ -27,6 +27,7 @@ import math
 
 import numpy as np
 
+from ...mission.camera import nominal_events_of
 from ...mission.design import baseline_impulses, design_checks, design_separation, final_adlambda_m
 from ...errors import InfeasibleDesignError
 from ...mission.schema import Mission
@@ -97,20 +98,19 @@ def design_chart_data(mission: Mission, result: OptimizeResult, size=30, samples
     margins = {c: np.full((size, size), np.nan) for c in SWEPT_CHECKS}
     feas = np.zeros((size, size))
     risk = np.full((size, size), np.nan)
+    made = _designs(ev, ade, adi, k)
+    if fixed_p:  # the nominal events of every design at the chart's k and p at once (the same bits)
+        nominal_events_of([d for _, d in made.values() if d is not None], mission, p)
     for iy, y in enumerate(adi):
         for ix, x in enumerate(ade):
-            m = ev.mission_for(x, y, k)
-            try:
-                _, _, adl_star, ada1 = baseline_impulses(m, n)
-            except InfeasibleDesignError:
+            m, d = made.get((iy, ix), (None, None))
+            if m is None:  # Eq. (13) fails: no impulses
                 continue
+            _, _, adl_star, ada1 = baseline_impulses(m, n)
             eq13[iy, ix] = 1.0
             adl[iy, ix] = want * final_adlambda_m(k, ada1, adl_star)
-            cand = ev.at(x, y, k, p) if fixed_p else ev.evaluate(x, y, k=fixed_k)
-            try:
-                d = design_separation(m, checks=False)
-            except InfeasibleDesignError:
-                d = None
+            cand = (ev.at(x, y, k, p, designed=(m, d) if d is not None else None) if fixed_p else
+                    ev.evaluate(x, y, k=fixed_k))
             if d is not None:  # the margins at the chart's k and p (the candidate's own where it is at them)
                 checks = cand.checks if fixed_p and cand.checks else design_checks(d, m, p)
                 for c in checks:
@@ -128,6 +128,24 @@ def design_chart_data(mission: Mission, result: OptimizeResult, size=30, samples
                      None if best is None else (best.ade_m, best.adi_m, best.k),
                      (result.baseline.ade_m, result.baseline.adi_m), list(result.binding), ev.samples,
                      fixed_k is not None, bool(fixed_p), None if best is None else best.p_m_s)
+
+
+def _designs(ev, ade, adi, k):
+    """{(iy, ix): (mission, design or None)} of the chart's aimed orbits at ``k`` where Eq. (13)
+    holds (:func:`baseline_impulses`); the design None where the design itself is infeasible."""
+    out = {}
+    for iy, y in enumerate(adi):
+        for ix, x in enumerate(ade):
+            m = ev.mission_for(x, y, k, ev.mission.deployer.u1_deg)
+            try:
+                baseline_impulses(m, ev.n_rad_s)
+            except InfeasibleDesignError:
+                continue
+            try:
+                out[(iy, ix)] = (m, design_separation(m, checks=False))
+            except InfeasibleDesignError:
+                out[(iy, ix)] = (m, None)
+    return out
 
 
 def design_chart_section(result: OptimizeResult, figure_name="design_chart.png"):

@@ -109,6 +109,13 @@ class CrnEvaluator:
         dep = {} if u1_deg is None else {"u1_deg": float(u1_deg)}
         return self.mission.replace(aim={"ade_m": float(ade_m), "adi_m": float(adi_m), "k": k}, deployer=dep)
 
+    def designed(self, ade_m, adi_m, k, u1_deg=None):
+        """(mission, design) of one aimed orbit at ``k`` (:meth:`at`'s; raises
+        :class:`InfeasibleDesignError`)."""
+        u1 = self.mission.deployer.u1_deg if u1_deg is None else float(u1_deg)
+        mission = self.mission_for(ade_m, adi_m, k, u1)
+        return mission, design_separation(mission, checks=False)
+
     def _rows(self, design, mission, p, crossing=True):
         """The kernel's rows on the common draws; ``crossing=False`` skips each sample's T-N
         crossing search (its row is NaN: no event), whose cost grows with k."""
@@ -129,13 +136,13 @@ class CrnEvaluator:
         model, rows = self._rows(design, mission, p, crossing)
         return dict(zip(EVENTS, event_flags(rows, model.thresholds())))
 
-    def at(self, ade_m, adi_m, k, p_m_s, u1_deg=None, crossing=True):
+    def at(self, ade_m, adi_m, k, p_m_s, u1_deg=None, crossing=True, designed=None):
         """The candidate of one fixed design (k and p given), e.g. the mission's own
-        (``crossing=False``: the T-N crossing event not counted)."""
+        (``crossing=False``: the T-N crossing event not counted); ``designed``: its (mission,
+        design) of :meth:`designed`, made already (a design chart's, their nominal events together)."""
         u1 = self.mission.deployer.u1_deg if u1_deg is None else float(u1_deg)
         try:
-            mission = self.mission_for(ade_m, adi_m, k, u1)
-            design = design_separation(mission, checks=False)
+            mission, design = self.designed(ade_m, adi_m, k, u1) if designed is None else designed
         except InfeasibleDesignError as exc:
             return self._infeasible(ade_m, adi_m, u1, exc)
         fl = self.flags(design, mission, p_m_s, crossing)
