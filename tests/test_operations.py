@@ -337,3 +337,37 @@ def test_the_report_section_renders(plan):
 def test_the_plan_is_made_once_per_mission(plan):
     assert operations_plan(default_mission(), DAYS) is plan
     assert math.isfinite(plan.end_s)
+
+
+def test_the_report_flies_each_solar_scenario_at_the_envelopes_scheduled_p(plan, monkeypatch):
+    """One answer (the review of issue 33): the report's budget per solar scenario is flown at the
+    |p| the envelope schedules for that scenario, on the envelope's own truth model where it is at
+    that p (no model built again) and on one built at the scheduled p where the band moved it."""
+    from types import SimpleNamespace
+
+    import safesep.operations.plan as plan_mod
+    from safesep.mission.solar import Scenario
+    from safesep.studies.envelopes.solar import scenario_mission
+    from safesep.truth.nonlinear import NonlinearModel
+
+    m = plan.mission
+    scen = []
+    for name, rho, p_ref, p_s in (("low", 4e-14, 0.071, 0.071), ("high", 2e-12, 0.046, 0.040)):
+        s = Scenario(name=name, f107_sfu=100.0, f107a_sfu=100.0, ap=10.0, kind="custom")
+        ms = scenario_mission(m, s, rho)
+        nm = NonlinearModel.from_mission(ms, "j2+drag", p_ref)
+        scen.append(SimpleNamespace(scenario=s, density_kg_m3=rho, case=SimpleNamespace(mission=ms, design=None),
+                                    p_m_s=p_s, truth_model=nm))
+    built = []
+    real = NonlinearModel.from_mission.__func__
+
+    def counted(cls, mission, *args, **kwargs):
+        built.append(args[1] if len(args) > 1 else kwargs.get("p_m_s"))
+        return real(cls, mission, *args, **kwargs)
+
+    monkeypatch.setattr(plan_mod.NonlinearModel, "from_mission", classmethod(counted))
+    flown = plan.with_envelope(SimpleNamespace(scenarios=scen))
+    assert [r["p_m_s"] for r in flown.scenarios] == [0.071, 0.040]
+    assert built == [0.040]  # only where the scheduled p is not the envelope model's
+    assert flown.scenarios_source.startswith("the solar envelope's scenarios")
+    assert flown.scenarios[0]["density_kg_m3"] == 4e-14 and plan.scenarios != flown.scenarios

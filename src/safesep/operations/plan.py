@@ -83,6 +83,7 @@ class OperationsPlan:
     first_track: object = None
     od: list = field(default_factory=list)
     recoveries: list | None = None
+    t3_s: float = math.nan  # the third maneuver [s after the release], where formation keeping starts
 
     def with_recoveries(self, recoveries):
         """The plan with its timeline's release and burn-2 deadlines from the failure modes' recoveries
@@ -91,6 +92,21 @@ class OperationsPlan:
         timeline = build_timeline(self.t_release_s, self.nm.t2_s, self.run, self.contacts, self.passes, self.limits,
                                   self.mission.operations, self.first_track, self.od, recoveries)
         return replace(self, timeline=timeline, recoveries=list(recoveries))
+
+    def with_envelope(self, envelope):
+        """The plan with its budget per solar scenario flown as the envelope
+        (:class:`safesep.studies.envelopes.envelope.EnvelopeResult`) schedules it: each scenario's
+        formation on that scenario's truth model at its scheduled |p| (the verdict's; the
+        envelope's own model where it is at that p), instead of the mission's p."""
+        flights = []
+        for sv in envelope.scenarios:
+            nm = getattr(sv, "truth_model", None)
+            if nm is None or nm.p_m_s != sv.p_m_s:
+                nm = NonlinearModel.from_mission(sv.case.mission, "j2+drag", sv.p_m_s, design=sv.case.design)
+            flights.append((sv.scenario, float(sv.density_kg_m3), sv.case.mission, nm))
+        rows = [_scenario_row(self, *f) for f in flights]
+        return replace(self, scenarios=rows, scenarios_source="the solar envelope's scenarios, each at its scheduled |p| "
+                       "(the verdict's)")
 
     def utc(self, s_after_release):
         """UTC text of a time [s after the release]."""
@@ -315,10 +331,10 @@ def _make_plan(mission, days, scenarios, recoveries, nm):
     contacts, passes = [c for c in contacts if c.start_s <= end], [p for p in passes if p.start_s <= end]
     timeline = build_timeline(t_release, nm.t2_s, run, contacts, passes, limits, ops, first, od, recoveries)
     plan = OperationsPlan(mission, days, utc_iso_to_tai_s(mission.epoch), t_release, nm, run, timeline, contacts,
-                          passes, note, limits=limits, first_track=first, od=od, recoveries=recoveries)
+                          passes, note, limits=limits, first_track=first, od=od, recoveries=recoveries, t3_s=float(t3))
     plan.drag_alternative = _drag_alternative(plan, memo)
     if scenarios and mission.drag.enabled:
-        plan.scenarios, plan.scenarios_source = _scenarios(plan, t3)
+        plan.scenarios, plan.scenarios_source = _scenarios(plan)
     return plan
 
 
@@ -380,7 +396,7 @@ def _drag_statement(out, base):
     return text
 
 
-def _scenarios(plan, t3):
+def _scenarios(plan):
     """The budget per solar scenario, and where the scenarios come from."""
     from ..dynamics.atmosphere import orbit_averaged_density_kg_m3  # here: skyfield and pymsis only for scenarios
     from ..studies.envelopes.solar import scenario_mission
@@ -394,8 +410,14 @@ def _scenarios(plan, t3):
     for s in scen:
         rho = float(orbit_averaged_density_kg_m3(m, s.f107_sfu, s.f107a_sfu, s.ap))
         ms = scenario_mission(m, s, rho)
-        nm_s = NonlinearModel.from_mission(ms, "j2+drag")
-        run = fly_formation(nm_s, ms, t3, plan.days)
-        row = formation_dict(plan, run, nm_s, rho)
-        out.append({"name": s.name, "f107_sfu": s.f107_sfu, "f107a_sfu": s.f107a_sfu, "ap": s.ap, **row})
+        out.append(_scenario_row(plan, s, rho, ms, NonlinearModel.from_mission(ms, "j2+drag")))
     return out, source
+
+
+def _scenario_row(plan, s, rho, ms, nm_s):
+    """The budget of scenario ``s`` (density ``rho`` [kg/m^3], its mission ``ms`` and truth model
+    ``nm_s``, burn 2 at that model's p): the plan's formation flown again from its third maneuver."""
+    run = fly_formation(nm_s, ms, plan.t3_s, plan.days)
+    row = formation_dict(plan, run, nm_s, rho)
+    return {"name": s.name, "f107_sfu": s.f107_sfu, "f107a_sfu": s.f107a_sfu, "ap": s.ap, "p_m_s": float(nm_s.p_m_s),
+            **row}

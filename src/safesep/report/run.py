@@ -287,6 +287,9 @@ def _write_report(bundle, out, files, parquet, evidence, samples_file, sections,
             modes = summary["sections"].get("failure_modes", {}).get("modes")
             if modes is not None and operations.recoveries is None:  # the deadlines from the section above, once
                 operations = operations.with_recoveries([(r["mode"], r["recovery"], r["label"]) for r in modes])
+            if envelope is not None and bundle.mission.solar_scenarios.given and not operations.scenarios:
+                with section("the operations plan per solar scenario, at each one's scheduled |p|"):
+                    operations = operations.with_envelope(envelope)  # one answer: the verdict's p per scenario
             with section("the operations section"):
                 summary["sections"]["operations"], extra = operations_section(operations)
             drawn.update(extra)

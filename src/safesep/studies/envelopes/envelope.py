@@ -115,6 +115,7 @@ class ScenarioVerdict:
     grid: dict = field(default_factory=dict)
     truth: dict = field(default_factory=dict)
     advice: list = field(default_factory=list)
+    truth_model: object = field(default=None, repr=False)  # the scenario's truth model at p_ref (the operations plan's)
 
     def band(self):
         ps = sorted(self.grid)
@@ -273,7 +274,7 @@ def _scenario(study, s, rho, *, samples, model, workers, scheduler, say):
         judged, again, p_s = _judge_band(*band, lambda idx, p: truth_fields_of_samples(nm, cam, study.seed, idx, p,
                                                                                         settings=full))
         band_check["fell_back"] = True
-    out.grid, out.p_m_s = judged, p_s
+    out.grid, out.p_m_s, out.truth_model = judged, p_s, nm
     out.status = "PASS" if judged[p_s]["admissible"] else "FAIL"
     out.truth = {"samples": samples, "p_m_s": p_ref, "tol": res.tol, "timing": dict(res.timing, **truth_s),
                  "band_cpu_s": time.process_time() - cpu - truth_s["cpu_s"], "repropagated": int(again),
