@@ -59,7 +59,11 @@ def test_overlapping_events_give_a_report_and_an_any_event_interval(capsys, tmp_
     assert list(timing["sections"])[0].startswith("the mission and its study")
     assert {"the report's figures", "writing report.html, figures/ and summary.json"} <= set(timing["sections"])
     assert all(v["wall_s"] >= 0.0 and v["cpu_s"] >= 0.0 for v in timing["sections"].values())
-    assert timing["wall_s"] == pytest.approx(sum(v["wall_s"] for v in timing["sections"].values()))
+    # the command's own steps add up to its wall time; the sections computed beside in a second process
+    # (report.sections.SECTIONS_BESIDE) ran while they did: their CPU time counts, their wall time not
+    own = [v for v in timing["sections"].values() if not v.get("beside")]
+    assert timing["wall_s"] == pytest.approx(sum(v["wall_s"] for v in own))
+    assert timing["cpu_s"] == pytest.approx(sum(v["cpu_s"] for v in timing["sections"].values()))
     conf = s["choice"]["configured"]
     rows = s["table3"]["rows"]
     assert any(r["approach"]["count"] + r["evaporation"]["count"] > 5000 for r in rows)  # a sum is not a count
