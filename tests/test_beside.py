@@ -104,3 +104,48 @@ def test_the_sections_computed_beside_are_the_sections_computed_in_turn(monkeypa
     timed = times.to_dict()["sections"]
     assert [name for name, t in timed.items() if t.get("beside")] == [
         f"{sections.SECTION_NAMES[k]} ({counts[k]} samples)" for k in sections.SECTIONS_BESIDE]
+
+
+@needs_two_cores
+def test_the_child_dies_with_its_parent_even_when_the_parent_is_killed(tmp_path):
+    """A parent killed by SIGKILL while the child computes: the child is gone too (no work goes on
+    for a command that has ended). The parent (a plain child of the test) writes the child's pid,
+    then is killed; the test waits on the child's end, not on the clock."""
+    import signal
+    import subprocess
+    import sys
+
+    pid_file = tmp_path / "child.pid"
+    code = (
+        "import os, sys, threading\n"
+        "from safesep.engine.beside import Beside\n"
+        "with Beside({'wait': threading.Event().wait}) as side:\n"
+        f"    open({str(pid_file)!r}, 'w').write(str(side._proc.pid))\n"
+        "    sys.stdout.write('ready\\n'); sys.stdout.flush()\n"
+        "    threading.Event().wait()\n")
+    with subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True) as parent:
+        try:
+            assert parent.stdout.readline().strip() == "ready"
+            child = int(pid_file.read_text())
+            parent.send_signal(signal.SIGKILL)
+            parent.wait()
+            assert _ended(child), "the child outlived its killed parent"
+        finally:
+            parent.kill()
+
+
+def _ended(pid, bound_s=120.0):
+    """Whether process ``pid`` ends (its /proc entry gone or a zombie's), waiting for it; False only
+    after ``bound_s`` (a failure bound, so that a broken case fails instead of hanging)."""
+    import time
+
+    deadline = time.monotonic() + bound_s
+    while time.monotonic() < deadline:
+        try:
+            with open(f"/proc/{pid}/stat") as f:
+                if f.read().split(") ")[1].startswith(("Z", "X")):
+                    return True
+        except FileNotFoundError:
+            return True
+        time.sleep(0.01)
+    return False

@@ -10,7 +10,7 @@ bits; a task that depends on what another task computed first gets it in either 
 that one ran before the fork). A task's exception is raised again in the parent when the caller
 asks for that task's result (its traceback's text kept in the message where the exception does
 not pickle); a child that dies is a ``RuntimeError`` there. When the parent fails, the child is
-killed and waited for. Without a second core, or where ``fork`` is not available, the tasks run
+killed and waited for; when the parent is killed, the child dies with it (Linux). Without a second core, or where ``fork`` is not available, the tasks run
 in the caller's process when their results are asked for (the same results).
 
 >>> with Beside({"a": lambda: 6 * 7, "b": lambda: "b"}) as side:
@@ -46,8 +46,23 @@ def _timed(fn):
     return value, {"wall_s": time.perf_counter() - wall, "cpu_s": time.process_time() - cpu}
 
 
-def _child(conn, tasks):
+def _die_with(parent_pid):
+    """The child killed when its parent dies, even by SIGKILL (Linux's PR_SET_PDEATHSIG): no work
+    goes on for a command that has ended."""
+    try:
+        import ctypes
+        import signal
+
+        ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGKILL))  # 1: PR_SET_PDEATHSIG
+    except (OSError, AttributeError):  # not Linux: the pipe's end stops it at its next result
+        return
+    if os.getppid() != parent_pid:  # the parent died before the request took effect
+        os._exit(1)
+
+
+def _child(conn, tasks, parent_pid):
     """The forked child: each task in turn, its result (or error) sent as it ends."""
+    _die_with(parent_pid)
     for key, fn in tasks.items():
         try:
             value, timing = _timed(fn)
@@ -82,7 +97,7 @@ class Beside:
         if self.enabled and self.tasks:
             ctx = mp.get_context("fork")
             parent, child = ctx.Pipe(duplex=False)
-            self._proc = ctx.Process(target=_child, args=(child, self.tasks), daemon=True,
+            self._proc = ctx.Process(target=_child, args=(child, self.tasks, os.getpid()), daemon=True,
                                      name="safesep-beside")
             self._proc.start()
             child.close()
