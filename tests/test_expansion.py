@@ -113,6 +113,20 @@ def test_the_band_measures_its_span_expansions_error_on_releases_it_propagated_a
     assert not releases.check_span_expansion(nm, camera, seed, evaluated, span)["within_contract"]
 
 
+def test_the_releases_from_draws_made_once_are_the_releases_drawn_each_time(nm, mission):
+    """truth_fields_of_samples(draws=): the band's releases taken from the dispersions drawn once
+    for its run (not drawn again per call): the same bits, any order of the indices."""
+    from safesep.engine.rng import draw_dispersions
+
+    seed, camera, span = mission.montecarlo.seed, camera_setup(mission), (0.0, 0.12)
+    draws = draw_dispersions(nm.linear, seed, 0, 3000)
+    idx = np.array([2999, 5, 1700, 6, 42, 2048])
+    a = truth_fields_of_samples(nm, camera, seed, idx, 0.07, p_span_m_s=span, draws=draws)
+    b = truth_fields_of_samples(nm, camera, seed, idx, 0.07, p_span_m_s=span)
+    for k in PHYSICAL_FIELDS:
+        assert np.array_equal(a[k], b[k], equal_nan=True), k
+
+
 def test_a_band_whose_check_fails_is_judged_again_in_full(monkeypatch):
     """The envelope's p band: where the span expansion misses the contract in the run, the band is
     judged again with every release propagated in full, and the record says so."""

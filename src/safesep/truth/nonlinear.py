@@ -189,15 +189,16 @@ class NonlinearModel:
         return event_nodes(self.t2_s, self.te24_s, self.period_s, settings.nodes_per_rev)
 
 
-def executed_impulses(model: Model, seed, start, stop, p_m_s):
+def executed_impulses(model: Model, seed, start, stop, p_m_s, dispersions=None):
     """Executed impulses of samples start..stop-1 of the linear engine's releases.
 
     Returns ``(dv1, dv2, f1, f2, delta_b)``: the deployer impulse on the deployed satellite and
     the relative-equivalent second impulse, each ``(3, N)`` [m/s] in RTN (Eq. 23 applied to the
     commanded impulses; the commanded dv_T2 reduced by |p|, Eq. 19), factors ``(N,)`` and dB
-    ``(N,)`` [m^2/kg]. The carrier's commanded burn is ``-dv2``.
+    ``(N,)`` [m^2/kg]. The carrier's commanded burn is ``-dv2``. ``dispersions``: those samples'
+    :class:`safesep.engine.rng.Dispersions`, drawn already (the same draws; none drawn again).
     """
-    d = draw_dispersions(model, seed, start, stop)
+    d = draw_dispersions(model, seed, start, stop) if dispersions is None else dispersions
     size = stop - start
     full = lambda x: np.array(np.broadcast_to(x, (size,)), dtype=float)  # noqa: E731
     dv1 = np.stack([full(x) for x in executed_impulse(d.f1, *d.eps1_rad, *model.dv1_rtn_m_s)])

@@ -208,13 +208,13 @@ def check_expansion(nm: NonlinearModel, exp: Expansion, settings: TruthSettings,
     return out
 
 
-def check_span_expansion(nm: NonlinearModel, camera, seed, evaluated, p_span_m_s, settings=None):
+def check_span_expansion(nm: NonlinearModel, camera, seed, evaluated, p_span_m_s, settings=None, draws=None):
     """The error bound, in a run, of the one expansion of a span of |p| (the p band's, issue 31):
     ``evaluated`` [(indices, p [m/s], fields)], the releases :func:`truth_fields_of_samples` gave
     with ``p_span_m_s``; of those the expansion carried, :data:`CHECK_SAMPLES` spread evenly over
     them (in the order given) propagated in full at their p and compared (:func:`contract_check`).
     A dict: counts, the largest differences and whether they meet :data:`CONTRACT` with the same
-    status (None: no expansion of the span)."""
+    status (None: no expansion of the span). ``draws`` as :func:`truth_fields_of_samples`'s."""
     settings = _settings(None, settings)
     exp = expansion_of(nm, settings, p_span_m_s=p_span_m_s)
     if exp is None:
@@ -223,7 +223,7 @@ def check_span_expansion(nm: NonlinearModel, camera, seed, evaluated, p_span_m_s
     for idx, p, fields in evaluated:
         idx = np.asarray(idx, dtype=np.int64).reshape(-1)
         if idx.size:
-            dv1, dv2, db = _releases_of(nm, seed, idx, p)
+            dv1, dv2, db = _releases_of(nm, seed, idx, p, draws)
             z, inside = _carried(nm, exp, dv1, dv2, db)
             r = np.sum(z * z, axis=0)
             carried += [(float(p), int(i), fields, j, float(r[j])) for j, i in enumerate(idx) if inside[j]]
@@ -240,7 +240,7 @@ def check_span_expansion(nm: NonlinearModel, camera, seed, evaluated, p_span_m_s
     for p in dict.fromkeys(q for q, _, _, _ in pick):
         group = [(i, f, j) for q, i, f, j in pick if q == p]
         got = truth_fields_of_samples(nm, camera, seed, [i for i, _, _ in group], p, workers=1,
-                                      settings=replace(settings, expansion=0))
+                                      settings=replace(settings, expansion=0), draws=draws)
         for k in PHYSICAL_FIELDS:
             mine[k].append(np.array([np.asarray(f[k])[j] for _, f, j in group]))
             full[k].append(got[k])
@@ -282,7 +282,7 @@ def _settings(tol, settings):
 
 
 def truth_fields_of_samples(nm: NonlinearModel, camera: CameraSetup, seed, indices, p_m_s, tol=None,
-                            settings: TruthSettings | None = None, workers=None, p_span_m_s=None):
+                            settings: TruthSettings | None = None, workers=None, p_span_m_s=None, draws=None):
     """The physical fields (:data:`safesep.truth.fields.PHYSICAL_FIELDS`) of the releases ``indices``
     (sample numbers of the Monte Carlo of ``seed``: the same draws as :func:`run_truth`'s) with
     burn 2 commanded at ``p_m_s`` [m/s] instead of the model's p, at ``settings`` (default the
@@ -292,7 +292,8 @@ def truth_fields_of_samples(nm: NonlinearModel, camera: CameraSetup, seed, indic
     :data:`_PIECE` releases on ``workers`` threads (default 2 where the machine has them: the bits
     depend on neither). ``p_span_m_s`` (lo, hi) [m/s], a span of |p| holding ``p_m_s``: the releases
     carried by the one expansion of that span (the p band's walk along its grid), else by the
-    expansion at ``p_m_s``.
+    expansion at ``p_m_s``. ``draws``: the dispersions of samples 0.. of ``seed`` (at least up to
+    the largest index), drawn once by a caller that asks again and again (the same bits).
 
     >>> from safesep.mission.files import default_mission
     >>> from safesep.truth.fields import camera_setup
@@ -307,7 +308,7 @@ def truth_fields_of_samples(nm: NonlinearModel, camera: CameraSetup, seed, indic
     idx = np.asarray(indices, dtype=np.int64).reshape(-1)
     if idx.size == 0:
         return {k: np.zeros(0, dtype=np.uint8 if k == "status" else float) for k in PHYSICAL_FIELDS}
-    dv1, dv2, db = _releases_of(nm, seed, idx, p_m_s)
+    dv1, dv2, db = _releases_of(nm, seed, idx, p_m_s, draws)
     settings = _settings(tol, settings)
     workers = min(2, os.cpu_count() or 1) if workers is None else int(workers)
     exp = None if p_span_m_s is None else expansion_of(nm, settings, workers=workers, p_span_m_s=p_span_m_s)
@@ -339,10 +340,17 @@ def _fields_task(args):
 _SPAN = 65536
 
 
-def _releases_of(nm: NonlinearModel, seed, idx, p_m_s):
+def _releases_of(nm: NonlinearModel, seed, idx, p_m_s, draws=None):
     """Executed impulses dv1, dv2 ``(3, N)`` and dB ``(N,)`` of the releases ``idx`` (sample
-    numbers, any order): drawn a span at a time (a sample's draws are the same whatever range
-    holds it), not one call per sample."""
+    numbers, any order): taken from ``draws`` (:class:`safesep.engine.rng.Dispersions` of samples
+    0.. of ``seed``, drawn once by the caller) where given, else drawn a span at a time (a sample's
+    draws are the same whatever range holds it), not one call per sample."""
+    if draws is not None:
+        size = np.size(draws.f1)
+        one = lambda x: np.broadcast_to(np.asarray(x, dtype=float), np.shape(x)[:-1] + (size,))[..., idx]  # noqa: E731
+        mine = type(draws)(*(one(x) for x in draws))
+        r = executed_impulses(nm.linear, seed, 0, idx.size, p_m_s, dispersions=mine)
+        return r[0], r[1], r[4]
     dv1, dv2, db = np.empty((3, idx.size)), np.empty((3, idx.size)), np.empty(idx.size)
     order = np.argsort(idx, kind="stable")
     a = 0

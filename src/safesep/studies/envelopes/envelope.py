@@ -36,6 +36,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from ...engine.montecarlo import run_montecarlo
+from ...engine.rng import draw_dispersions
 from ...engine.stats import wilson_interval
 from ...mission.solar import Scenario
 from ...status import failed
@@ -259,20 +260,21 @@ def _scenario(study, s, rho, *, samples, model, workers, scheduler, say):
     extra = (p_mission,) if env.schedule == "fixed" else (p_ref,)
     span = grid_span_m_s(list(grid) + list(extra), p_ref)  # the band's one expansion, its walk's and the exact p's
     evaluated = []  # (indices, p, fields) of every release propagated again: the expansion's check below
+    draws = draw_dispersions(nm.linear, study.seed, 0, samples)  # the band's releases' draws, once
 
     def evaluate(idx, p):
-        fields = truth_fields_of_samples(nm, cam, study.seed, idx, p, p_span_m_s=span)
+        fields = truth_fields_of_samples(nm, cam, study.seed, idx, p, p_span_m_s=span, draws=draws)
         evaluated.append((np.array(idx, copy=True), float(p), fields))
         return fields
 
     band = (nm, cam, study.seed, res.fields, slopes, p_ref, grid, th, hard_events(mm.acceptance), extra, p_mission,
             env.schedule)
     judged, again, p_s = _judge_band(*band, evaluate)
-    band_check = check_span_expansion(nm, cam, study.seed, evaluated, span)
+    band_check = check_span_expansion(nm, cam, study.seed, evaluated, span, draws=draws)
     if band_check is not None and not band_check["within_contract"]:  # not met in this run: again, in full
         full = replace(SAFETY_CASE, expansion=0)
         judged, again, p_s = _judge_band(*band, lambda idx, p: truth_fields_of_samples(nm, cam, study.seed, idx, p,
-                                                                                        settings=full))
+                                                                                        settings=full, draws=draws))
         band_check["fell_back"] = True
     out.grid, out.p_m_s, out.truth_model = judged, p_s, nm
     out.status = "PASS" if judged[p_s]["admissible"] else "FAIL"
