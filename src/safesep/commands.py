@@ -393,9 +393,8 @@ def _operations(mission, steps, nm=None):
     from .operations.plan import operations_plan
 
     steps("the operations plan: the timeline in the contacts and formation keeping (truth model)")
-    # per solar scenario the report's envelope flies them, each at its scheduled |p| (write_report:
-    # with_envelope; safesep plan shows them at the mission's p); the release's and burn 2's deadlines
-    # from the report's own Failure modes section (write_report: with_recoveries)
+    # the solar scenarios flown by the report at the envelope's |p| each, the release's and burn 2's
+    # deadlines from its Failure modes section (write_report: with_envelope, with_recoveries)
     return operations_plan(mission, scenarios=False, recoveries=False, nm=nm)
 
 
