@@ -149,3 +149,18 @@ def _ended(pid, bound_s=120.0):
             return True
         time.sleep(0.01)
     return False
+
+
+@needs_two_cores
+def test_a_result_larger_than_the_pipe_does_not_hold_the_next_tasks(tmp_path):
+    """The child's results are read as they come: a first result of 8 MB (far beyond a pipe's
+    buffer) does not keep the second task from running before the caller asks for anything."""
+    import time
+
+    marker = tmp_path / "second.done"
+    with Beside({"big": lambda: b"x" * (8 << 20), "second": lambda: marker.write_text("done")}) as side:
+        deadline = time.monotonic() + 120.0  # a failure bound: the case fails rather than hangs
+        while not marker.exists() and time.monotonic() < deadline:
+            time.sleep(0.01)
+        assert marker.exists(), "the second task waited for the caller to read the first result"
+        assert len(side.result("big")) == 8 << 20 and side.result("second") == 4

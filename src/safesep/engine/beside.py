@@ -25,6 +25,7 @@ from __future__ import annotations
 import multiprocessing as mp
 import os
 import pickle
+import threading
 import time
 import traceback
 
@@ -91,6 +92,10 @@ class Beside:
         self._conn = None
         self._done = {}
         self._timing = {}
+        self._inbox = []  # the child's messages as they come (raw: unpickled by the caller's thread)
+        self._ended = False  # the pipe's end was read: the child sends no more
+        self._arrived = threading.Condition()
+        self._reader = None
         self.beside = False  # whether the tasks ran in the child
 
     def __enter__(self):
@@ -102,6 +107,10 @@ class Beside:
             self._proc.start()
             child.close()
             self._conn, self.beside = parent, True
+            # each result read as soon as it is sent: a result larger than the pipe's buffer would
+            # otherwise hold the child until the caller asks for it, and its next tasks with it
+            self._reader = threading.Thread(target=self._read, name="safesep-beside-reader", daemon=True)
+            self._reader.start()
         return self
 
     def __exit__(self, exc_type, exc, tb):
@@ -109,9 +118,26 @@ class Beside:
             if exc_type is not None or len(self._done) < len(self.tasks):
                 self._proc.kill()  # the caller failed or needs no more: nothing left to wait for
             self._proc.join()
+            self._reader.join()  # the child's end of the pipe is closed: the reader has read its end
             self._conn.close()
             self._proc = None
         return False
+
+    def _read(self):
+        """The reader thread: every message of the child into the inbox, then the pipe's end."""
+        while True:
+            try:
+                raw = self._conn.recv_bytes()
+            except (EOFError, OSError):
+                raw = None
+            with self._arrived:
+                if raw is None:
+                    self._ended = True
+                else:
+                    self._inbox.append(raw)
+                self._arrived.notify_all()
+            if raw is None:
+                return
 
     def result(self, key):
         """The result of task ``key``: its exception raised here if it failed."""
@@ -134,8 +160,14 @@ class Beside:
         return dict(self._timing[key])
 
     def _receive(self):
+        with self._arrived:
+            while not self._inbox and not self._ended:
+                self._arrived.wait()
+            raw = self._inbox.pop(0) if self._inbox else None
         try:
-            status, key, value, extra = pickle.loads(self._conn.recv_bytes())
+            if raw is None:
+                raise EOFError
+            status, key, value, extra = pickle.loads(raw)
         except EOFError:
             self._proc.join(1.0)
             code = self._proc.exitcode
