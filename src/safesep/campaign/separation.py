@@ -42,7 +42,7 @@ from scipy.special import ndtr
 
 from .pairs import Inputs, body_events, nominal_inputs, pair_list, roe_at
 
-__all__ = ["required_level", "body_along_track", "impulse_covariance", "input_covariance", "whitened", "pair_separation",
+__all__ = ["required_level", "body_roe", "body_along_track", "impulse_covariance", "input_covariance", "whitened", "pair_separation",
            "level_of"]
 
 
@@ -59,11 +59,11 @@ def level_of(mu_m, sigma_m, separability_m):
     return np.where(sg > 0.0, k, np.where(mu > separability_m, np.inf, -np.inf))
 
 
-def body_along_track(campaign):
-    """Each body's mean along-track position [m] (N + 1,) at the identification time (relative to
-    the reference orbit, :mod:`safesep.campaign.pairs`) on the nominal inputs, and its gradient
-    ``G`` (N + 1, M) over the M = 3 N + 3 K + N + 1 inputs (satellites' impulses R, T, N, the
-    burns' impulses, the bodies' drag scales, in that order)."""
+def body_roe(campaign, u_rad=None):
+    """Each body's mean ROE [m] (N + 1, 6) at ``u_rad`` (default the identification time's u) on
+    the nominal inputs, and its gradient ``G`` (N + 1, 6, M) over the M = 3 N + 3 K + N + 1 inputs
+    (satellites' impulses R, T, N, the burns' impulses, the bodies' drag scales, in that order):
+    the linear model is affine in them, so one unit step of each gives G exactly (to round-off)."""
     plan = campaign.plan
     nom = nominal_inputs(campaign)
     n_sat, n_burn = nom.dv_sats_m_s.shape[0], nom.dv_burns_m_s.shape[0]
@@ -75,9 +75,17 @@ def body_along_track(campaign):
     inputs = Inputs(np.concatenate([nom.dv_sats_m_s, sats], axis=2), np.concatenate([nom.dv_burns_m_s, burns], axis=2),
                     np.concatenate([nom.drag_scale_m, drag], axis=1))
     hist = body_events(plan, inputs)
-    u_id = float(plan.u_of_t(plan.identification_t_s))
-    a = np.stack([roe_at(hist, inputs, b, u_id)[1] for b in range(n_sat + 1)])  # (N + 1, 1 + M)
-    return a[:, 0], a[:, 1:] - a[:, :1]
+    u = float(plan.u_of_t(plan.identification_t_s)) if u_rad is None else float(u_rad)
+    a = np.stack([roe_at(hist, inputs, b, u) for b in range(n_sat + 1)])  # (N + 1, 6, 1 + M)
+    return a[:, :, 0], a[:, :, 1:] - a[:, :, :1]
+
+
+def body_along_track(campaign):
+    """Each body's mean along-track position [m] (N + 1,) at the identification time (relative to
+    the reference orbit, :mod:`safesep.campaign.pairs`) on the nominal inputs, and its gradient
+    ``G`` (N + 1, M) over the inputs of :func:`body_roe`."""
+    mu, g = body_roe(campaign)
+    return mu[:, 1], g[:, 1, :]
 
 
 def impulse_covariance(dv_m_s, sigma_f, sigma_att_rad):
