@@ -260,26 +260,26 @@ def test_designed_sequence_has_no_violating_pair_and_the_naive_ones_have_many(cl
             naive_file["recontact_pairs"]) == (1617, 1138, 737, 13)
     d = cli_120_design["design"]
     assert d["designed"]["violating_pairs"] == 0 and d["margin"] == 2.0
-    # the naive sequence of the design's own release span (10.1 h, all at 2.40 m/s): 302 pairs. (The
+    # the naive sequence of the design's own release span (9.96 h, all at 2.40 m/s): 291 pairs. (The
     # design of rideshare_120_naive.toml, the one the example holds, has the same span and naive.)
-    assert d["naive"]["violating_pairs"] == 302 > d["designed"]["violating_pairs"]
+    assert d["naive"]["violating_pairs"] == 291 > d["designed"]["violating_pairs"]
     assert d["naive"]["release_span_s"] == pytest.approx(d["designed"]["release_span_s"])
 
 
 def test_the_120_satellite_design_is_reported_infeasible_at_its_sigma_level(cli_120_design):
     """Under the dispersions the dispensers cannot hold 120 satellites 3.09 sigma apart at the
-    identification time (53 fit): the design says so, names every pair below the level, and is the
-    best max-min ladder: every pair at 1.25 sigma or more (the old ladder: 0.30), the largest
-    probability of a pair losing separability 0.104 (the old ladder's 0.31), 7.5 pairs expected to
+    identification time (52 fit): the design says so, names every pair below the level, and is the
+    best max-min ladder: every pair at 1.21 sigma or more (the old ladder: 0.30), the largest
+    probability of a pair losing separability 0.110 (the old ladder's 0.31), 7.9 pairs expected to
     lose it (12.1), against 565 for rideshare_120_naive.toml (closed form,
     :func:`safesep.campaign.separation.pair_separation`; README's table has the Monte Carlo's)."""
     d = cli_120_design["design"]
     f, sep = d["feasibility"], d["designed"]["separation"]
-    assert f["status"] == "infeasible" and f["satellites_fitting_at_required_level"] == 53
-    assert f["required_level"] == pytest.approx(3.0902, abs=1e-4) and f["ladder_level"] == pytest.approx(1.25, abs=0.01)
-    assert len(f["pairs_below"]) == sep["pairs_below_level"] == 218
+    assert f["status"] == "infeasible" and f["satellites_fitting_at_required_level"] == 52
+    assert f["required_level"] == pytest.approx(3.0902, abs=1e-4) and f["ladder_level"] == pytest.approx(1.21, abs=0.01)
+    assert len(f["pairs_below"]) == sep["pairs_below_level"] == 221
     assert all(row[2] < f["required_level"] for row in f["pairs_below"])
-    assert sep["smallest_level"] == pytest.approx(1.25, abs=0.01) and sep["largest_p_lost"] < 0.11
+    assert sep["smallest_level"] == pytest.approx(1.21, abs=0.01) and sep["largest_p_lost"] < 0.111
     assert sep["expected_pairs_lost"] < 8.0 < 500.0 < judge(load_campaign(NAIVE))["separation"]["expected_pairs_lost"]
     assert d["naive"]["separation"]["pairs_below_level"] > 10 * sep["pairs_below_level"]
 
@@ -287,7 +287,7 @@ def test_the_120_satellite_design_is_reported_infeasible_at_its_sigma_level(cli_
 def test_the_example_holds_the_design_of_the_naive_file():
     """rideshare_120.toml is what rideshare_120.py writes: the design of rideshare_120_naive.toml."""
     d = design_sequence(load_campaign(NAIVE))
-    assert d.designed["violating_pairs"] == 0 and d.naive["violating_pairs"] == 302
+    assert d.designed["violating_pairs"] == 0 and d.naive["violating_pairs"] == 291
     plan = load_campaign(RIDESHARE).plan
     assert np.max(np.abs(np.array(d.release_t_s) - plan.release_t_s)) <= file_rounding_s
     dv = np.array(d.dv_m_s)[:, None] * np.array(d.directions_rtn)

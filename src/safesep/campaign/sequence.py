@@ -18,14 +18,18 @@ speed and pointing errors and their B), k the largest the dispensers allow; the 
 design below it is reported infeasible with its pairs and why (:class:`SequenceDesign`'s
 ``feasibility``). Each satellite flies the slowest spring its dispenser allows for its x with a
 cross-track part of :data:`CROSS_TRACK_FACTOR` (1 + margin) min_distance_m n (:func:`e_i_speeds`:
-no radial part, relative e and i vectors parallel, Eq. 3 of T and N parts at one u), and x at least
-the floor that keeps its return to the stage's plane half a revolution later (1 + margin)
-min_distance_m away; a direction outside the cone loses its cross-track part until inside. The
+no radial part, its e and i vectors relative to the stage parallel, Eq. 3 of T and N parts at one u)
+whose sign is its side's (dv_N / dv_T > 0 for all: the relative e/i vectors of every pair near
+parallel, those of two sides too), and x at least the floor that keeps its return to the stage's
+plane half a revolution later (1 + margin) min_distance_m away and its relative e vector to the
+stage min_distance_m at the required level (:func:`rn_floor`; the R-N distance of parallel e/i
+vectors, :mod:`safesep.campaign.rnseparation`); a direction outside the cone loses its cross-track
+part until inside. The
 releases come one by one: each at the shortest gap (:func:`gaps`, within the spacing limits) at
 which it stays (1 + margin) min_distance_m from every satellite already out on the nominal release
 and with its along-track ejection error at plus and minus :data:`ROBUST_SIGMA` pair standard
-deviations (:func:`safesep.campaign.nominal.sat_pair_rows`), with the common cross-track sign
-(north) unless only the other keeps the margin; the ladder is built on guessed release times, then
+deviations (:func:`safesep.campaign.nominal.sat_pair_rows`), with its side's cross-track sign unless
+only the other keeps the margin; the ladder is built on guessed release times, then
 again on those found (:data:`LADDER_PASSES`). The margin is searched from :data:`MARGINS`' largest
 down to the first sequence whose every pair meets the limits on the nominal release
 (:func:`safesep.campaign.nominal.violating_pairs`).
@@ -50,9 +54,10 @@ from ..physics.impulses import impulse_roe_change
 from .ladder import best_level, fitting_count, ladder_of, side_assignment, speed_of
 from .nominal import nominal_pair_events, nominal_pair_rows, sat_pair_rows, violating_pairs
 from .pairs import body_events, nominal_inputs, pair_list, roe_at
+from .rnseparation import pair_rn_separation
 from .separation import pair_separation, required_level
 
-__all__ = ["speed_ranges", "ladder_schedule", "naive_schedule", "SequenceDesign", "design_sequence", "MARGINS",
+__all__ = ["speed_ranges", "rn_floor", "ladder_schedule", "naive_schedule", "SequenceDesign", "design_sequence", "MARGINS",
            "ROBUST_SIGMA", "gaps", "judge"]
 
 #: Standard deviations of a pair's along-track ejection error under which each release keeps its
@@ -158,13 +163,26 @@ def e_i_speeds(campaign, margin):
     return d / math.sqrt(16.0 + 9.0 * math.pi ** 2), CROSS_TRACK_FACTOR * d
 
 
+def rn_floor(campaign, cross_m_s, level):
+    """Per satellite the smallest along-track part x [m/s] (N,) whose relative e vector to the
+    stage, 2 x / n (Eq. 3), keeps min_distance_m at ``level`` standard deviations of its error along
+    itself, 2 sqrt(sigma_f^2 x^2 + sigma_att^2 cross^2) / n (:mod:`safesep.campaign.rnseparation`;
+    bounded by the sum of the two terms): x (1 - k sigma_f) = n min_distance_m / 2 + k sigma_att cross."""
+    sat_sig, _ = campaign.sigmas()
+    k = float(level)
+    base = 0.5 * campaign.plan.n_rad_s * campaign.min_distance_m()
+    return np.array([(base + k * sa * cross_m_s) / max(1.0 - k * sf, 0.1) for sf, sa in sat_sig])
+
+
 def _ladder_x(campaign, times, ranges, sides, margin):
     """The ladder (:mod:`safesep.campaign.ladder`) on release times ``times`` [s]: its level, x
     [m/s] (N,), fit (N,) bool, spring speeds [m/s] (N,) and the Ladder."""
     n = len(campaign.sats)
     signs = _side_signs(sides, n)
     trial = campaign.with_schedule(times, np.array([[0.0, sg, 0.0] for sg in signs]), ranges[:, 0])
-    lad = ladder_of(trial, ranges, sides, campaign.settings.max_off_axis_deg, *e_i_speeds(campaign, margin))
+    x_floor, cross = e_i_speeds(campaign, margin)
+    floor = np.maximum(x_floor, rn_floor(campaign, cross, required_level(campaign.settings.design_max_probability)))
+    lad = ladder_of(trial, ranges, sides, campaign.settings.max_off_axis_deg, floor, cross)
     k, x, ok = best_level(lad)
     return k, x, ok, np.array([speed_of(lad, j, x[j]) for j in range(n)]), lad
 
@@ -185,7 +203,9 @@ def ladder_schedule(campaign, margin=DESIGN_MARGIN):
     n = len(campaign.sats)
     sides = side_assignment(ranges, _sides(settings))
     signs = _side_signs(sides, n)
-    prefer = np.ones(n)  # north first: neighbours on a side with parallel relative e and i vectors
+    # the cross-track sign with the side (dv_N / dv_T > 0 for every satellite): each satellite's e and i
+    # vectors relative to the stage parallel, so those of every pair near parallel (opposite sides too)
+    prefer = signs.copy()
     guess = np.arange(n) * float(np.median(gaps(settings)))  # release times for the first ladder
     times = guess[np.argsort(np.argsort(-ranges[:, 1], kind="stable"))]
     for _ in range(LADDER_PASSES):  # the ladder on the last pass's release times, then the releases again
@@ -277,7 +297,10 @@ def judge(campaign, max_probability=None):
     dispersions (:func:`safesep.campaign.separation.pair_separation`, every pair) ``separation``:
     the required level (``max_probability`` per pair, default ``[campaign] design_max_probability``),
     the smallest level, the pairs below the required one, the largest probability of a pair losing
-    separability and its pair, and the expected number of pairs losing it."""
+    separability and its pair, and the expected number of pairs losing it; ``rn_separation``: of the
+    pairs whose nominal 3-D distance comes below resolve_distance_m, the R-N level of their relative
+    e/i vectors (:func:`safesep.campaign.rnseparation.pair_rn_separation`): those below the required
+    level, the smallest and its pair, the largest probability of an R-N distance below min_distance_m."""
     rows = nominal_pair_rows(campaign, campaign.resolve_distance_m())
     ev = nominal_pair_events(campaign, rows)
     bad = violating_pairs(campaign, rows)
@@ -290,6 +313,9 @@ def judge(campaign, max_probability=None):
     sep = pair_separation(campaign)
     worst = int(np.argmax(sep["p_lost"]))
     names = campaign.body_names
+    near = np.nonzero(rows["d3_min_m"] < campaign.resolve_distance_m())[0]  # the pairs that come near nominally
+    rn = pair_rn_separation(campaign, [pairs[q] for q in near])
+    rn_worst = int(np.argmin(rn["level"])) if near.size else None
     return {"violating_pairs": int(np.count_nonzero(bad)),
             "close_approach_pairs": int(np.count_nonzero(ev["close_approach"])),
             "separability_lost_pairs": int(np.count_nonzero(ev["separability_lost"])),
@@ -302,7 +328,14 @@ def judge(campaign, max_probability=None):
                            "pairs_below_level": int(np.count_nonzero(sep["level"] < k_req)),
                            "largest_p_lost": float(sep["p_lost"][worst]),
                            "largest_p_lost_pair": [names[pairs[worst][0]], names[pairs[worst][1]]],
-                           "expected_pairs_lost": float(np.sum(sep["p_lost"]))}}
+                           "expected_pairs_lost": float(np.sum(sep["p_lost"]))},
+            "rn_separation": {"required_level": k_req, "pairs_near": int(near.size),
+                              "near_m": campaign.resolve_distance_m(),
+                              "pairs_below_level": int(np.count_nonzero(rn["level"] < k_req)),
+                              "smallest_level": None if rn_worst is None else float(rn["level"][rn_worst]),
+                              "smallest_level_pair": None if rn_worst is None else
+                              [names[pairs[near[rn_worst]][0]], names[pairs[near[rn_worst]][1]]],
+                              "largest_p_below": float(np.max(rn["p_below"])) if near.size else 0.0}}
 
 
 def _feasibility(campaign, t, d, v, ladder, judged):
@@ -310,13 +343,15 @@ def _feasibility(campaign, t, d, v, ladder, judged):
     it (body, body, level, probability of losing separability, mean and sigma [m]) and why."""
     sep_j = judged["separation"]
     k_req = sep_j["required_level"]
-    ok = judged["violating_pairs"] == 0 and sep_j["pairs_below_level"] == 0
+    rn_j = judged["rn_separation"]
+    ok = judged["violating_pairs"] == 0 and sep_j["pairs_below_level"] == 0 and rn_j["pairs_below_level"] == 0
     out = {"status": "feasible" if ok else "infeasible", "required_level": k_req,
            "max_probability_per_pair": sep_j["max_probability_per_pair"], "ladder_level": ladder["level"],
            "satellites": len(campaign.sats)}
     if ok:
-        return {**out, "why": f"every pair separable at {k_req:.2f} sigma or more; no pair violates a constraint "
-                              "on the nominal release", "pairs_below": []}
+        return {**out, "why": f"every pair separable at {k_req:.2f} sigma or more, every pair that comes within "
+                              f"{rn_j['near_m']:g} m apart in R-N at {k_req:.2f} sigma or more; no pair violates a "
+                              "constraint on the nominal release", "pairs_below": []}
     fit = fitting_count(ladder["ladder"], k_req)
     sep = pair_separation(campaign.with_schedule(t, d, v))
     names, pairs = campaign.body_names, pair_list(len(campaign.sats) + 1)
@@ -330,6 +365,10 @@ def _feasibility(campaign, t, d, v, ladder, judged):
                    f"{sep_j['pairs_below_level']} pairs below {k_req:.2f} sigma, the worst "
                    f"{' - '.join(sep_j['largest_p_lost_pair'])} losing separability with probability "
                    f"{sep_j['largest_p_lost']:.3g}")
+    if rn_j["pairs_below_level"]:
+        why.append(f"{rn_j['pairs_below_level']} of the {rn_j['pairs_near']} pairs that come within "
+                   f"{rn_j['near_m']:g} m have relative e/i vectors whose R-N distance is below {k_req:.2f} sigma "
+                   f"(the worst {' - '.join(rn_j['smallest_level_pair'])} at {rn_j['smallest_level']:.2f} sigma)")
     if judged["violating_pairs"]:
         why.append(f"{judged['violating_pairs']} pairs violate a constraint on the nominal release")
     return {**out, "satellites_fitting_at_required_level": fit, "why": "; ".join(why),
