@@ -284,6 +284,39 @@ def test_the_120_satellite_design_is_reported_infeasible_at_its_sigma_level(cli_
     assert d["naive"]["separation"]["pairs_below_level"] > 10 * sep["pairs_below_level"]
 
 
+def test_the_infeasible_design_says_what_would_make_it_feasible(cli_120_design, tmp_path):
+    """The design's advice (:func:`safesep.campaign.sequence.feasibility_advice`): the largest
+    spring-speed error (1 sigma) at which the ladder holds all 120 satellites at 3.09 sigma, 0.38 %
+    (the file's 2 %); no attitude error does with the spring's 2 % (not even none); 52 fit as now.
+    Checked on the ladder built again from a campaign file with that error (its whitened rows and
+    floors made anew): it fits there and not at 2 % more."""
+    from safesep.campaign.ladder import all_fit
+    from safesep.campaign.summary import campaign_text
+    from safesep.campaign.sequence import feasibility_advice, ladder_at, ladder_schedule
+
+    a = cli_120_design["design"]["feasibility"]["advice"]
+    assert a["satellites_fitting_now"] == 52 == cli_120_design["design"]["feasibility"]["satellites_fitting_at_required_level"]
+    assert a["largest_speed_sigma_all_fit"] == pytest.approx(0.00376, abs=1e-5) and a["speed_sigma_now"] == 0.02
+    assert a["largest_attitude_sigma_arcsec_all_fit"] is None and a["attitude_sigma_arcsec_now"] == 1800.0
+    naive = load_campaign(NAIVE)
+    _, _, _, ladder = ladder_schedule(naive, cli_120_design["design"]["margin"])
+    assert feasibility_advice(naive, ladder) == pytest.approx(a)
+    text = NAIVE.read_text(encoding="utf-8")
+    assert text.count("sigma_f1 = 0.02 ") == 1
+    for factor, fits in ((1.0, True), (1.02, False)):
+        path = tmp_path / f"advice_{factor}.toml"
+        path.write_text(text.replace("sigma_f1 = 0.02 ", f"sigma_f1 = {factor * a['largest_speed_sigma_all_fit']!r} "),
+                        encoding="utf-8")
+        lad, _ = ladder_at(load_campaign(path), ladder["times"], ladder["margin"])
+        assert all_fit(lad, a["required_level"]) is fits, factor
+    lines = [x for x in campaign_text(cli_120_design).splitlines() if "to be feasible" in x or x.startswith("  as now")]
+    assert lines == ["  to be feasible: a spring-speed error of at most 0.0038 (1 sigma; now 0.02, the attitude as now) "
+                     "holds all 120 satellites at 3.09 sigma",
+                     "  to be feasible: no attitude error (1 sigma; now 1800 arcsec, the spring speed as now) holds all "
+                     "120 satellites at 3.09 sigma, not even none",
+                     "  as now: 52 of the 120 satellites fit at 3.09 sigma"]
+
+
 def test_the_example_holds_the_design_of_the_naive_file():
     """rideshare_120.toml is what rideshare_120.py writes: the design of rideshare_120_naive.toml."""
     d = design_sequence(load_campaign(NAIVE))

@@ -42,7 +42,8 @@ from numba import njit
 
 from .separation import body_along_track, input_covariance, whitened
 
-__all__ = ["K_MAX", "Ladder", "ladder_of", "side_assignment", "place", "best_level", "fitting_count", "speed_of"]
+__all__ = ["K_MAX", "Ladder", "ladder_of", "side_assignment", "place", "best_level", "fitting_count", "speed_of",
+           "all_fit", "largest_error", "ERROR_STEPS", "x_min_of"]
 
 #: The largest level the ladder is built at [-] (beyond it the satellites spread to their fastest
 #: springs for no gain: far tails of a linearised Gaussian).
@@ -50,6 +51,8 @@ K_MAX = 12.0
 #: Bisection steps of x within a rung and of the level.
 X_STEPS = 50
 K_STEPS = 40
+#: Bisection steps of :func:`largest_error` (relative resolution 2^-30 of the error now).
+ERROR_STEPS = 30
 
 
 @dataclass(frozen=True)
@@ -97,17 +100,23 @@ def ladder_of(trial, ranges, sides, max_off_axis_deg, x_floor_m_s=0.0, cross_m_s
     a0 = mu.copy()
     a0[1:] -= np.sum(own * dv, axis=1)
     sat_sig, _ = trial.sigmas()
-    cos_lim = math.cos(math.radians(max_off_axis_deg)) if max_off_axis_deg < 90.0 else 0.0
     dr = np.zeros(n)
     for _, sats in sides:
         prev = 0
         for j in sats:
             dr[j] = float(np.sum(np.square(rest[j + 1] - rest[prev])))
             prev = j + 1
-    x_min = np.minimum(np.maximum(ranges[:, 0] * cos_lim, x_floor_m_s), ranges[:, 1])
+    x_min = x_min_of(ranges, max_off_axis_deg, x_floor_m_s)
     return Ladder(a0, own[:, 1], own[:, 0], rest, ranges[:, 0].copy(), ranges[:, 1].copy(), x_min,
                   np.array([s[0] for s in sat_sig]), np.array([s[1] for s in sat_sig]), tuple(sides),
                   float(trial.separability_m()), dr, float(cross_m_s))
+
+
+def x_min_of(ranges, max_off_axis_deg, x_floor_m_s):
+    """Per satellite the smallest along-track part [m/s] (N,): its slowest speed's along-track part at
+    the cone's edge (``ranges`` (N, 2) [m/s], half angle [deg]), at least ``x_floor_m_s``, at most its fastest."""
+    cos_lim = math.cos(math.radians(max_off_axis_deg)) if max_off_axis_deg < 90.0 else 0.0
+    return np.minimum(np.maximum(ranges[:, 0] * cos_lim, x_floor_m_s), ranges[:, 1])
 
 
 def speed_of(lad, j, x):
@@ -203,3 +212,32 @@ def fitting_count(lad, k):
         flags = [bool(ok[j]) for j in sats]
         total += flags.index(False) if False in flags else len(flags)
     return total
+
+
+def all_fit(lad, k):
+    """Whether every satellite fits the ladder at level ``k`` (:func:`place`)."""
+    return bool(place(lad, k)[1].all())
+
+
+def largest_error(make, now, k):
+    """The largest error e in [0, ``now``] at which ``make(e)``, a :class:`Ladder`, holds every
+    satellite at level ``k`` (bisection, :data:`ERROR_STEPS`; the ladder's variances grow with the
+    error, so the fit is monotone in it): ``now`` if it fits as now, None if not even at 0.
+
+    >>> import numpy as np, dataclasses
+    >>> lad = Ladder(np.zeros(3), np.array([-3e5, -3e5]), np.zeros(2), np.zeros((3, 1)), np.array([0.5, 0.5]),
+    ...              np.array([0.014, 0.014]), np.zeros(2), np.array([0.02, 0.02]), np.array([0.0, 0.0]),
+    ...              ((-1.0, (0, 1)),), 2000.0, np.zeros(2), 0.0)
+    >>> e = largest_error(lambda f: dataclasses.replace(lad, sigma_f=np.full(2, f)), 0.02, 3.0)
+    >>> round(e, 5), [all_fit(dataclasses.replace(lad, sigma_f=np.full(2, f)), 3.0) for f in (e, 1.01 * e)]
+    (0.00989, [True, False])
+    """
+    if all_fit(make(now), k):
+        return float(now)
+    if not all_fit(make(0.0), k):
+        return None
+    lo, hi = 0.0, float(now)
+    for _ in range(ERROR_STEPS):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if all_fit(make(mid), k) else (lo, mid)
+    return lo

@@ -45,20 +45,21 @@ down to the first sequence whose every pair meets the limits on the nominal rele
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
+from ..constants import ARCSEC_RAD
 from ..mission.campaignfile import dispenser_of
 from ..physics.impulses import impulse_roe_change
-from .ladder import best_level, fitting_count, ladder_of, side_assignment, speed_of
+from .ladder import best_level, fitting_count, ladder_of, largest_error, side_assignment, speed_of, x_min_of
 from .nominal import nominal_pair_events, nominal_pair_rows, sat_pair_rows, violating_pairs
 from .pairs import body_events, nominal_inputs, pair_list, roe_at
 from .rnseparation import pair_rn_separation
 from .separation import pair_separation, required_level
 
 __all__ = ["speed_ranges", "rn_floor", "ladder_schedule", "naive_schedule", "SequenceDesign", "design_sequence", "MARGINS",
-           "ROBUST_SIGMA", "gaps", "judge"]
+           "ROBUST_SIGMA", "gaps", "judge", "ladder_at", "feasibility_advice"]
 
 #: Standard deviations of a pair's along-track ejection error under which each release keeps its
 #: margin (its own error, times sqrt(2) for the two of the pair, both ways).
@@ -163,15 +164,25 @@ def e_i_speeds(campaign, margin):
     return d / math.sqrt(16.0 + 9.0 * math.pi ** 2), CROSS_TRACK_FACTOR * d
 
 
-def rn_floor(campaign, cross_m_s, level):
+def rn_floor(campaign, cross_m_s, level, sigmas=None):
     """Per satellite the smallest along-track part x [m/s] (N,) whose relative e vector to the
     stage, 2 x / n (Eq. 3), keeps min_distance_m at ``level`` standard deviations of its error along
     itself, 2 sqrt(sigma_f^2 x^2 + sigma_att^2 cross^2) / n (:mod:`safesep.campaign.rnseparation`;
-    bounded by the sum of the two terms): x (1 - k sigma_f) = n min_distance_m / 2 + k sigma_att cross."""
-    sat_sig, _ = campaign.sigmas()
+    bounded by the sum of the two terms): x (1 - k sigma_f) = n min_distance_m / 2 + k sigma_att cross.
+    ``sigmas``: (sigma_f (N,), sigma_att [rad] (N,)), default the campaign's."""
+    sf, sa = (np.array(campaign.sigmas()[0]).reshape(-1, 2).T if sigmas is None else
+              (np.asarray(sigmas[0], dtype=float), np.asarray(sigmas[1], dtype=float)))
     k = float(level)
     base = 0.5 * campaign.plan.n_rad_s * campaign.min_distance_m()
-    return np.array([(base + k * sa * cross_m_s) / max(1.0 - k * sf, 0.1) for sf, sa in sat_sig])
+    return (base + k * sa * cross_m_s) / np.maximum(1.0 - k * sf, 0.1)
+
+
+def _floor(campaign, margin, sigmas=None):
+    """The ladder's along-track floor [m/s] (N,) and cross-track part [m/s] at ``margin``: the
+    return half a revolution later (:func:`e_i_speeds`) and :func:`rn_floor` at the required level."""
+    x_floor, cross = e_i_speeds(campaign, margin)
+    k_req = required_level(campaign.settings.design_max_probability)
+    return np.maximum(x_floor, rn_floor(campaign, cross, k_req, sigmas)), cross
 
 
 def _ladder_x(campaign, times, ranges, sides, margin):
@@ -180,9 +191,7 @@ def _ladder_x(campaign, times, ranges, sides, margin):
     n = len(campaign.sats)
     signs = _side_signs(sides, n)
     trial = campaign.with_schedule(times, np.array([[0.0, sg, 0.0] for sg in signs]), ranges[:, 0])
-    x_floor, cross = e_i_speeds(campaign, margin)
-    floor = np.maximum(x_floor, rn_floor(campaign, cross, required_level(campaign.settings.design_max_probability)))
-    lad = ladder_of(trial, ranges, sides, campaign.settings.max_off_axis_deg, floor, cross)
+    lad = ladder_of(trial, ranges, sides, campaign.settings.max_off_axis_deg, *_floor(campaign, margin))
     k, x, ok = best_level(lad)
     return k, x, ok, np.array([speed_of(lad, j, x[j]) for j in range(n)]), lad
 
@@ -197,7 +206,8 @@ def _side_signs(sides, n):
 def ladder_schedule(campaign, margin=DESIGN_MARGIN):
     """The sigma-ladder sequence (module text) at ``margin`` over min_distance_m: release times [s]
     (N,), unit directions (N, 3), speeds [m/s] (N,) in the campaign's satellite order, and the
-    ladder's numbers (``level``, ``fits``: per satellite whether its rung fits, ``ladder``)."""
+    ladder's numbers (``level``, ``fits``: per satellite whether its rung fits, ``ladder``, ``times``:
+    the release times [s] it was built on, ``margin``)."""
     settings = campaign.settings
     ranges = speed_ranges(campaign)
     n = len(campaign.sats)
@@ -209,6 +219,7 @@ def ladder_schedule(campaign, margin=DESIGN_MARGIN):
     guess = np.arange(n) * float(np.median(gaps(settings)))  # release times for the first ladder
     times = guess[np.argsort(np.argsort(-ranges[:, 1], kind="stable"))]
     for _ in range(LADDER_PASSES):  # the ladder on the last pass's release times, then the releases again
+        lad_times = times
         k, x, ok, speeds, lad = _ladder_x(campaign, times, ranges, sides, margin)
         order = np.argsort(-x, kind="stable")  # the top rungs first: no later satellite catches an earlier one
         times, dirs, out_v, norths = _release(campaign, x, speeds, signs, order, margin, prefer)
@@ -219,8 +230,41 @@ def ladder_schedule(campaign, margin=DESIGN_MARGIN):
     before, after = (judge(campaign.with_schedule(times, dd, vv)) for dd, vv in ((dirs, out_v), (dirs2, v2)))
     if after["violating_pairs"] <= before["violating_pairs"] and (
             after["separation"]["smallest_level"] > before["separation"]["smallest_level"]):
-        return times, dirs2, v2, {"level": k2, "fits": ok2, "ladder": lad2}
-    return times, dirs, out_v, {"level": k, "fits": ok, "ladder": lad}
+        return times, dirs2, v2, {"level": k2, "fits": ok2, "ladder": lad2, "times": times, "margin": margin}
+    return times, dirs, out_v, {"level": k, "fits": ok, "ladder": lad, "times": lad_times, "margin": margin}
+
+
+def ladder_at(campaign, times, margin):
+    """The :class:`safesep.campaign.ladder.Ladder` of ``campaign`` on release times ``times`` [s] at
+    ``margin`` (as :func:`ladder_schedule` builds it) and its level [-]."""
+    ranges = speed_ranges(campaign)
+    k, _, _, _, lad = _ladder_x(campaign, np.asarray(times, dtype=float), ranges,
+                                side_assignment(ranges, _sides(campaign.settings)), margin)
+    return lad, k
+
+
+def feasibility_advice(campaign, ladder):
+    """What would make the ladder of :func:`ladder_schedule` (``ladder``) hold all N satellites at
+    the required level: the largest spring-speed 1-sigma error [-] and, apart, the largest attitude
+    1-sigma error [arcsec] of every ejection (the other as now; the ladder on the same release times
+    with its variances and floors of that error, :func:`safesep.campaign.ladder.largest_error`; None
+    if not even an exact one does), and how many satellites fit as now."""
+    lad = ladder["ladder"]
+    k_req = required_level(campaign.settings.design_max_probability)
+    sf_now, sa_now = np.array(campaign.sigmas()[0]).reshape(-1, 2).T
+    ranges = np.stack([lad.lo_m_s, lad.hi_m_s], axis=1)
+
+    def trial(sf, sa):
+        floor, _ = _floor(campaign, ladder["margin"], (sf, sa))
+        return replace(lad, sigma_f=sf, sigma_att_rad=sa,
+                       x_min_m_s=x_min_of(ranges, campaign.settings.max_off_axis_deg, floor))
+
+    speed = largest_error(lambda e: trial(np.full_like(sf_now, e), sa_now), float(np.max(sf_now)), k_req)
+    att = largest_error(lambda e: trial(sf_now, np.full_like(sa_now, e * ARCSEC_RAD)),
+                        float(np.max(sa_now)) / ARCSEC_RAD, k_req)
+    return {"satellites": len(campaign.sats), "satellites_fitting_now": fitting_count(lad, k_req), "required_level": k_req,
+            "speed_sigma_now": float(np.max(sf_now)), "largest_speed_sigma_all_fit": speed,
+            "attitude_sigma_arcsec_now": float(np.max(sa_now)) / ARCSEC_RAD, "largest_attitude_sigma_arcsec_all_fit": att}
 
 
 def gaps(settings):
@@ -340,7 +384,8 @@ def judge(campaign, max_probability=None):
 
 def _feasibility(campaign, t, d, v, ladder, judged):
     """Whether the designed sequence meets the limits at the required level; if not, the pairs below
-    it (body, body, level, probability of losing separability, mean and sigma [m]) and why."""
+    it (body, body, level, probability of losing separability, mean and sigma [m]), why, and where the
+    ladder does not hold them all, what would (:func:`feasibility_advice`)."""
     sep_j = judged["separation"]
     k_req = sep_j["required_level"]
     rn_j = judged["rn_separation"]
@@ -371,7 +416,8 @@ def _feasibility(campaign, t, d, v, ladder, judged):
                    f"(the worst {' - '.join(rn_j['smallest_level_pair'])} at {rn_j['smallest_level']:.2f} sigma)")
     if judged["violating_pairs"]:
         why.append(f"{judged['violating_pairs']} pairs violate a constraint on the nominal release")
-    return {**out, "satellites_fitting_at_required_level": fit, "why": "; ".join(why),
+    advice = feasibility_advice(campaign, ladder) if sep_j["pairs_below_level"] else None
+    return {**out, "satellites_fitting_at_required_level": fit, "why": "; ".join(why), "advice": advice,
             "pairs_below_columns": ["body", "body", "level", "p_lost", "mean_separation_m", "sigma_m"],
             "pairs_below": [[names[pairs[q][0]], names[pairs[q][1]], round(float(sep["level"][q]), 3),
                              float(sep["p_lost"][q]), round(float(sep["mu_m"][q]), 1),

@@ -193,7 +193,26 @@ def _design_text(design):
     if f:
         out.append(("design FEASIBLE: " if f["status"] == "feasible" else "design INFEASIBLE: ") + f["why"]
                    + ("" if f["status"] == "feasible" else " (the pairs: --json design.feasibility.pairs_below)"))
+        out += _advice_text(f.get("advice"))
     return out
+
+
+def _advice_text(a):
+    """The lines of a design's feasibility advice (:func:`safesep.campaign.sequence.feasibility_advice`)."""
+    if not a:
+        return []
+    k, n = a["required_level"], a["satellites"]
+    hold = f"holds all {n} satellites at {k:.2f} sigma"
+    speed, att = a["largest_speed_sigma_all_fit"], a["largest_attitude_sigma_arcsec_all_fit"]
+    return [f"  to be feasible: " + (f"a spring-speed error of at most {speed:.4f}" if speed is not None else
+                                     "no spring-speed error") +
+            f" (1 sigma; now {a['speed_sigma_now']:g}, the attitude as now) {hold}"
+            + ("" if speed is not None else ", not even none"),
+            f"  to be feasible: " + (f"an attitude error of at most {att:.0f} arcsec" if att is not None else
+                                     "no attitude error") +
+            f" (1 sigma; now {a['attitude_sigma_arcsec_now']:g} arcsec, the spring speed as now) {hold}"
+            + ("" if att is not None else ", not even none"),
+            f"  as now: {a['satellites_fitting_now']} of the {n} satellites fit at {k:.2f} sigma"]
 
 
 def _nonlinear_text(rows):
