@@ -14,8 +14,8 @@ import pytest
 from safesep.campaign.montecarlo import draw_inputs, run_campaign_mc
 from safesep.campaign.pairs import body_events, roe_at
 from safesep.campaign.plan import campaign_from_dict, load_campaign
-from safesep.campaign.rnseparation import pair_rn_separation, parallel_rn_sigma
-from safesep.campaign.sequence import judge
+from safesep.campaign.rnseparation import pair_rn_separation, parallel_rn_sigma, rn_sigma
+from safesep.campaign.judgement import judge
 from safesep.physics.safety import min_rn_distance
 
 RIDESHARE = Path(__file__).resolve().parents[1] / "examples" / "campaigns" / "rideshare_120.toml"
@@ -27,11 +27,18 @@ four_standard_errors = 4.0
 second_order_fraction = 0.1
 
 
-def two_parallel(min_distance_m=100.0, direction=(0.0, -0.3, 0.953939)):
-    """Two satellites ejected in one direction (dv_N / dv_T the same: relative e/i vectors
-    anti-parallel) at 0.66 and 0.5 m/s, 900 s apart, with the example's dispersions."""
+#: The second satellite's direction: the first's (relative e/i vectors anti-parallel), and two
+#: that turn them (to 148 and 109 deg: Eq. 26 at 79 % and 26 % of min(de, di)).
+PARALLEL = (0.0, -0.3, 0.953939)
+TURNED = {"parallel": PARALLEL, "148 deg": (0.0, -0.12, 0.992774), "109 deg": (0.0, -0.85, 0.526783)}
+
+
+def two_parallel(min_distance_m=100.0, direction=PARALLEL, first=None):
+    """Two satellites at 0.66 and 0.5 m/s, 900 s apart, with the example's dispersions: B ejected
+    along ``direction``, A along ``first`` (default the same: dv_N / dv_T equal, relative e/i
+    vectors anti-parallel)."""
     return campaign_from_dict({"deployed": [
-        {"name": "A", "direction_rtn": list(direction), "dv_m_s": 0.66},
+        {"name": "A", "direction_rtn": list(direction if first is None else first), "dv_m_s": 0.66},
         {"name": "B", "direction_rtn": list(direction), "dv_m_s": 0.5, "release_time_s": 900.0}],
         "errors": {"sigma_f1": 0.02, "attitude_sigma_arcsec": 1800.0},
         "campaign": {"min_distance_m": min_distance_m}})
@@ -53,11 +60,28 @@ def test_parallel_sigma_is_the_projection_of_the_smaller_vector():
     assert float(parallel_rn_sigma(v2, cov)) == pytest.approx(5.0, rel=1e-12)
 
 
-def test_rn_distance_in_closed_form_is_the_monte_carlos():
-    c = two_parallel()
+def test_the_general_sigma_is_the_parallel_closed_form_for_parallel_vectors():
+    rng = np.random.default_rng(3)
+    u = rng.normal(size=(2, 50))
+    u /= np.hypot(u[0], u[1])
+    de, di = rng.uniform(50, 900, 50), rng.uniform(50, 900, 50) * rng.choice([-1.0, 1.0], 50)
+    v = np.stack([de * u[0], de * u[1], di * u[0], di * u[1]])
+    a = rng.normal(size=(4, 4, 50)) * 5.0
+    cov = np.einsum("ikp,jkp->ijp", a, a)
+    keep = np.abs(de - np.abs(di)) > 10.0  # away from de = di, where min(de, di) has a kink
+    assert np.allclose(rn_sigma(v, cov)[keep], parallel_rn_sigma(v, cov)[keep], rtol=1e-5)
+
+
+@pytest.mark.parametrize("which", list(TURNED))
+def test_rn_distance_in_closed_form_is_the_monte_carlos(which):
+    c = two_parallel(direction=TURNED[which], first=PARALLEL)
     r = pair_rn_separation(c, [(1, 2)])
-    assert abs(abs(float(r["angle_deg"][0])) - 180.0) < 1e-9  # anti-parallel: Eq. (26) is min(de, di)
-    assert float(r["rn_m"][0]) == pytest.approx(min(float(r["de_m"][0]), float(r["di_m"][0])), rel=1e-12)
+    if which == "parallel":  # anti-parallel: Eq. (26) is min(de, di)
+        assert abs(abs(float(r["angle_deg"][0])) - 180.0) < 1e-9
+        assert float(r["rn_m"][0]) == pytest.approx(min(float(r["de_m"][0]), float(r["di_m"][0])), rel=1e-12)
+    else:
+        assert 100.0 < abs(float(r["angle_deg"][0])) < 150.0
+        assert float(r["rn_m"][0]) < 0.95 * min(float(r["de_m"][0]), float(r["di_m"][0]))
     d = mc_rn(c)
     mu, sigma = float(r["rn_m"][0]), float(r["sigma_m"][0])
     assert sigma > 5.0  # the dispersions move it by metres: a test that can fail

@@ -25,11 +25,11 @@ which lowers d at second order only while the two magnitudes differ):
 
     sigma_d^2 = u_s^T C_ss u_s
 
-(C_ss the 2 x 2 block of the smaller vector), the pair's **R-N level** is
+(C_ss the 2 x 2 block of the smaller vector, :func:`parallel_rn_sigma`). At any angle d is
+Eq. (26) and sigma_d^2 = g^T C g with g its gradient in v (:func:`rn_sigma`, the same where
+parallel; the angle's error enters at first order there). The pair's **R-N level** is
 k = (d - min_distance_m) / sigma_d and its probability of an R-N distance below min_distance_m
 Phi((min_distance_m - d) / sigma_d). Tested against the Monte Carlo's Eq. (26) per sample.
-For vectors far from parallel the level uses Eq. (26)'s d with the same sigma (d is then smaller,
-and the angle's error enters at first order: the level says little there).
 
 >>> from safesep.campaign.plan import campaign_from_dict
 >>> c = campaign_from_dict({"deployed": [{"name": "A", "direction_rtn": [0, -0.6, 0.8]},
@@ -48,10 +48,12 @@ from ..physics.safety import min_rn_distance
 from .pairs import pair_list
 from .separation import body_roe, input_covariance, whitened
 
-__all__ = ["pair_ei", "parallel_rn_sigma", "pair_rn_separation", "CHUNK_PAIRS"]
+__all__ = ["pair_ei", "parallel_rn_sigma", "rn_sigma", "pair_rn_separation", "CHUNK_PAIRS", "GRADIENT_STEP"]
 
 #: Pairs whose 4 x 4 covariance is formed at once (memory: 4 x M rows per pair).
 CHUNK_PAIRS = 512
+#: The step of :func:`rn_sigma`'s central differences, a fraction of the vectors' size [-].
+GRADIENT_STEP = 1e-6
 
 
 def pair_ei(campaign):
@@ -91,11 +93,34 @@ def parallel_rn_sigma(v_m, cov_m2):
     return np.sqrt(np.maximum(ux * ux * cxx + 2.0 * ux * uy * cxy + uy * uy * cyy, 0.0))
 
 
+def rn_sigma(v_m, cov_m2):
+    """First-order standard deviation [m] (...) of the Eq. (26) minimum R-N distance of relative e/i
+    vectors ``v_m`` (4, ...) [m] at any angle, with covariance ``cov_m2`` (4, 4, ...) [m^2]:
+    sqrt(g^T C g), g the gradient of Eq. (26) (central differences of
+    :func:`safesep.physics.safety.min_rn_distance`, steps of :data:`GRADIENT_STEP` of the vectors'
+    size); for parallel vectors :func:`parallel_rn_sigma` (tested).
+
+    >>> import numpy as np
+    >>> round(float(rn_sigma(np.array([300.0, 0.0, 600.0, 0.0]), np.diag([4.0, 9.0, 16.0, 25.0]))), 6)
+    2.0
+    """
+    v = np.asarray(v_m, dtype=float)
+    cov = np.asarray(cov_m2, dtype=float)
+    h = GRADIENT_STEP * np.maximum(np.hypot(np.hypot(v[0], v[1]), np.hypot(v[2], v[3])), 1.0)
+    g = np.empty_like(v)
+    for c in range(4):
+        step = np.zeros_like(v)
+        step[c] = h
+        up, down = (np.concatenate([np.zeros((2,) + v.shape[1:]), v + sg * step]) for sg in (1.0, -1.0))
+        g[c] = (np.nan_to_num(min_rn_distance(up)) - np.nan_to_num(min_rn_distance(down))) / (2.0 * h)
+    return np.sqrt(np.maximum(np.einsum("a...,ab...,b...->...", g, cov, g), 0.0))
+
+
 def pair_rn_separation(campaign, pairs=None):
     """Per pair (``pairs`` of (i, j), default every pair in :func:`safesep.campaign.pairs.pair_list`
     order), arrays (P,): ``de_m``, ``di_m`` the magnitudes [m] of the relative e and i vectors,
     ``angle_deg`` the angle between them [deg] (0: parallel, +/-180: anti-parallel), ``rn_m`` the Eq. (26) minimum R-N
-    distance [m], ``sigma_m`` its first-order standard deviation [m] (:func:`parallel_rn_sigma`),
+    distance [m], ``sigma_m`` its first-order standard deviation [m] (:func:`rn_sigma`),
     ``level`` (rn_m - min_distance_m) / sigma_m [-] and ``p_below`` the probability of an R-N
     distance below min_distance_m (module text)."""
     v_b, w_b = pair_ei(campaign)
@@ -109,7 +134,7 @@ def pair_rn_separation(campaign, pairs=None):
         w = w_b[j[sl]] - w_b[i[sl]]  # (p, 4, M')
         cov[:, :, sl] = np.einsum("pam,pbm->abp", w, w)
     rn = np.nan_to_num(min_rn_distance(np.concatenate([np.zeros((2, v.shape[1])), v])), nan=0.0)
-    sigma = parallel_rn_sigma(v, cov)
+    sigma = rn_sigma(v, cov)
     d_min = campaign.min_distance_m()
     de, di = np.hypot(v[0], v[1]), np.hypot(v[2], v[3])
     angle = np.degrees(np.arctan2(v[0] * v[3] - v[1] * v[2], v[0] * v[2] + v[1] * v[3]))

@@ -189,6 +189,13 @@ def _design_text(design):
                 f"  {'smallest level [sigma]':<26}{sn['smallest_level']:>10.2f}{sd['smallest_level']:>10.2f}",
                 f"  {'largest P per pair':<26}{sn['largest_p_lost']:>10.3f}{sd['largest_p_lost']:>10.3f}",
                 f"  {'expected pairs lost':<26}{sn['expected_pairs_lost']:>10.1f}{sd['expected_pairs_lost']:>10.1f}"]
+    rn, rd = design["naive"].get("rn_separation"), design["designed"].get("rn_separation")
+    if rn and rd:
+        out += [f"R-N separation of the relative e/i vectors under the dispersions (closed form; required "
+                f"{rd['required_level']:.2f} sigma):",
+                f"  {'pairs within ' + format(rd['near_m'], 'g') + ' m':<26}{rn['pairs_near']:>10d}{rd['pairs_near']:>10d}",
+                f"  {'  below the level':<26}{rn['pairs_below_level']:>10d}{rd['pairs_below_level']:>10d}",
+                f"  {'not cleared, below it':<26}{rn['unproven_pairs']:>10d}{rd['unproven_pairs']:>10d}"]
     f = design.get("feasibility")
     if f:
         out.append(("design FEASIBLE: " if f["status"] == "feasible" else "design INFEASIBLE: ") + f["why"]
