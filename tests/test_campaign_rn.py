@@ -132,3 +132,16 @@ def test_ring_satellites_close_approach_probability_per_pair_within_the_limit(de
     limit = designed.settings.design_max_probability
     counts = {tuple(q["pair"]): q["probabilities"]["close_approach"].count for q in r.pairs}
     assert len(counts) == 21 and max(counts.values()) <= limit * 4000, counts
+
+
+@pytest.mark.parametrize("f", [rn_sigma, parallel_rn_sigma])
+def test_rn_sigmas_broadcast_over_any_sample_shape(f):
+    """Components first, (4, ...) and (4, 4, ...): a 2-D batch is the single states' results."""
+    rng = np.random.default_rng(8)
+    v = rng.uniform(-600.0, 600.0, (4, 2, 3))
+    a = rng.normal(size=(4, 4, 2, 3))
+    cov = np.einsum("ik...,jk...->ij...", a, a)
+    batch = f(v, cov)
+    assert batch.shape == (2, 3)
+    single = np.array([[float(f(v[:, p, q], cov[:, :, p, q])) for q in range(3)] for p in range(2)])
+    assert np.allclose(batch, single, rtol=1e-12, atol=0.0)
