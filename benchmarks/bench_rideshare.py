@@ -17,7 +17,9 @@ Prints, all measured in this run:
 3. with ``--compare FILE ...``: the Monte Carlo of each campaign file (and of the example) at the same
    samples and seed, and its separability at the identification time: the pairs that lose it in at
    least one sample, the worst pair and its probability (95 % interval), the expected number of
-   pairs losing it per sample, beside the closed form of :mod:`safesep.campaign.separation` (e.g.
+   pairs losing it per sample, beside the closed form of :mod:`safesep.campaign.separation`, and its
+   close approaches: the pairs with one in at least one sample, the worst pair and its probability,
+   beside the R-N levels of :mod:`safesep.campaign.rnseparation` (e.g.
    ``--compare examples/campaigns/rideshare_120_naive.toml old.toml``, old.toml the example before
    the sigma ladder: ``git show ea5f00c:examples/campaigns/rideshare_120.toml > old.toml``);
 4. the load average before and after (the machine is shared: the CPU times are the comparable numbers).
@@ -39,7 +41,7 @@ from pathlib import Path
 from safesep.campaign.montecarlo import run_campaign_mc
 from safesep.campaign.plan import load_campaign
 from safesep.campaign.screening import screen_pairs
-from safesep.campaign.sequence import judge
+from safesep.campaign.judgement import judge
 
 ROOT = Path(__file__).resolve().parents[1]
 RIDESHARE = ROOT / "examples" / "campaigns" / "rideshare_120.toml"
@@ -120,6 +122,7 @@ def separability(path, samples, seed):
     counts = [p["probabilities"]["separability_lost"].count for p in r.pairs]
     worst = max(range(len(counts)), key=counts.__getitem__)
     close = [p["probabilities"]["close_approach"].count for p in r.pairs]
+    worst_close = max(range(len(close)), key=close.__getitem__)
     closed = pair_separation(campaign)
     level = judge(campaign)["separation"]
     return {"file": str(path), "samples": samples, "wall_s": round(wall, 1), "cpu_s": round(cpu, 1),
@@ -132,6 +135,9 @@ def separability(path, samples, seed):
             "smallest_level_closed_form": round(level["smallest_level"], 3),
             "pairs_below_required_level": level["pairs_below_level"],
             "pairs_close_approach_in_some_sample": sum(c > 0 for c in close),
+            "worst_close_approach_pair": r.pairs[worst_close]["pair"],
+            "worst_pair_p_close_approach": r.pairs[worst_close]["probabilities"]["close_approach"].to_dict(),
+            "rn_separation_closed_form": judge(campaign)["rn_separation"],
             "campaign_probabilities": {k: round(v.estimate, 4) for k, v in r.campaign.items()}}
 
 

@@ -30,6 +30,9 @@ Eq. (26) and sigma_d^2 = g^T C g with g its gradient in v (:func:`rn_sigma`, the
 parallel; the angle's error enters at first order there). The pair's **R-N level** is
 k = (d - min_distance_m) / sigma_d and its probability of an R-N distance below min_distance_m
 Phi((min_distance_m - d) / sigma_d). Tested against the Monte Carlo's Eq. (26) per sample.
+Eq. (26) takes a da = 0, as the paper does: a pair that drifts relative to the other has its R-N
+ellipse shifted radially by a da, and its 3-D minimum can fall below d (the level is no bound there;
+the Monte Carlo's 3-D distance is the measure).
 
 >>> from safesep.campaign.plan import campaign_from_dict
 >>> c = campaign_from_dict({"deployed": [{"name": "A", "direction_rtn": [0, -0.6, 0.8]},
