@@ -315,6 +315,11 @@ def test_the_infeasible_design_says_what_would_make_it_feasible(cli_120_design, 
                      "  to be feasible: no attitude error (1 sigma; now 1800 arcsec, the spring speed as now) holds all "
                      "120 satellites at 3.09 sigma, not even none",
                      "  as now: 52 of the 120 satellites fit at 3.09 sigma"]
+    from safesep.report.campaign import campaign_report_html
+
+    html = campaign_report_html(load_campaign(RIDESHARE), json.loads(json.dumps(cli_120_design)))
+    assert ("spring-speed error (1 sigma) at most 0.0038 (now 0.0200);\nattitude error (1 sigma) none does "
+            "(now 1800 arcsec);\nas now 52 fit.") in html
 
 
 def test_the_example_holds_the_design_of_the_naive_file():
@@ -388,11 +393,15 @@ ENVELOPE_KEYS = {"sigma", "dv_box_rtn_m_s", "burn_box_rtn_m_s", "drag_halfwidth_
 DESIGN_KEYS = {"method", "release_t_s", "directions_rtn", "dv_m_s", "margin", "naive", "designed", "candidates",
                "feasibility"}
 JUDGE_KEYS = {"violating_pairs", "close_approach_pairs", "separability_lost_pairs", "carrier_returns",
-              "recontact_pairs", "smallest_margin", "release_span_s", "separation"}
+              "recontact_pairs", "smallest_margin", "release_span_s", "separation", "rn_separation"}
 SEPARATION_KEYS = {"max_probability_per_pair", "required_level", "smallest_level", "pairs_below_level",
                    "largest_p_lost", "largest_p_lost_pair", "expected_pairs_lost"}
+RN_KEYS = {"required_level", "pairs_near", "near_m", "pairs_below_level", "smallest_level", "smallest_level_pair",
+           "largest_p_below", "unproven_pairs"}
 FEASIBILITY_KEYS = {"status", "required_level", "max_probability_per_pair", "ladder_level", "satellites", "why",
-                    "pairs_below"}
+                    "pairs_below", "advice"}
+ADVICE_KEYS = {"satellites", "satellites_fitting_now", "required_level", "speed_sigma_now", "largest_speed_sigma_all_fit",
+               "attitude_sigma_arcsec_now", "largest_attitude_sigma_arcsec_all_fit"}
 CLOSE_PAIR_KEYS = {"pair", "bodies", "min_distance_3d_m", "min_distance_3d_mc_m", "probabilities",
                    "collision_probability", "conjunction_pc"}
 
@@ -414,6 +423,8 @@ def test_json_of_the_120_satellite_example_has_the_documented_keys(cli_120_desig
     d = s["design"]
     assert set(d) == DESIGN_KEYS and JUDGE_KEYS <= set(d["naive"]) and JUDGE_KEYS <= set(d["designed"])
     assert set(d["designed"]["separation"]) == SEPARATION_KEYS and FEASIBILITY_KEYS <= set(d["feasibility"])
+    assert set(d["designed"]["rn_separation"]) == set(d["naive"]["rn_separation"]) == RN_KEYS
+    assert set(d["feasibility"]["advice"]) == ADVICE_KEYS
     assert len(d["release_t_s"]) == len(d["dv_m_s"]) == len(d["directions_rtn"]) == 120
     assert s["monte_carlo"]["samples"] == 100 and s["monte_carlo"]["resolve_distance_m"] == scr["distance_m"] == 500.0
 

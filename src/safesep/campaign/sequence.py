@@ -348,7 +348,7 @@ def _feasibility(campaign, t, d, v, ladder, judged):
     if ok:
         return {**out, "why": f"every pair separable at {k_req:.2f} sigma or more, every pair that comes within "
                               f"{rn_j['near_m']:g} m apart in R-N at {k_req:.2f} sigma or more; no pair violates a "
-                              "constraint on the nominal release", "pairs_below": []}
+                              "constraint on the nominal release", "advice": None, "pairs_below": []}
     fit = fitting_count(ladder["ladder"], k_req)
     sep = pair_separation(campaign.with_schedule(t, d, v))
     names, pairs = campaign.body_names, pair_list(len(campaign.sats) + 1)
