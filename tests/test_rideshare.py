@@ -260,34 +260,72 @@ def test_designed_sequence_has_no_violating_pair_and_the_naive_ones_have_many(cl
             naive_file["recontact_pairs"]) == (1617, 1138, 737, 13)
     d = cli_120_design["design"]
     assert d["designed"]["violating_pairs"] == 0 and d["margin"] == 2.0
-    # the naive sequence of the design's own release span (10.1 h, all at 2.40 m/s): 302 pairs. (The
+    # the naive sequence of the design's own release span (9.96 h, all at 2.40 m/s): 291 pairs. (The
     # design of rideshare_120_naive.toml, the one the example holds, has the same span and naive.)
-    assert d["naive"]["violating_pairs"] == 302 > d["designed"]["violating_pairs"]
+    assert d["naive"]["violating_pairs"] == 291 > d["designed"]["violating_pairs"]
     assert d["naive"]["release_span_s"] == pytest.approx(d["designed"]["release_span_s"])
 
 
 def test_the_120_satellite_design_is_reported_infeasible_at_its_sigma_level(cli_120_design):
     """Under the dispersions the dispensers cannot hold 120 satellites 3.09 sigma apart at the
-    identification time (53 fit): the design says so, names every pair below the level, and is the
-    best max-min ladder: every pair at 1.25 sigma or more (the old ladder: 0.30), the largest
-    probability of a pair losing separability 0.104 (the old ladder's 0.31), 7.5 pairs expected to
+    identification time (52 fit): the design says so, names every pair below the level, and is the
+    best max-min ladder: every pair at 1.21 sigma or more (the old ladder: 0.30), the largest
+    probability of a pair losing separability 0.110 (the old ladder's 0.31), 7.9 pairs expected to
     lose it (12.1), against 565 for rideshare_120_naive.toml (closed form,
     :func:`safesep.campaign.separation.pair_separation`; README's table has the Monte Carlo's)."""
     d = cli_120_design["design"]
     f, sep = d["feasibility"], d["designed"]["separation"]
-    assert f["status"] == "infeasible" and f["satellites_fitting_at_required_level"] == 53
-    assert f["required_level"] == pytest.approx(3.0902, abs=1e-4) and f["ladder_level"] == pytest.approx(1.25, abs=0.01)
-    assert len(f["pairs_below"]) == sep["pairs_below_level"] == 218
+    assert f["status"] == "infeasible" and f["satellites_fitting_at_required_level"] == 52
+    assert f["required_level"] == pytest.approx(3.0902, abs=1e-4) and f["ladder_level"] == pytest.approx(1.21, abs=0.01)
+    assert len(f["pairs_below"]) == sep["pairs_below_level"] == 221
     assert all(row[2] < f["required_level"] for row in f["pairs_below"])
-    assert sep["smallest_level"] == pytest.approx(1.25, abs=0.01) and sep["largest_p_lost"] < 0.11
+    assert sep["smallest_level"] == pytest.approx(1.21, abs=0.01) and sep["largest_p_lost"] < 0.111
     assert sep["expected_pairs_lost"] < 8.0 < 500.0 < judge(load_campaign(NAIVE))["separation"]["expected_pairs_lost"]
     assert d["naive"]["separation"]["pairs_below_level"] > 10 * sep["pairs_below_level"]
+
+
+def test_the_infeasible_design_says_what_would_make_it_feasible(cli_120_design, tmp_path):
+    """The design's advice (:func:`safesep.campaign.sequence.feasibility_advice`): the largest
+    spring-speed error (1 sigma) at which the ladder holds all 120 satellites at 3.09 sigma, 0.38 %
+    (the file's 2 %); no attitude error does with the spring's 2 % (not even none); 52 fit as now.
+    Checked on the ladder built again from a campaign file with that error (its whitened rows and
+    floors made anew): it fits there and not at 2 % more."""
+    from safesep.campaign.ladder import all_fit
+    from safesep.campaign.summary import campaign_text
+    from safesep.campaign.sequence import feasibility_advice, ladder_at, ladder_schedule
+
+    a = cli_120_design["design"]["feasibility"]["advice"]
+    assert a["satellites_fitting_now"] == 52 == cli_120_design["design"]["feasibility"]["satellites_fitting_at_required_level"]
+    assert a["largest_speed_sigma_all_fit"] == pytest.approx(0.00376, abs=1e-5) and a["speed_sigma_now"] == 0.02
+    assert a["largest_attitude_sigma_arcsec_all_fit"] is None and a["attitude_sigma_arcsec_now"] == 1800.0
+    naive = load_campaign(NAIVE)
+    _, _, _, ladder = ladder_schedule(naive, cli_120_design["design"]["margin"])
+    assert feasibility_advice(naive, ladder) == pytest.approx(a)
+    text = NAIVE.read_text(encoding="utf-8")
+    assert text.count("sigma_f1 = 0.02 ") == 1
+    for factor, fits in ((1.0, True), (1.02, False)):
+        path = tmp_path / f"advice_{factor}.toml"
+        path.write_text(text.replace("sigma_f1 = 0.02 ", f"sigma_f1 = {factor * a['largest_speed_sigma_all_fit']!r} "),
+                        encoding="utf-8")
+        lad, _ = ladder_at(load_campaign(path), ladder["times"], ladder["margin"])
+        assert all_fit(lad, a["required_level"]) is fits, factor
+    lines = [x for x in campaign_text(cli_120_design).splitlines() if "to be feasible" in x or x.startswith("  as now")]
+    assert lines == ["  to be feasible: a spring-speed error of at most 0.0038 (1 sigma; now 0.02, the attitude as now) "
+                     "holds all 120 satellites at 3.09 sigma",
+                     "  to be feasible: no attitude error (1 sigma; now 1800 arcsec, the spring speed as now) holds all "
+                     "120 satellites at 3.09 sigma, not even none",
+                     "  as now: 52 of the 120 satellites fit at 3.09 sigma"]
+    from safesep.report.campaign import campaign_report_html
+
+    html = campaign_report_html(load_campaign(RIDESHARE), json.loads(json.dumps(cli_120_design)))
+    assert ("spring-speed error (1 sigma) at most 0.0038 (now 0.0200);\nattitude error (1 sigma) none does "
+            "(now 1800 arcsec);\nas now 52 fit.") in html
 
 
 def test_the_example_holds_the_design_of_the_naive_file():
     """rideshare_120.toml is what rideshare_120.py writes: the design of rideshare_120_naive.toml."""
     d = design_sequence(load_campaign(NAIVE))
-    assert d.designed["violating_pairs"] == 0 and d.naive["violating_pairs"] == 302
+    assert d.designed["violating_pairs"] == 0 and d.naive["violating_pairs"] == 291
     plan = load_campaign(RIDESHARE).plan
     assert np.max(np.abs(np.array(d.release_t_s) - plan.release_t_s)) <= file_rounding_s
     dv = np.array(d.dv_m_s)[:, None] * np.array(d.directions_rtn)
@@ -355,11 +393,15 @@ ENVELOPE_KEYS = {"sigma", "dv_box_rtn_m_s", "burn_box_rtn_m_s", "drag_halfwidth_
 DESIGN_KEYS = {"method", "release_t_s", "directions_rtn", "dv_m_s", "margin", "naive", "designed", "candidates",
                "feasibility"}
 JUDGE_KEYS = {"violating_pairs", "close_approach_pairs", "separability_lost_pairs", "carrier_returns",
-              "recontact_pairs", "smallest_margin", "release_span_s", "separation"}
+              "recontact_pairs", "smallest_margin", "release_span_s", "separation", "rn_separation"}
 SEPARATION_KEYS = {"max_probability_per_pair", "required_level", "smallest_level", "pairs_below_level",
                    "largest_p_lost", "largest_p_lost_pair", "expected_pairs_lost"}
+RN_KEYS = {"required_level", "pairs_near", "near_m", "pairs_below_level", "smallest_level", "smallest_level_pair",
+           "largest_p_below", "unproven_pairs"}
 FEASIBILITY_KEYS = {"status", "required_level", "max_probability_per_pair", "ladder_level", "satellites", "why",
-                    "pairs_below"}
+                    "pairs_below", "advice"}
+ADVICE_KEYS = {"satellites", "satellites_fitting_now", "required_level", "speed_sigma_now", "largest_speed_sigma_all_fit",
+               "attitude_sigma_arcsec_now", "largest_attitude_sigma_arcsec_all_fit"}
 CLOSE_PAIR_KEYS = {"pair", "bodies", "min_distance_3d_m", "min_distance_3d_mc_m", "probabilities",
                    "collision_probability", "conjunction_pc"}
 
@@ -381,6 +423,8 @@ def test_json_of_the_120_satellite_example_has_the_documented_keys(cli_120_desig
     d = s["design"]
     assert set(d) == DESIGN_KEYS and JUDGE_KEYS <= set(d["naive"]) and JUDGE_KEYS <= set(d["designed"])
     assert set(d["designed"]["separation"]) == SEPARATION_KEYS and FEASIBILITY_KEYS <= set(d["feasibility"])
+    assert set(d["designed"]["rn_separation"]) == set(d["naive"]["rn_separation"]) == RN_KEYS
+    assert set(d["feasibility"]["advice"]) == ADVICE_KEYS
     assert len(d["release_t_s"]) == len(d["dv_m_s"]) == len(d["directions_rtn"]) == 120
     assert s["monte_carlo"]["samples"] == 100 and s["monte_carlo"]["resolve_distance_m"] == scr["distance_m"] == 500.0
 

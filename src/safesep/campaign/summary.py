@@ -189,11 +189,37 @@ def _design_text(design):
                 f"  {'smallest level [sigma]':<26}{sn['smallest_level']:>10.2f}{sd['smallest_level']:>10.2f}",
                 f"  {'largest P per pair':<26}{sn['largest_p_lost']:>10.3f}{sd['largest_p_lost']:>10.3f}",
                 f"  {'expected pairs lost':<26}{sn['expected_pairs_lost']:>10.1f}{sd['expected_pairs_lost']:>10.1f}"]
+    rn, rd = design["naive"].get("rn_separation"), design["designed"].get("rn_separation")
+    if rn and rd:
+        out += [f"R-N separation of the relative e/i vectors under the dispersions (closed form; required "
+                f"{rd['required_level']:.2f} sigma):",
+                f"  {'pairs within ' + format(rd['near_m'], 'g') + ' m':<26}{rn['pairs_near']:>10d}{rd['pairs_near']:>10d}",
+                f"  {'  below the level':<26}{rn['pairs_below_level']:>10d}{rd['pairs_below_level']:>10d}",
+                f"  {'not cleared, below it':<26}{rn['unproven_pairs']:>10d}{rd['unproven_pairs']:>10d}"]
     f = design.get("feasibility")
     if f:
         out.append(("design FEASIBLE: " if f["status"] == "feasible" else "design INFEASIBLE: ") + f["why"]
                    + ("" if f["status"] == "feasible" else " (the pairs: --json design.feasibility.pairs_below)"))
+        out += _advice_text(f.get("advice"))
     return out
+
+
+def _advice_text(a):
+    """The lines of a design's feasibility advice (:func:`safesep.campaign.sequence.feasibility_advice`)."""
+    if not a:
+        return []
+    k, n = a["required_level"], a["satellites"]
+    hold = f"holds all {n} satellites at {k:.2f} sigma"
+    speed, att = a["largest_speed_sigma_all_fit"], a["largest_attitude_sigma_arcsec_all_fit"]
+    return [f"  to be feasible: " + (f"a spring-speed error of at most {speed:.4f}" if speed is not None else
+                                     "no spring-speed error") +
+            f" (1 sigma; now {a['speed_sigma_now']:g}, the attitude as now) {hold}"
+            + ("" if speed is not None else ", not even none"),
+            f"  to be feasible: " + (f"an attitude error of at most {att:.0f} arcsec" if att is not None else
+                                     "no attitude error") +
+            f" (1 sigma; now {a['attitude_sigma_arcsec_now']:g} arcsec, the spring speed as now) {hold}"
+            + ("" if att is not None else ", not even none"),
+            f"  as now: {a['satellites_fitting_now']} of the {n} satellites fit at {k:.2f} sigma"]
 
 
 def _nonlinear_text(rows):
