@@ -504,8 +504,8 @@ def test_figures_drawn_in_two_processes_are_the_bytes_drawn_in_one(tmp_path, mis
 
 def test_figures_sent_ahead_are_drawn_by_the_worker_while_the_report_computes(tmp_path, mission, design):
     """Issue 31: the report's own figures, then each section's, go to the worker as soon as they
-    are made (FigureFiles.submit) and are drawn while the sections compute; write() collects them
-    with the others, in the order asked: the PNGs are the one-process bytes, the same files.
+    are made (FigureFiles.submit) and are drawn while the sections compute; write() draws the others
+    here meanwhile and collects them, in the order asked: the PNGs are the one-process bytes, the same files.
     A figure that fails in the share sent ahead fails the writing, after the worker has stopped."""
     from safesep.report.figurefiles import FigureFiles
 
@@ -516,7 +516,8 @@ def test_figures_sent_ahead_are_drawn_by_the_worker_while_the_report_computes(tm
         files.submit({"fig5": figs["fig5"]})  # the report's own figures, then a section's
         files.submit({"modes": figs["modes"]})
         assert files._ahead == [["fig5"], ["modes"]]
-        files._split = lambda f: ([s for s in f if s != "fig9"], ["fig9"])  # the worker's share of the rest
+        # the rest drawn here while the worker draws the share sent ahead (no split of the rest)
+        files._split = lambda f: pytest.fail("the rest was split although the worker had a share ahead")
         pngs = files.write(figs)
     assert list(pngs) == list(figs) and pngs == one
     assert sorted(p.name for p in (tmp_path / "ahead").iterdir()) == sorted(p.name for p in (tmp_path / "one").iterdir())

@@ -7,9 +7,10 @@ the caller's main script again (a script without ``if __name__ == "__main__"`` w
 and it is started when the report begins (:meth:`FigureFiles.start`), so that its imports
 (numpy, matplotlib) are done by the time the figures are written; the figures made first (the
 report's own, before its sections, then each section's as it ends) are sent to it at once
-(:meth:`FigureFiles.submit`) and drawn while the sections compute. The others are assigned by their
-size (artists), the largest first, to the process with the least work: the same figures give
-the same split, so the same files. (matplotlib's layout carries the last bits of what a process
+(:meth:`FigureFiles.submit`) and drawn while the sections compute; the others the parent draws
+meanwhile (where none were sent ahead, they are assigned by their size (artists), the largest
+first, to the process with the least work): the same figures give the same split, so the same
+files. (matplotlib's layout carries the last bits of what a process
 drew before into an SVG's clip-path ids: a figure's SVG drawn after other figures may differ from
 one drawn alone in those ids; its PNG does not.)
 
@@ -218,6 +219,10 @@ class FigureFiles:
         self.folder.mkdir(exist_ok=True)
         self.start()
         images = {}
+        ahead = {stem for stems in self._ahead for stem in stems}
+        if self._ahead:  # the worker still draws what was sent ahead: this process draws the rest meanwhile
+            images.update({stem: save_figure(fig, str(self.folder / stem)) for stem, fig in figures.items()
+                           if stem not in ahead})
         while self._ahead:
             self._ahead.pop(0)
             images.update(self._answer())
