@@ -212,3 +212,17 @@ def test_text_output_of_an_infeasible_mission_names_the_constraint(tmp_path, cap
     assert main(["optimize", str(path), "--samples", "500", "--candidates", "10", "--nonlinear-samples", "0"]) == 0
     out = capsys.readouterr().out
     assert "infeasible: infeasible design, Table 2 (a de)" in out and "binding: Table 2 (a de)" in out
+
+
+def test_the_population_on_two_threads_is_the_search_on_one(result, monkeypatch):
+    """The differential evolution's members evaluated on SEARCH_THREADS threads (the kernels
+    release the GIL; ``updating="deferred"``): the same candidates in the same order, the same
+    best design, as one thread gives."""
+    import safesep.studies.design.optimize as optimize
+
+    monkeypatch.setattr(optimize, "SEARCH_THREADS", 1)
+    one = optimize_design(mission_small(), samples=SAMPLES, seed=2015, candidates=CANDIDATES)
+    assert optimize.SEARCH_THREADS == 1 and [(c.ade_m, c.adi_m, c.k, c.p_m_s, c.risk_estimate) for c in one.candidates] == [
+        (c.ade_m, c.adi_m, c.k, c.p_m_s, c.risk_estimate) for c in result.candidates]
+    assert (one.best.ade_m, one.best.adi_m, one.best.k, one.best.p_m_s) == (
+        result.best.ade_m, result.best.adi_m, result.best.k, result.best.p_m_s)

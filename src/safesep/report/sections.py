@@ -187,6 +187,9 @@ def _conjunctions(study, n):
 #: Python and the failure modes leave the second core half idle.
 SECTION_ORDER = ("fidelity", "horizon", "rare", "design_chart", "failure_modes", "conjunctions")
 SECTIONS_BESIDE = ("horizon", "rare", "conjunctions")
+#: The order the parent takes the sections in when some are computed beside: each of those where it
+#: is done by then (its figures then go to the figure worker while the next section computes).
+ORDER_BESIDE = ("fidelity", "design_chart", "horizon", "rare", "failure_modes", "conjunctions")
 _SECTION_FUNCTIONS = {"fidelity": _fidelity, "horizon": _horizon, "rare": _rare, "design_chart": _design_chart,
                       "failure_modes": _failure_modes, "conjunctions": _conjunctions}
 
@@ -199,8 +202,8 @@ def build_sections(bundle, counts=None, say=None, ready=None, beside=None):
     ``ready(figures)`` is given each section's figures (final) as it ends (the figure worker draws
     them while the next sections compute). The sample count and seed of each are in its data.
     :data:`SECTIONS_BESIDE` are computed in a second process while the others compute
-    (``beside=False``, or one core: each in its turn), the same numbers; their figures are given to
-    ``ready`` in :data:`SECTION_ORDER` after the others', their times are in the current
+    (``beside=False``, or one core: each in its turn), the same numbers; the figures are given to
+    ``ready`` in :data:`ORDER_BESIDE`, their times are in the current
     :class:`safesep.engine.progress.SectionTimes` as sections computed beside."""
     study = bundle.study
     sizes = section_sizes(study.samples, counts)
@@ -211,8 +214,7 @@ def build_sections(bundle, counts=None, say=None, ready=None, beside=None):
         return f"{SECTION_NAMES[key]} ({sizes[key] if sizes[key] is not None else 'the mission’s'} samples)"
 
     with Beside(tasks, enabled=beside) as side:
-        order = [k for k in SECTION_ORDER if k not in SECTIONS_BESIDE] + list(SECTIONS_BESIDE) if side.beside \
-            else list(SECTION_ORDER)
+        order = ORDER_BESIDE if side.beside else SECTION_ORDER
         for key in order:
             if key in SECTIONS_BESIDE:
                 if say is not None:

@@ -27,6 +27,8 @@ True
 from __future__ import annotations
 
 import math
+import threading
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 from scipy import optimize as _sopt
@@ -61,6 +63,10 @@ __all__ = ["OptimizeResult", "Candidate", "CrnEvaluator", "optimize_design", "mi
 
 #: Events whose probability is not affine-swept in p (evaluated at a few p only).
 NON_SWEEP = tuple(e for e in EVENTS if e not in SWEEP_EVENTS)
+#: Threads of the search's population (:meth:`CrnEvaluator.map`), each candidate's kernel run without the GIL.
+SEARCH_THREADS = 2
+_THREAD = threading.local()
+_DRAW_LOCK = threading.Lock()
 #: p values (best of the sweep part) at which weighted non-sweep events are evaluated.
 P_CANDIDATES = 8
 #: Score of an infeasible design, plus its violation: above every feasible score (a risk plus an
@@ -101,6 +107,33 @@ class CrnEvaluator:
         #: The non-sweep events are counted at every p of the grid at once (affine.visibility_counts).
         self._grid = bool(self._non_sweep) and set(self._non_sweep) <= set(GRID_EVENTS) and not self._tn
 
+    def _log(self):
+        """Where :meth:`evaluate` records its candidates: the history, or the list of the one
+        evaluation a thread of :meth:`map` runs (put in the history in the population's order)."""
+        own = getattr(_THREAD, "history", None)
+        return self.history if own is None else own
+
+    def map(self, fn, xs):
+        """``[fn(x) for x in xs]`` on :data:`SEARCH_THREADS` threads (the kernels release the GIL):
+        the differential evolution's population (``updating="deferred"``: each generation's members
+        evaluated before any is used, so the search is the same in any order); the history in the
+        members' order, the same as evaluated one by one."""
+        xs = list(xs)
+        logs, out = [None] * len(xs), [None] * len(xs)
+
+        def one(i):
+            _THREAD.history = []
+            try:
+                out[i] = fn(xs[i])
+            finally:
+                logs[i], _THREAD.history = _THREAD.history, None
+
+        with ThreadPoolExecutor(SEARCH_THREADS) as pool:
+            list(pool.map(one, range(len(xs))))
+        for log in logs:
+            self.history.extend(log)
+        return out
+
     def bounds(self):
         """Table 2 bounds {"ade": [lo, hi], "adi": [lo, hi]} [m] (raises if empty)."""
         return table2_bounds(self.mission, self.n_rad_s, check_aim=False)[3]
@@ -121,7 +154,9 @@ class CrnEvaluator:
         crossing search (its row is NaN: no event), whose cost grows with k."""
         model = Model.from_mission(mission, design, self.fast)
         if self.disp is None:
-            self.disp = draw_dispersions(model, self.seed, self.start, self.start + self.samples)
+            with _DRAW_LOCK:  # drawn once, by the first thread that needs them
+                if self.disp is None:
+                    self.disp = draw_dispersions(model, self.seed, self.start, self.start + self.samples)
         if crossing:
             return model, rows_dict(simulate_rows(model, self.disp, p))
         prm = model.kernel_params(abs(float(p)))._replace(span_rad=0.0)
@@ -159,13 +194,13 @@ class CrnEvaluator:
                 ks = [k] if k in ks else design_separation(self.mission_for(ade_m, adi_m, k, u1), checks=False).k_admissible
         except InfeasibleDesignError as exc:
             c = self._infeasible(ade_m, adi_m, u1, exc)
-            self.history.append(c)
+            self._log().append(c)
             return c
         best = None
         for k in ks:
             mission = self.mission_for(ade_m, adi_m, k, u1)
             c = self._best_p(design_separation(mission, checks=False), mission)
-            self.history.append(c)
+            self._log().append(c)
             if best is None or _score(c) < _score(best):
                 best = c
         return best
@@ -379,7 +414,7 @@ def optimize_design(mission: Mission | None = None, *, samples=None, seed=None, 
     x0 = [lo + (hi - lo) * min(max((v - lo) / (hi - lo), 0.0), 1.0 - 1e-12)  # the mission's aim, inside the box
           for v, (lo, hi) in zip((mission.aim.ade_m, mission.aim.adi_m, u1_start), box)]
     _sopt.differential_evolution(f, box, seed=seed, popsize=popsize, maxiter=maxiter, tol=0.0, polish=False,
-                                 init="latinhypercube", x0=x0, updating="deferred")
+                                 init="latinhypercube", x0=x0, updating="deferred", workers=ev.map)
     cands = list(ev.history)
     feas = [c for c in cands if c.feasible]
     paired = None
