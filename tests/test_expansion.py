@@ -147,8 +147,10 @@ def test_a_band_whose_check_fails_is_judged_again_in_full(monkeypatch):
 
     monkeypatch.setattr(envelope, "truth_fields_of_samples", spy)
     monkeypatch.setattr(envelope, "check_span_expansion", failing)
-    m = default_mission().replace(solar_scenarios={"names": ["mean"]})
-    env = envelope.run_envelope(Study.from_mission(m, samples=5000, seed=3), workers=1)  # enough for 0.1 %
+    loose = {f"{e}_max": 0.05 for e in ("approach", "evaporation", "passive_safety", "early_phase", "distance_3d",
+                                        "recontact")}  # thresholds 600 samples resolve: the band propagates again
+    m = default_mission().replace(solar_scenarios={"names": ["mean"]}, acceptance=loose)
+    env = envelope.run_envelope(Study.from_mission(m, samples=600, seed=3), workers=1)
     (s,) = env.scenarios
     assert s.truth["band_expansion"]["fell_back"]
     assert calls and calls[-1] is not None and calls[-1].expansion == 0  # the band's last releases: in full
