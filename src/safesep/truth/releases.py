@@ -193,17 +193,30 @@ def check_expansion(nm: NonlinearModel, exp: Expansion, settings: TruthSettings,
            "within_contract": True}
     if idx.size == 0:
         return out
-    r = np.sum(z[:, idx] ** 2, axis=0)
-    far = idx[np.argsort(-r, kind="stable")[:CHECK_SAMPLES // 2]]
-    even = idx[np.linspace(0, idx.size - 1, min(idx.size, CHECK_SAMPLES // 2)).astype(int)]
-    pick = np.unique(np.concatenate([far, even]))
+    pick = idx[_check_picks(np.sum(z[:, idx] ** 2, axis=0))]
     t, i2, states, st, finite = _propagated(nm, dv1[:, pick], dv2[:, pick], db[pick], replace(settings, expansion=0))
     full = _physical(nm, t, i2, states, st, finite, camera)[0]
+    return _checked(out, {k: np.asarray(fields[k])[pick] for k in PHYSICAL_FIELDS},
+                    {k: full[k] for k in PHYSICAL_FIELDS}, camera)
+
+
+def _check_picks(r2):
+    """Positions (sorted) of the releases an expansion's check propagates in full, of releases whose
+    squared whitened radii are ``r2`` (N,): the :data:`CHECK_SAMPLES` / 2 farthest from the
+    expansion's centre and as many spread evenly over them (the two halves may meet)."""
+    far = np.argsort(-r2, kind="stable")[:CHECK_SAMPLES // 2]
+    even = np.linspace(0, r2.size - 1, min(r2.size, CHECK_SAMPLES // 2)).astype(int)
+    return np.unique(np.concatenate([far, even]))
+
+
+def _checked(out, mine, full, camera):
+    """The check record ``out`` with the expanded releases' fields ``mine`` against the same releases
+    propagated in full, ``full``: their count, the largest differences (:func:`contract_check`) and
+    whether they meet :data:`CONTRACT` with the same status."""
     window = 0.0 if camera is None else float(camera.window_s[1] - camera.window_s[0])
-    mine = {k: np.asarray(fields[k])[pick] for k in PHYSICAL_FIELDS}
-    d = contract_check(mine, {k: full[k] for k in PHYSICAL_FIELDS}, window)
+    d = contract_check(mine, full, window)
     same = bool(np.array_equal(mine["status"], full["status"]))
-    out.update(checked=int(pick.size), largest=d, same_status=same,
+    out.update(checked=int(np.size(mine["status"])), largest=d, same_status=same,
                within_contract=same and all(d[k] <= CONTRACT[k] for k in CONTRACT))
     return out
 
@@ -211,15 +224,16 @@ def check_expansion(nm: NonlinearModel, exp: Expansion, settings: TruthSettings,
 def check_span_expansion(nm: NonlinearModel, camera, seed, evaluated, p_span_m_s, settings=None, draws=None):
     """The error bound, in a run, of the one expansion of a span of |p| (the p band's, issue 31):
     ``evaluated`` [(indices, p [m/s], fields)], the releases :func:`truth_fields_of_samples` gave
-    with ``p_span_m_s``; of those the expansion carried, :data:`CHECK_SAMPLES` spread evenly over
-    them (in the order given) propagated in full at their p and compared (:func:`contract_check`).
+    with ``p_span_m_s``; of those the expansion carried, those of :func:`_check_picks` (half the
+    farthest from its centre, half spread evenly over them in the order given) propagated in full at
+    their p and compared (:func:`contract_check`), as :func:`check_expansion` checks a run's.
     A dict: counts, the largest differences and whether they meet :data:`CONTRACT` with the same
     status (None: no expansion of the span). ``draws`` as :func:`truth_fields_of_samples`'s."""
     settings = _settings(None, settings)
     exp = expansion_of(nm, settings, p_span_m_s=p_span_m_s)
     if exp is None:
         return None
-    carried = []  # (p, sample, its position in the fields given)
+    carried = []  # (p, sample, its fields, its position in them, its squared whitened radius)
     for idx, p, fields in evaluated:
         idx = np.asarray(idx, dtype=np.int64).reshape(-1)
         if idx.size:
@@ -233,9 +247,7 @@ def check_span_expansion(nm: NonlinearModel, camera, seed, evaluated, p_span_m_s
            "largest": contract_check({}, {}, 0.0), "same_status": True, "within_contract": True}
     if not carried:
         return out
-    far = np.argsort([-c[4] for c in carried], kind="stable")[:CHECK_SAMPLES // 2]
-    even = np.linspace(0, len(carried) - 1, min(len(carried), CHECK_SAMPLES // 2)).astype(int)
-    pick = [carried[k][:4] for k in np.unique(np.concatenate([far, even]))]
+    pick = [carried[k][:4] for k in _check_picks(np.array([c[4] for c in carried]))]
     mine, full = {k: [] for k in PHYSICAL_FIELDS}, {k: [] for k in PHYSICAL_FIELDS}
     for p in dict.fromkeys(q for q, _, _, _ in pick):
         group = [(i, f, j) for q, i, f, j in pick if q == p]
@@ -244,13 +256,7 @@ def check_span_expansion(nm: NonlinearModel, camera, seed, evaluated, p_span_m_s
         for k in PHYSICAL_FIELDS:
             mine[k].append(np.array([np.asarray(f[k])[j] for _, f, j in group]))
             full[k].append(got[k])
-    mine, full = ({k: np.concatenate(v) for k, v in d.items()} for d in (mine, full))
-    window = 0.0 if camera is None else float(camera.window_s[1] - camera.window_s[0])
-    d = contract_check(mine, full, window)
-    same = bool(np.array_equal(mine["status"], full["status"]))
-    out.update(checked=len(pick), largest=d, same_status=same,
-               within_contract=same and all(d[k] <= CONTRACT[k] for k in CONTRACT))
-    return out
+    return _checked(out, *({k: np.concatenate(v) for k, v in d.items()} for d in (mine, full)), camera)
 
 
 def merge_checks(checks):
