@@ -178,30 +178,34 @@ def _design_text(design):
             ("  return to the carrier", "carrier_returns"), ("release span [s]", "release_span_s")]
     out = ["", "naive and designed sequences, nominal release (times, directions, speeds in --json):",
            f"  {'':<26}{'naive':>10}{'designed':>10}"]
-    for label, k in rows:
-        out.append(f"  {label:<26}{design['naive'][k]:>10.0f}{design['designed'][k]:>10.0f}")
+    out += _side_by_side(design["naive"], design["designed"], [(label, k, ".0f") for label, k in rows])
     out.append(f"  naive: {design['naive']['schedule']}")
     sn, sd = design["naive"].get("separation"), design["designed"].get("separation")
     if sn and sd:
         out += [f"separability at the identification time under the dispersions (closed form; required "
-                f"{sd['required_level']:.2f} sigma, P <= {sd['max_probability_per_pair']:g} per pair):",
-                f"  {'pairs below the level':<26}{sn['pairs_below_level']:>10d}{sd['pairs_below_level']:>10d}",
-                f"  {'smallest level [sigma]':<26}{sn['smallest_level']:>10.2f}{sd['smallest_level']:>10.2f}",
-                f"  {'largest P per pair':<26}{sn['largest_p_lost']:>10.3f}{sd['largest_p_lost']:>10.3f}",
-                f"  {'expected pairs lost':<26}{sn['expected_pairs_lost']:>10.1f}{sd['expected_pairs_lost']:>10.1f}"]
+                f"{sd['required_level']:.2f} sigma, P <= {sd['max_probability_per_pair']:g} per pair):"]
+        out += _side_by_side(sn, sd, [("pairs below the level", "pairs_below_level", "d"),
+                                      ("smallest level [sigma]", "smallest_level", ".2f"),
+                                      ("largest P per pair", "largest_p_lost", ".3f"),
+                                      ("expected pairs lost", "expected_pairs_lost", ".1f")])
     rn, rd = design["naive"].get("rn_separation"), design["designed"].get("rn_separation")
     if rn and rd:
         out += [f"R-N separation of the relative e/i vectors under the dispersions (closed form; required "
-                f"{rd['required_level']:.2f} sigma):",
-                f"  {'pairs within ' + format(rd['near_m'], 'g') + ' m':<26}{rn['pairs_near']:>10d}{rd['pairs_near']:>10d}",
-                f"  {'  below the level':<26}{rn['pairs_below_level']:>10d}{rd['pairs_below_level']:>10d}",
-                f"  {'not cleared, below it':<26}{rn['unproven_pairs']:>10d}{rd['unproven_pairs']:>10d}"]
+                f"{rd['required_level']:.2f} sigma):"]
+        out += _side_by_side(rn, rd, [("pairs within " + format(rd["near_m"], "g") + " m", "pairs_near", "d"),
+                                      ("  below the level", "pairs_below_level", "d"),
+                                      ("not cleared, below it", "unproven_pairs", "d")])
     f = design.get("feasibility")
     if f:
         out.append(("design FEASIBLE: " if f["status"] == "feasible" else "design INFEASIBLE: ") + f["why"]
                    + ("" if f["status"] == "feasible" else " (the pairs: --json design.feasibility.pairs_below)"))
         out += _advice_text(f.get("advice"))
     return out
+
+
+def _side_by_side(naive, designed, rows):
+    """One line per (label, key, format) of ``rows``: the naive and the designed sequence's values."""
+    return [f"  {label:<26}{format(naive[k], fmt):>10}{format(designed[k], fmt):>10}" for label, k, fmt in rows]
 
 
 def _advice_text(a):
