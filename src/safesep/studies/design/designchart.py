@@ -91,7 +91,6 @@ def design_chart_data(mission: Mission, result: OptimizeResult, size=30, samples
         k, p = (best.k, best.p_m_s) if best is not None else (mission.aim.k, mission.montecarlo.p_m_s)
     else:
         p = mission.montecarlo.p_m_s if p_m_s is None else float(p_m_s)
-    n = ev.n_rad_s
     want = 1.0 if mission.constraints.configuration == "leading" else -1.0
     eq13 = np.zeros((size, size))
     adl = np.full((size, size), np.nan)
@@ -100,13 +99,13 @@ def design_chart_data(mission: Mission, result: OptimizeResult, size=30, samples
     risk = np.full((size, size), np.nan)
     made = _designs(ev, ade, adi, k)
     if fixed_p:  # the nominal events of every design at the chart's k and p at once (the same bits)
-        nominal_events_of([d for _, d in made.values() if d is not None], mission, p)
+        nominal_events_of([d for _, d, _ in made.values() if d is not None], mission, p)
     for iy, y in enumerate(adi):
         for ix, x in enumerate(ade):
-            m, d = made.get((iy, ix), (None, None))
+            m, d, impulses = made.get((iy, ix), (None, None, None))
             if m is None:  # Eq. (13) fails: no impulses
                 continue
-            _, _, adl_star, ada1 = baseline_impulses(m, n)
+            _, _, adl_star, ada1 = impulses
             eq13[iy, ix] = 1.0
             adl[iy, ix] = want * final_adlambda_m(k, ada1, adl_star)
             cand = (ev.at(x, y, k, p, designed=(m, d) if d is not None else None) if fixed_p else
@@ -131,20 +130,20 @@ def design_chart_data(mission: Mission, result: OptimizeResult, size=30, samples
 
 
 def _designs(ev, ade, adi, k):
-    """{(iy, ix): (mission, design or None)} of the chart's aimed orbits at ``k`` where Eq. (13)
-    holds (:func:`baseline_impulses`); the design None where the design itself is infeasible."""
+    """{(iy, ix): (mission, design or None, its :func:`baseline_impulses`)} of the chart's aimed
+    orbits at ``k`` where Eq. (13) holds; the design None where the design itself is infeasible."""
     out = {}
     for iy, y in enumerate(adi):
         for ix, x in enumerate(ade):
             m = ev.mission_for(x, y, k, ev.mission.deployer.u1_deg)
             try:
-                baseline_impulses(m, ev.n_rad_s)
+                impulses = baseline_impulses(m, ev.n_rad_s)
             except InfeasibleDesignError:
                 continue
             try:
-                out[(iy, ix)] = (m, design_separation(m, checks=False))
+                out[(iy, ix)] = (m, design_separation(m, checks=False), impulses)
             except InfeasibleDesignError:
-                out[(iy, ix)] = (m, None)
+                out[(iy, ix)] = (m, None, impulses)
     return out
 
 
