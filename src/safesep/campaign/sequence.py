@@ -164,13 +164,18 @@ def e_i_speeds(campaign, margin):
     return d / math.sqrt(16.0 + 9.0 * math.pi ** 2), CROSS_TRACK_FACTOR * d
 
 
+def _sat_sigmas(campaign):
+    """Per satellite its ejection's speed and attitude 1-sigma errors: (sigma_f (N,), sigma_att [rad] (N,))."""
+    return np.array(campaign.sigmas()[0]).reshape(-1, 2).T
+
+
 def rn_floor(campaign, cross_m_s, level, sigmas=None):
     """Per satellite the smallest along-track part x [m/s] (N,) whose relative e vector to the
     stage, 2 x / n (Eq. 3), keeps min_distance_m at ``level`` standard deviations of its error along
     itself, 2 sqrt(sigma_f^2 x^2 + sigma_att^2 cross^2) / n (:mod:`safesep.campaign.rnseparation`;
     bounded by the sum of the two terms): x (1 - k sigma_f) = n min_distance_m / 2 + k sigma_att cross.
     ``sigmas``: (sigma_f (N,), sigma_att [rad] (N,)), default the campaign's."""
-    sf, sa = (np.array(campaign.sigmas()[0]).reshape(-1, 2).T if sigmas is None else
+    sf, sa = (_sat_sigmas(campaign) if sigmas is None else
               (np.asarray(sigmas[0], dtype=float), np.asarray(sigmas[1], dtype=float)))
     k = float(level)
     base = 0.5 * campaign.plan.n_rad_s * campaign.min_distance_m()
@@ -251,7 +256,7 @@ def feasibility_advice(campaign, ladder):
     if not even an exact one does), and how many satellites fit as now."""
     lad = ladder["ladder"]
     k_req = required_level(campaign.settings.design_max_probability)
-    sf_now, sa_now = np.array(campaign.sigmas()[0]).reshape(-1, 2).T
+    sf_now, sa_now = _sat_sigmas(campaign)
     ranges = np.stack([lad.lo_m_s, lad.hi_m_s], axis=1)
 
     def trial(sf, sa):
